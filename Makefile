@@ -25,6 +25,8 @@ $(TSTAMP): $(STAMP)
 	# Norfair (the mog2-norfair baseline) pins numpy<2 but runs on numpy 2: install it without
 	# its pins, its own dependencies from the test extra
 	$(BIN)/python -m pip install -q --no-deps "norfair==2.3.0"
+	# TrackEval: a test-only HOTA cross-check and the timing peer in benchmarks/hota_timing.py
+	$(BIN)/python -m pip install -q --no-deps "trackeval==1.3.0"
 	@touch $@
 
 venv: $(STAMP)

@@ -72,3 +72,42 @@ def test_identity_switch_halves_association():
     # DetA = 1; each id pair covers 5 of 10 gt frames: association Jaccard 5/10 -> AssA 0.5
     assert np.allclose(m["DetA"], 1.0) and np.allclose(m["AssA"], 0.5)
     assert np.allclose(m["HOTA"], np.sqrt(0.5))
+
+
+def test_random_sequences_match_pypi_trackeval():
+    """Cross-check against PyPI TrackEval's HOTA on random inputs (test-only dependency)."""
+    trackeval = pytest.importorskip("trackeval", reason="TrackEval (test extra) not installed")
+    from granvid.types import iou_matrix
+
+    rng = np.random.default_rng(3)
+    for trial in range(5):
+        acc = HOTAAccumulator()
+        data = {"gt_ids": [], "tracker_ids": [], "similarity_scores": []}
+        gt_n, tr_n = 6, 8
+        T = 30
+        for _ in range(T):
+            gi = np.sort(rng.choice(gt_n, rng.integers(0, gt_n), replace=False))
+            ti = np.sort(rng.choice(tr_n, rng.integers(0, tr_n), replace=False))
+            gb = rng.uniform(0, 60, (gi.size, 4)) + [0, 0, 10, 10]
+            tb = np.vstack(
+                [
+                    gb[: min(gi.size, ti.size)] + rng.normal(0, 3, (min(gi.size, ti.size), 4)),
+                    rng.uniform(0, 60, (max(0, ti.size - gi.size), 4)) + [0, 0, 10, 10],
+                ]
+            )
+            tb[:, 2:] = np.abs(tb[:, 2:])
+            acc.update(gi, gb, ti, tb)
+            data["gt_ids"].append(gi)
+            data["tracker_ids"].append(ti)
+            data["similarity_scores"].append(iou_matrix(gb, tb))
+        data.update(
+            num_timesteps=T,
+            num_gt_ids=gt_n,
+            num_tracker_ids=tr_n,
+            num_gt_dets=sum(g.size for g in data["gt_ids"]),
+            num_tracker_dets=sum(t.size for t in data["tracker_ids"]),
+        )
+        ref = trackeval.metrics.HOTA({"PRINT_CONFIG": False}).eval_sequence(data)
+        got = acc.summary()
+        for k in ("HOTA", "DetA", "AssA", "LocA", "AssRe", "AssPr"):
+            np.testing.assert_allclose(got[k], ref[k], atol=1e-9, err_msg=f"{k} trial {trial}")

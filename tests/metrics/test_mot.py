@@ -130,3 +130,32 @@ def test_book_section_5_3_measures_by_hand():
     assert s["MODA"] == pytest.approx(1 - (1 + 1) / 3)
     assert s["MODP"] == pytest.approx(((80 / 120) + 1.0) / 2)
     assert s["TDR"] == pytest.approx((1.0 + 0.0) / 2)  # object 1 always, object 2 never
+
+
+def test_idc_mete_melt_by_hand():
+    acc = MOTAccumulator()
+    a, b = [0, 0, 10, 10], [2, 0, 10, 10]  # IoU 2/3
+    acc.update([1, 2], [a, [50, 50, 10, 10]], [7], [b])
+    acc.update([1], [a], [7, 8], [a, [90, 90, 5, 5]])
+    s = acc.summary()
+    # METE: frame 1 ((1 − 2/3) + |2 − 1|) / 2, frame 2 (0 + |1 − 2|) / 2
+    assert s["METE"] == pytest.approx(((1 / 3 + 1) / 2 + 0.5) / 2)
+    # MELT: object 1 ↔ 7 with IoUs (2/3, 1): lost for τ ≥ 0.67 in frame 1 only → 34/200;
+    # object 2 ↔ 8 never overlaps → 1
+    assert s["MELT"] == pytest.approx((34 / 200 + 1.0) / 2)
+    assert s["IDC"] == 0
+
+
+def test_idc_counts_changes_of_system_tracks():
+    acc = MOTAccumulator()
+    A, B = [0, 0, 10, 10], [40, 0, 10, 10]
+    acc.update([1, 2], [A, B], [5], [A])  # 5 follows object 1 ...
+    acc.update([1, 2], [A, B], [5], [B])  # ... then jumps to object 2
+    s = acc.summary()
+    assert s["IDC"] == 1
+    assert s["IDSW"] == 0  # object 2 had no earlier hypothesis: no switch from its side
+    perfect = MOTAccumulator()
+    for _ in range(3):
+        perfect.update([1, 2], [A, B], [5, 6], [A, B])
+    p = perfect.summary()
+    assert (p["IDC"], p["METE"], p["MELT"]) == (0, 0.0, 0.0)

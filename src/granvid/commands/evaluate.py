@@ -67,6 +67,7 @@ def run(args: argparse.Namespace) -> int:
                 "source": str(args.pred),
                 "seconds": round(time.perf_counter() - t0, 3),
                 **headline,
+                "metrics": metrics,
                 "files": {"metrics": str(out / "metrics.json"), "table": str(out / "metrics.csv")},
             },
         )

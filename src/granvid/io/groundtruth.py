@@ -83,6 +83,34 @@ def _parse_numbers(path: Path, *, min_fields: int, what: str) -> list[tuple[int,
     return rows
 
 
+def _parse_table(path: Path, *, min_fields: int, what: str) -> tuple[np.ndarray, np.ndarray]:
+    """``(line numbers, N × max_fields values)`` of a numeric text table, NaN-padded.
+
+    Fast path for the usual file (comma-separated, the same number of fields on every line):
+    one vectorized conversion. Anything else, or a conversion error, goes through
+    :func:`_parse_numbers`, whose messages name the offending line.
+    """
+    text = path.read_text(encoding="utf-8-sig")
+    lines = text.splitlines()
+    keep = [i for i, t in enumerate(lines) if t.strip() and not t.lstrip().startswith("#")]
+    body = [lines[i].strip().rstrip(",") for i in keep]
+    if body and " " not in text and "\t" not in text:
+        n = body[0].count(",") + 1
+        if n >= min_fields and all(b.count(",") == n - 1 for b in body):
+            try:
+                vals = np.array(",".join(body).split(","), dtype=np.float64).reshape(-1, n)
+            except ValueError:
+                vals = None
+            if vals is not None and np.all(np.isfinite(vals)):
+                return np.asarray(keep, np.int64) + 1, vals
+    rows = _parse_numbers(path, min_fields=min_fields, what=what)
+    width = max((len(v) for _, v in rows), default=min_fields)
+    arr = np.full((len(rows), width), np.nan)
+    for k, (_, v) in enumerate(rows):
+        arr[k, : len(v)] = v
+    return np.array([ln for ln, _ in rows], np.int64), arr
+
+
 # ------------------------------------------------------------------------------------------------
 @dataclass
 class MOTTable:
@@ -151,18 +179,22 @@ def read_mot(path: str | os.PathLike[str], *, zero_based: bool = False) -> MOTTa
     box size.
     """
     p = _require_file(path)
-    rows = _parse_numbers(p, min_fields=6, what="frame,id,x,y,w,h[,conf,class,visibility]")
-    n = len(rows)
-    arr = np.full((n, 9), np.nan)
-    for k, (lineno, vals) in enumerate(rows):
-        if vals[0] < 1 or vals[0] != int(vals[0]):
-            raise FormatError(f"{p}:{lineno}: frame number must be an integer >= 1, got {vals[0]}")
-        if vals[4] < 0 or vals[5] < 0:
-            raise FormatError(
-                f"{p}:{lineno}: box width/height must be >= 0, got {vals[4]}x{vals[5]}"
-            )
-        m = min(len(vals), 9)
-        arr[k, :m] = vals[:m]
+    linenos, vals = _parse_table(p, min_fields=6, what="frame,id,x,y,w,h[,conf,class,visibility]")
+    arr = np.full((vals.shape[0], 9), np.nan)
+    m = min(vals.shape[1], 9)
+    arr[:, :m] = vals[:, :m]
+    bad = np.flatnonzero((arr[:, 0] < 1) | (arr[:, 0] != np.floor(arr[:, 0])))
+    if bad.size:
+        k = bad[0]
+        raise FormatError(
+            f"{p}:{linenos[k]}: frame number must be an integer >= 1, got {arr[k, 0]}"
+        )
+    bad = np.flatnonzero((arr[:, 4] < 0) | (arr[:, 5] < 0))
+    if bad.size:
+        k = bad[0]
+        raise FormatError(
+            f"{p}:{linenos[k]}: box width/height must be >= 0, got {arr[k, 4]}x{arr[k, 5]}"
+        )
     conf = np.where(np.isnan(arr[:, 6]), -1.0, arr[:, 6])
     cls = np.where(np.isnan(arr[:, 7]), -1, arr[:, 7]).astype(np.int64)
     vis = np.where(np.isnan(arr[:, 8]), 1.0, arr[:, 8])

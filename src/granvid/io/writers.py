@@ -380,6 +380,7 @@ SUMMARY_KEYS: dict[str, str] = {
     "IDF1": "identity F1",
     "IDSW": "identity switches",
     "HOTA": "higher-order tracking accuracy",
+    "metrics": "every measure computed, under its usual name (granvid evaluate)",
     "files": "paths of the main output files, by role",
     "benchmarks": "benchmark rows (granvid bench)",
     "scenario": "synthetic scenario name",

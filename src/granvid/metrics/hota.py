@@ -76,15 +76,14 @@ class HOTAAccumulator:
                 continue
             rows, cols = linear_sum_assignment(-(align[g[:, None], h[None, :]] * sim))
             s = sim[rows, cols]
-            for a, alpha in enumerate(ALPHAS):
-                ok = s >= alpha - _EPS
-                k = int(ok.sum())
-                tp[a] += k
-                fn[a] += g.size - k
-                fp[a] += h.size - k
-                if k:
-                    loc[a] += s[ok].sum()
-                    matched[a, g[rows[ok]], h[cols[ok]]] += 1
+            ok = s[None, :] >= ALPHAS[:, None] - _EPS  # α × matches
+            k = ok.sum(1)
+            tp += k
+            fn += g.size - k
+            fp += h.size - k
+            loc += np.where(ok, s[None, :], 0.0).sum(1)
+            a_i, m_i = np.nonzero(ok)
+            np.add.at(matched, (a_i, g[rows[m_i]], h[cols[m_i]]), 1)
         ass_a, ass_re, ass_pr = np.zeros(na), np.zeros(na), np.zeros(na)
         for a in range(na):
             m = matched[a]

@@ -20,6 +20,20 @@ matched box centres; TRDR = matched / ground-truth detections; FAR = FP / (match
 mean over ground-truth objects of the share of their frames that are matched; MODA (Kasturi et
 al. 2009) = ``1 − (FN + FP) / GT``; MODP = mean over frames with matches of the mean IoU of the
 matches. **[decision]** "matched" is py-motmetrics' IoU ≥ 0.5 assignment for all of them.
+
+Also from §5.2 (**[decision]**s, the papers' prose read on these matches):
+
+- IDC (Yin et al. 2007): identity changes counted per *system* track — each time a hypothesis is
+  matched to a different ground-truth object than at its previous match (IDSW counts the same
+  from the objects' side);
+- METE (Nawaz et al. 2014), per frame ``(Σ_matches (1 − IoU) + |n_gt − n_hyp|) / max(n_gt,
+  n_hyp)`` (accuracy plus cardinality error, normalised; 0 for a frame with neither), averaged
+  over frames; lower is better;
+- MELT (Nawaz et al. 2014): ground-truth objects are assigned one-to-one to hypothesis tracks by
+  maximal total IoU over the sequence; object i's lost-track ratio at threshold τ is the share
+  of its frames where its IoU with its own hypothesis is below τ (absent = 0); MELT is the mean
+  over objects and over τ = 0.01, 0.02, …, 1 (parameter-free); lower is better. An identity
+  change makes the frames after it "lost", which is how MELT sees them.
 """
 
 from __future__ import annotations
@@ -59,6 +73,7 @@ class _Frame:
     oids: np.ndarray
     hids: np.ndarray
     ok: np.ndarray  # allowed pairs (IoU ≥ threshold), |oids| × |hids|
+    iou: np.ndarray  # |oids| × |hids|
     matched: dict[int, int] = field(default_factory=dict)
 
 
@@ -139,7 +154,7 @@ class MOTAccumulator:
         for o in oids:
             self._obj_frames[int(o)].append(int(o) in matches)
         self._last.update(matches)
-        self._frames.append(_Frame(oids, hids, ok, matches))
+        self._frames.append(_Frame(oids, hids, ok, iou, matches))
         return matches
 
     # -- summary ---------------------------------------------------------------------------------
@@ -161,6 +176,57 @@ class MOTAccumulator:
             r, c = linear_sum_assignment(-overlap)
             idtp = int(overlap[r, c].sum())
         return idtp, n_hyp - idtp, n_gt - idtp
+
+    def _book_measures(self) -> dict[str, float]:
+        """IDC, METE and MELT (see the module docstring)."""
+        idc, hyp_last = 0, {}
+        mete = []
+        for f in self._frames:
+            for o, h in f.matched.items():
+                if h in hyp_last and hyp_last[h] != o:
+                    idc += 1
+                hyp_last[h] = o
+            n = max(f.oids.size, f.hids.size)
+            if n:
+                acc = sum(
+                    1.0
+                    - float(f.iou[np.flatnonzero(f.oids == o)[0], np.flatnonzero(f.hids == h)[0]])
+                    for o, h in f.matched.items()
+                )
+                mete.append((acc + abs(f.oids.size - f.hids.size)) / n)
+        oset = sorted({int(o) for f in self._frames for o in f.oids})
+        hset = sorted({int(h) for f in self._frames for h in f.hids})
+        melt = float("nan")
+        if oset:
+            oi = {o: i for i, o in enumerate(oset)}
+            hi = {h: j for j, h in enumerate(hset)}
+            total = np.zeros((len(oset), len(hset)))
+            per_obj: list[list[tuple[int, np.ndarray]]] = [[] for _ in oset]
+            for f in self._frames:
+                ri = [oi[int(o)] for o in f.oids]
+                ci = [hi[int(h)] for h in f.hids]
+                if ri and ci:
+                    total[np.ix_(ri, ci)] += f.iou
+                for a, r in enumerate(ri):
+                    row = np.zeros(len(hset))
+                    if ci:
+                        row[ci] = f.iou[a]
+                    per_obj[r].append(row)
+            own = np.full(len(oset), -1)
+            if total.size:
+                r, c = linear_sum_assignment(-total)
+                own[r] = c
+            taus = np.arange(1, 101) / 100.0
+            lost = []
+            for i, rows in enumerate(per_obj):
+                v = np.array([row[own[i]] if own[i] >= 0 else 0.0 for row in rows])
+                lost.append(np.mean(v[:, None] < taus[None, :]))
+            melt = float(np.mean(lost))
+        return {
+            "IDC": idc,
+            "METE": float(np.mean(mete)) if mete else float("nan"),
+            "MELT": melt,
+        }
 
     def summary(self) -> dict[str, float]:
         """The measures of :data:`MOT_METRIC_NAMES` (plus ``GT``, ``matches``, ``IDTP``…)."""
@@ -215,6 +281,7 @@ class MOTAccumulator:
             else float("nan"),
             "MODA": 1.0 - ratio(self.fn + self.fp, n_gt),
             "MODP": ratio(self.modp_sum, self.modp_frames),
+            **self._book_measures(),
         }
 
 
