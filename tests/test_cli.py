@@ -2,6 +2,7 @@ import json
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 from granvid.cli import main
@@ -455,3 +456,56 @@ def test_compare_writes_the_trust_table(tmp_path, capsys):
         capsys, "compare", str(tmp_path / "occ"), "--methods", "kalman", "-o", str(tmp_path / "d")
     )
     assert rc == 2 and "--methods" in err
+
+
+def test_trust_with_depth_adds_ed_and_aleph(tmp_path, capsys):
+    import csv
+
+    from granvid.synth import make_scene
+
+    s = make_scene("single", frames=30, seed=0)
+    s.write(tmp_path / "w")
+    good, bad = [], []
+    for t in range(10, 20):
+        x, y, w, h = s.records[t][0]["amodal"]
+        good.append(f"{t + 1},1,{x + 1},{y + 1},{w},{h},1,-1,-1,-1")
+        bad.append(f"{t + 1},1,{x + 61},{y + 1},{w},{h},1,-1,-1,-1")  # on the background
+    eds = {}
+    for name, rows in (("good", good), ("bad", bad)):
+        (tmp_path / f"{name}.txt").write_text("\n".join(rows) + "\n")
+        rc, _, err = run(
+            capsys,
+            "trust",
+            str(tmp_path / "w" / "img1"),
+            "--depth",
+            str(tmp_path / "w" / "depth"),
+            "--tracks",
+            str(tmp_path / f"{name}.txt"),
+            "-o",
+            str(tmp_path / name),
+        )
+        assert rc == 0, err
+        fr = list(csv.DictReader(open(tmp_path / name / "frames.csv")))
+        assert fr and {"ed", "aleph_i"} <= set(fr[0])
+        eds[name] = np.mean([float(r["ed"]) for r in fr])
+    # a box on the walker has its edges on the depth discontinuity; one on the floor does not
+    assert eds["good"] < eds["bad"]
+
+
+def test_track_self_correct_flag(tmp_path, capsys):
+    from granvid.synth import make_scene
+
+    s = make_scene("single", frames=12, seed=0)
+    s.write(tmp_path / "w")
+    x, y, w, h = s.records[0][0]["visible"]
+    box = f"{x},{y},{w},{h}"
+    src = str(tmp_path / "w")
+    rc, _, err = run(
+        capsys, "track", src, "--init-box", box, "--self-correct", "0", "-o", str(tmp_path / "a")
+    )
+    assert rc == 0, err
+    assert len((tmp_path / "a" / "tracks.txt").read_text().splitlines()) == 12
+    rc, _, err = run(
+        capsys, "track", src, "--method", "nrft", "--self-correct", "0.5", "-o", str(tmp_path / "b")
+    )
+    assert rc == 2 and "re-sptmp only" in err

@@ -40,6 +40,12 @@ def configure(p: argparse.ArgumentParser) -> None:
         default="mot",
         help="track file format (tracks.txt or tracks.jsonl)",
     )
+    p.add_argument(
+        "--self-correct",
+        type=float,
+        metavar="B_MAX",
+        help="re-sptmp: re-track frames whose b-index exceeds B_MAX (book Fig. 5.3)",
+    )
 
 
 def _parse_box(text: str):
@@ -72,6 +78,8 @@ def run(args: argparse.Namespace) -> int:
 
     t0 = time.perf_counter()
     single = args.method == "re-sptmp"
+    if args.self_correct is not None and not single:
+        raise ParameterError("--self-correct applies to --method re-sptmp only")
     if single and bool(args.init_box) == bool(args.init_gt):
         raise ParameterError("re-sptmp needs exactly one of --init-box or --init-gt")
     if not single and (args.init_box or args.init_gt):
@@ -82,7 +90,7 @@ def run(args: argparse.Namespace) -> int:
     evaluator = _Evaluator(args, single, sx, sy) if args.gt else None
     if single:
         from granvid.io.groundtruth import read_otb, scale_boxes
-        from granvid.track import RESpTmpTracker
+        from granvid.track import RESpTmpTracker, SelfCorrecting
 
         if args.init_gt:
             first = scale_boxes(read_otb(args.init_gt, zero_based=True), sx, sy)
@@ -94,6 +102,8 @@ def run(args: argparse.Namespace) -> int:
         else:
             init = _parse_box(args.init_box).scale(sx, sy)
         tracker = RESpTmpTracker()
+        if args.self_correct is not None:
+            tracker = SelfCorrecting(tracker, b_max=args.self_correct)
     elif args.method == "nrft":
         from granvid.track.nrft import NRFTTracker
 

@@ -5,7 +5,10 @@ For every track present in two consecutive frames, the target model ``TMod`` is 
 in the previous frame and ``ROI_t`` its box's pixels now; ``k``, ``f`` and ``b`` are computed
 per track and frame (:mod:`granvid.metrics.trust`). A frame is flagged when any track has
 ``k < --k-min``, ``f > --f-max`` or ``b > --b-max`` (book Figs. 5.5–5.8: low k, high f or b
-mark mis-tracked frames). Writes ``trust.csv`` (per track and frame), ``frames.csv`` (per frame
+mark mis-tracked frames). With ``--depth`` (a paired depth video or folder, Kinect or IR
+convention) every track also gets the ED index (its box as the foreground segment, Eq. 5.7–5.8)
+and every frame the ℵI index of the union of its boxes over the last three depth maps (Eq.
+5.9–5.11). Writes ``trust.csv`` (per track and frame), ``frames.csv`` (per frame
 means and flags), ``trust.png`` (the three curves) and ``summary.json``.
 """
 
@@ -24,6 +27,15 @@ def configure(p: argparse.ArgumentParser) -> None:
     p.add_argument("--tracks", required=True, help="MOTChallenge track file (1-based)")
     p.add_argument("--height", type=int, help="processing height the tracks were made at")
     p.add_argument("-o", "--output", required=True, help="output folder")
+    p.add_argument(
+        "--depth", help="paired depth video/folder: adds the ED and ℵI indices (book §5.3.2)"
+    )
+    p.add_argument(
+        "--depth-convention",
+        choices=("kinect", "ir"),
+        default="kinect",
+        help="kinect: nearer is darker; ir: nearer is brighter",
+    )
     p.add_argument("--k-min", type=float, default=0.7)
     p.add_argument("--f-max", type=float, default=25.0)
     p.add_argument("--b-max", type=float, default=0.5)
@@ -43,24 +55,31 @@ def run(args: argparse.Namespace) -> int:
     tracks = read_mot(args.tracks, zero_based=True)
     out = Path(args.output)
     out.mkdir(parents=True, exist_ok=True)
-    per = CSVWriter(out / "trust.csv", ["frame", "id", "k", "f", "b"])
-    fr = CSVWriter(out / "frames.csv", ["frame", "tracks", "k", "f", "b", "flagged"])
+    dcols = ["ed"] if args.depth else []
+    per = CSVWriter(out / "trust.csv", ["frame", "id", "k", "f", "b", *dcols])
+    fr = CSVWriter(
+        out / "frames.csv",
+        ["frame", "tracks", "k", "f", "b", *(["ed", "aleph_i"] if args.depth else []), "flagged"],
+    )
+    depths: list[np.ndarray] = []
     files = {"per_track": str(out / "trust.csv"), "per_frame": str(out / "frames.csv")}
     scorer = TrustScorer(k_min=args.k_min, f_max=args.f_max, b_max=args.b_max)
     series: list[tuple[int, float, float, float, bool]] = []
     n = 0
     seconds = 0.0
     interrupted = False
-    src = open_source(args.source, height=args.height)
+    src = open_source(args.source, height=args.height, depth=args.depth)
     try:
         for f in progress(src, total=src.frame_count, desc="trust"):
             t1 = time.perf_counter()
             ids, boxes = tracks.at(f.index + 1)
-            rows = scorer.update(f.image, {int(i): Box(*b) for i, b in zip(ids, boxes)})
+            bx = {int(i): Box(*b) for i, b in zip(ids, boxes)}
+            rows = scorer.update(f.image, bx)
+            extra = _depth_indices(f, bx, rows, depths, args) if args.depth else {}
             seconds += time.perf_counter() - t1
             n += 1
             for r in rows:
-                per.write({"frame": f.index, "id": r["id"], "k": r["k"], "f": r["f"], "b": r["b"]})
+                per.write({"frame": f.index, **{c: r[c] for c in ("id", "k", "f", "b", *dcols)}})
             if rows:
                 k = float(np.mean([r["k"] for r in rows]))
                 fv = float(np.mean([r["f"] for r in rows]))
@@ -74,6 +93,7 @@ def run(args: argparse.Namespace) -> int:
                         "k": k,
                         "f": fv,
                         "b": b,
+                        **extra,
                         "flagged": int(flag),
                     }
                 )
@@ -93,6 +113,36 @@ def run(args: argparse.Namespace) -> int:
     flagged = sum(s[4] for s in series)
     print(f"trust: {n} frames, {len(series)} scored, {flagged} flagged -> {out}")
     return 0
+
+
+def _depth_indices(f, boxes, rows, depths, args) -> dict[str, float]:
+    """ED per scored track (its box as the foreground segment) and ℵI of the frame (the union
+    of the boxes over the last three depth maps); NaN where a segment is degenerate."""
+    import numpy as np
+
+    from granvid.errors import ParameterError
+    from granvid.metrics.trust import aleph_i_index, ed_index
+
+    d = np.asarray(f.depth, np.float64)
+    depths.append(d)
+    del depths[:-3]
+    union = np.zeros(d.shape, bool)
+    for r in rows:
+        seg = np.zeros(d.shape, bool)
+        rs, cs = boxes[r["id"]].pixel_slices(d.shape[1], d.shape[0])
+        seg[rs, cs] = True
+        union |= seg
+        try:
+            r["ed"] = ed_index(d, seg, convention=args.depth_convention)
+        except ParameterError:
+            r["ed"] = float("nan")
+    if not rows:
+        return {}
+    try:
+        aleph = aleph_i_index(depths, union) if len(depths) >= 2 else float("nan")
+    except ParameterError:
+        aleph = float("nan")
+    return {"ed": float(np.nanmean([r["ed"] for r in rows])), "aleph_i": aleph}
 
 
 def _plot(series, path: Path, args: argparse.Namespace) -> Path:

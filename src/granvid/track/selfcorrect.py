@@ -1,0 +1,106 @@
+"""The book's self-correction (Fig. 5.3, Pal & Chakraborty 2013): a frame the b-index flags as
+mis-tracked is tracked again.
+
+The book says only that a flagged frame "gets corrected automatically" and shows its b falling
+(0.3625 → 0.208). **[decision]** :class:`SelfCorrecting` wraps a single-object tracker with
+``init(frame, box)`` / ``update(frame)`` and a replaceable ``config`` dataclass: before each
+update it keeps a copy of the tracker; when the b-index (Eq. 5.5, unequal bins) between the
+previous frame's tracked pixels (the target model) and the new box's pixels exceeds ``b_max``,
+it restores the copy and re-runs the step once per alternative configuration, keeping the
+result of lowest b — the original when no alternative beats it. The configuration goes back to
+the base one after the frame. For RE-SpTmp the alternatives are the readings its config keeps
+switchable: the literal refit to all object pixels, the whole-frame threshold, no trimming and
+a wider colour deviation (:data:`RESPTMP_ALTERNATIVES`).
+"""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+from granvid.errors import ParameterError
+from granvid.metrics.trust import b_index, region_pixels
+from granvid.segment.temporal import as_image
+from granvid.types import Box, Frame, Track
+
+__all__ = ["SelfCorrecting", "RESPTMP_ALTERNATIVES"]
+
+RESPTMP_ALTERNATIVES: tuple[Mapping[str, Any], ...] = (
+    {"refit": "upper"},
+    {"spatial_scope": "global"},
+    {"trim": 0.0},
+    {"dev_margin": 10.0},
+)
+
+
+class SelfCorrecting:
+    """Re-track the frames the b-index flags (book Fig. 5.3); see the module docstring.
+
+    ``track.diagnostics`` gains ``b`` (the kept result's b-index), ``b_first`` (before any
+    correction) and ``corrected`` (an alternative was kept). :attr:`corrections` counts the
+    frames re-tracked and :attr:`improved` those where an alternative was kept.
+    """
+
+    def __init__(
+        self,
+        tracker: Any,
+        *,
+        b_max: float = 0.5,
+        alternatives: Sequence[Mapping[str, Any]] = RESPTMP_ALTERNATIVES,
+        n_bins: int = 16,
+    ) -> None:
+        if not hasattr(tracker, "config") or not dataclasses.is_dataclass(tracker.config):
+            raise ParameterError("self-correction needs a tracker with a dataclass .config")
+        if not 0 <= b_max <= 1:
+            raise ParameterError(f"b_max must be in [0, 1], got {b_max}")
+        for alt in alternatives:  # unknown fields fail here, not mid-run
+            try:
+                dataclasses.replace(tracker.config, **alt)
+            except TypeError as e:
+                raise ParameterError(f"bad self-correction alternative {dict(alt)}: {e}") from None
+        self.tracker = tracker
+        self.b_max = b_max
+        self.alternatives = tuple(alternatives)
+        self.n_bins = n_bins
+        self.corrections = 0
+        self.improved = 0
+        self._model: np.ndarray | None = None
+
+    def init(self, frame: Frame | np.ndarray, box: Box | tuple[float, ...]) -> Track:
+        t = self.tracker.init(frame, box)
+        self._model = region_pixels(as_image(frame), t.box)
+        return t
+
+    def _b(self, img: np.ndarray, t: Track) -> float:
+        roi = region_pixels(img, t.box)
+        if self._model is None or self._model.shape[0] == 0 or roi.shape[0] == 0:
+            return 1.0
+        return b_index(self._model, roi, n_bins=self.n_bins)
+
+    def update(self, frame: Frame | np.ndarray) -> Track:
+        img = as_image(frame)
+        base = self.tracker.config
+        saved = copy.deepcopy(self.tracker)
+        best = self.tracker.update(frame)
+        b_first = best_b = self._b(img, best)
+        corrected = False
+        if b_first > self.b_max and self.alternatives:
+            self.corrections += 1
+            best_tracker = self.tracker
+            for alt in self.alternatives:
+                trial = copy.deepcopy(saved)
+                trial.config = dataclasses.replace(base, **alt)
+                t = trial.update(frame)
+                b = self._b(img, t)
+                if b < best_b:
+                    best, best_b, best_tracker, corrected = t, b, trial, True
+            self.tracker = best_tracker
+            self.tracker.config = base
+            self.improved += int(corrected)
+        best.diagnostics.update(b=best_b, b_first=b_first, corrected=corrected)
+        self._model = region_pixels(img, best.box)
+        return best

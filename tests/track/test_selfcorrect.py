@@ -1,0 +1,51 @@
+import numpy as np
+import pytest
+
+from granvid.errors import ParameterError
+from granvid.synth import make_scene
+from granvid.track import RESpTmpTracker, SelfCorrecting
+from granvid.types import Box, Frame
+
+
+def _frames(n=40):
+    s = make_scene("single", frames=n, seed=2)
+    first = next(r for r in s.records[0] if r["id"] == 1)["visible"]
+    return [Frame(t, t / 15, s.render(t)[0]) for t in range(n)], Box(*first)
+
+
+def _run(tracker, frames, box):
+    out = [tracker.init(frames[0], box)]
+    out += [tracker.update(f) for f in frames[1:]]
+    return out
+
+
+def test_never_flagged_equals_the_plain_tracker():
+    frames, box = _frames()
+    plain = _run(RESpTmpTracker(), frames, box)
+    wrapped = SelfCorrecting(RESpTmpTracker(), b_max=1.0)
+    corr = _run(wrapped, frames, box)
+    assert wrapped.corrections == 0
+    for a, b in zip(plain, corr):
+        np.testing.assert_array_equal(a.box.as_array(), b.box.as_array())
+
+
+def test_flagged_frames_keep_the_lowest_b():
+    frames, box = _frames(20)
+    wrapped = SelfCorrecting(RESpTmpTracker(), b_max=0.0)  # every frame is re-tracked
+    tracks = _run(wrapped, frames, box)[1:]
+    assert wrapped.corrections == len(tracks)
+    for t in tracks:
+        d = t.diagnostics
+        assert d["b"] <= d["b_first"]
+        assert d["corrected"] == (d["b"] < d["b_first"])
+    assert wrapped.improved == sum(t.diagnostics["corrected"] for t in tracks)
+    assert wrapped.tracker.config == RESpTmpTracker().config  # base config restored
+
+
+def test_bad_parameters():
+    with pytest.raises(ParameterError):
+        SelfCorrecting(RESpTmpTracker(), b_max=2)
+    with pytest.raises(ParameterError):
+        SelfCorrecting(RESpTmpTracker(), alternatives=[{"no_such_field": 1}])
+    with pytest.raises(ParameterError):
+        SelfCorrecting(object())
