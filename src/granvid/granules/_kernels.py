@@ -398,3 +398,135 @@ def inclusion_masks(labels, member, n, beta, lower, upper):  # pragma: no cover 
         lower[i] = k >= beta
         upper[i] = k > 0.0
     return kappa
+
+
+@njit(cache=True)
+def grow_motion_layers(tv, P, H, W, thr, labels, layer, qy_, qx_):  # pragma: no cover
+    """First layer of motion granules (Eq. 7.2) over ``tv`` (flat P·H·W float32).
+
+    In each layer ``p`` separately, a granule grows from a seed through 8-connected pixels with
+    ``tv > thr`` and ``|tv(x_j) − tv(x_i)| ≤ thr`` (``x_i`` the seed). ``labels`` (P·H·W int32)
+    must be −1 filled; ``layer[g]`` receives granule ``g``'s layer. Returns the granule count.
+    """
+    HW = H * W
+    n = 0
+    for sp in range(P):
+        base = sp * HW
+        for sy in range(H):
+            for sx in range(W):
+                s = base + sy * W + sx
+                if labels[s] >= 0 or tv[s] <= thr:
+                    continue
+                labels[s] = n
+                layer[n] = sp
+                ref = tv[s]
+                head = 0
+                tail = 1
+                qy_[0] = sy
+                qx_[0] = sx
+                while head < tail:
+                    qy = qy_[head]
+                    qx = qx_[head]
+                    head += 1
+                    for k in range(8):
+                        y = qy + _DY[k]
+                        x = qx + _DX[k]
+                        if y < 0 or y >= H or x < 0 or x >= W:
+                            continue
+                        r = base + y * W + x
+                        if labels[r] >= 0:
+                            continue
+                        v = tv[r]
+                        if v <= thr:
+                            continue
+                        d = v - ref
+                        if d < 0:
+                            d = -d
+                        if d <= thr:
+                            labels[r] = n
+                            qy_[tail] = y
+                            qx_[tail] = x
+                            tail += 1
+                n += 1
+    return n
+
+
+@njit(cache=True)
+def _find(parent, a):  # pragma: no cover - compiled
+    while parent[a] != a:
+        parent[a] = parent[parent[a]]
+        a = parent[a]
+    return a
+
+
+@njit(cache=True)
+def merge_motion_layers(labels, P, HW, n, parent):  # pragma: no cover - compiled
+    """Second layer (Eq. 7.3): first-layer granules that share a pixel position in any two
+    layers are one motion granule (transitive closure by union–find). ``parent`` (n int32) is
+    overwritten with each granule's motion-granule index, numbered 0..m−1; returns m."""
+    for g in range(n):
+        parent[g] = g
+    for i in range(HW):
+        first = -1
+        for p in range(P):
+            g = labels[p * HW + i]
+            if g < 0:
+                continue
+            if first < 0:
+                first = _find(parent, g)
+            else:
+                r = _find(parent, g)
+                if r != first:
+                    if r < first:
+                        parent[first] = r
+                        first = r
+                    else:
+                        parent[r] = first
+    m = 0
+    root_id = np.full(n, -1, np.int32)
+    roots = np.empty(n, np.int32)
+    for g in range(n):
+        r = _find(parent, g)
+        roots[g] = r
+        if root_id[r] < 0:
+            root_id[r] = m
+            m += 1
+    for g in range(n):
+        parent[g] = root_id[roots[g]]
+    return m
+
+
+@njit(cache=True)
+def motion_slice_stats(labels, motion_of, layer, P, H, W, m):  # pragma: no cover - compiled
+    """Per motion granule and layer: pixel count, coordinate sums and bounding box
+    (``x0, y0, x1, y1`` exclusive). Empty slices keep count 0."""
+    count = np.zeros((m, P), np.int64)
+    sy = np.zeros((m, P), np.float64)
+    sx = np.zeros((m, P), np.float64)
+    bb = np.empty((m, P, 4), np.int64)
+    for a in range(m):
+        for p in range(P):
+            bb[a, p, 0] = W
+            bb[a, p, 1] = H
+            bb[a, p, 2] = 0
+            bb[a, p, 3] = 0
+    HW = H * W
+    for p in range(P):
+        for y in range(H):
+            for x in range(W):
+                g = labels[p * HW + y * W + x]
+                if g < 0:
+                    continue
+                a = motion_of[g]
+                count[a, p] += 1
+                sy[a, p] += y
+                sx[a, p] += x
+                if x < bb[a, p, 0]:
+                    bb[a, p, 0] = x
+                if y < bb[a, p, 1]:
+                    bb[a, p, 1] = y
+                if x + 1 > bb[a, p, 2]:
+                    bb[a, p, 2] = x + 1
+                if y + 1 > bb[a, p, 3]:
+                    bb[a, p, 3] = y + 1
+    return count, sy, sx, bb

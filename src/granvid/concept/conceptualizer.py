@@ -1,0 +1,504 @@
+"""Video conceptualization, streaming (book §7.4, Algorithms 5 and 6; SPEC §7).
+
+Per frame: two-layer motion granules (:mod:`granvid.granules.motion`); Algorithm 5 — granules
+largest first, a granule nested in or near (``near`` px) an already placed group joins it, so
+spatially near granules become one moving object (**[decision]** nested granules are absorbed
+into their container rather than discarded, so their pixels still count in its slices); per
+object the displacements of its slice centroids (Eq. 7.4), its rough-set memberships (Eq. 7.5),
+motion entropy (Eqs. 7.6–7.9) and Algorithm 6's class. Objects keep an id from frame to frame
+(greedy IoU matching of their granule boxes), so a sudden change becomes one *event* with a
+stable id: ``new`` when an object is first classified ``SuddChng``, ``update`` while it stays
+so, ``end`` after ``event_hold`` frames without (or when the object vanishes). Highlight frames
+are those with an object of ``ME > 0.9``; the frames that need no further processing are the
+others (book Table 7.4).
+
+Memory is bounded: the granulator holds ``P_max + 1`` frames, the conceptualizer one frame of
+objects and the open events.
+"""
+
+from __future__ import annotations
+
+import itertools
+import time
+import warnings
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+import numpy as np
+
+from granvid.concept.entropy import (
+    RND_MOV,
+    SUDD_CHNG,
+    change_offset,
+    decide,
+    membership,
+    motion_entropy,
+    reversal,
+    static_transition,
+)
+from granvid.errors import ParameterError
+from granvid.granules.motion import MotionGranulator, MotionGranules, displacements
+from granvid.types import Approximation, Box, Event, Frame, Track, TrackState, iou_matrix
+
+__all__ = ["ConceptConfig", "FrameConcept", "Conceptualizer"]
+
+
+@dataclass(frozen=True)
+class ConceptConfig:
+    """Parameters (book §7.5.1 and SPEC §7; ``th``, ``near``, ``min_object``, ``event_hold`` and
+    ``match_iou`` are not in the book and are named here).
+
+    ``P_max``, ``th``, ``thr_factor`` (0.3), ``thr_source``, ``pairs``, ``min_size``: the motion
+    granules (:class:`~granvid.granules.motion.MotionGranulator`). ``near``: gap in pixels under
+    which granules group into one object, and ``near_scale``: **[decision]** also granules aligned
+    on one axis (overlapping by half their extent) whose gap on the other is at most
+    ``near_scale`` × that extent — frame differencing sees a uniform object's leading and
+    trailing edges, not its inside, and Algorithm 5's "spatial nearness" must join them;
+    ``min_object``: pixels (all slices) below which a
+    group is dropped as sensor noise. ``reference``: the slice reference point of Eq. 7.4 —
+    **[decision]** ``"bbox"`` (default) is the centre of the bounding box of the pair's changed
+    pixels (``τ_p``) inside the object's tube; ``"centroid"`` the centroid of the motion-granule
+    slice (SPEC's literal reading). The first-layer granules of a textured object are fragments
+    whose set changes from pair to pair, so their centroid jitters by several pixels; the
+    extent of what changed is set by the object's leading and trailing edges and moves with it
+    (on the synthetic walker the bbox reading gives the exact 2 px/frame in ~80 % of
+    displacements). ``me_mode``, ``rel_tol``, ``sc_deadzone``: Eq. 7.7 (see
+    :func:`~granvid.concept.entropy.motion_entropy`); ``reversals``, ``strict``, ``cont_max``
+    (0.2), ``sudden_min`` (0.9): Algorithm 6 (see :func:`~granvid.concept.entropy.decide`).
+    ``sign_tol``: **[decision]** on an object's minor axis of motion (the axis of smaller mean
+    |d|), displacement components of at most this many pixels are rounding noise and set to 0
+    before Eqs. 7.5–7.9 — one pixel of vertical jitter on a car driving right must not read as
+    a change of direction (0 = literal). ``consistent``: a sudden change by ME needs a
+    static↔moving window (**[decision]**: a
+    ``"start"`` — at least two agreeing moving shifts after zeros — or a ``"stop"`` of an
+    object that was a continuous mover, in ``low(O_t)``, within the last ``P_max`` frames; a
+    reversal also needs that history); ``border``: an
+    object whose granules come within this many pixels of the frame edge is entering or
+    leaving the view — its extent is clipped, which mimics a stop — and is never ``SuddChng``
+    (**[decision]**; the book's ``RndMov`` covers "newly appeared"); ``adaptive_P``: use the
+    book's P rule instead of ``P_max`` (see :mod:`granvid.granules.motion` for why it is off).
+    ``masks``: attach each object's lower (current pair) / upper (all pairs) pixels to its
+    Track (costs a pass per object).
+    """
+
+    P_max: int = 6
+    th: float = 15.0
+    thr_factor: float = 0.3
+    thr_source: str = "changed"
+    pairs: str = "consecutive"
+    min_size: int = 15
+    near: int = 4
+    near_scale: float = 2.0
+    min_object: int = 40
+    reference: str = "bbox"
+    me_mode: str = "magnitude"
+    rel_tol: float = 0.5
+    sc_deadzone: float = 1.0
+    sign_tol: float = 1.0
+    reversals: bool = True
+    consistent: bool = True
+    border: int = 1
+    adaptive_P: bool = False
+    strict: bool = True
+    cont_max: float = 0.2
+    sudden_min: float = 0.9
+    event_hold: int = 3
+    match_iou: float = 0.1
+    masks: bool = False
+
+
+@dataclass
+class FrameConcept:
+    """What the conceptualizer found in one frame."""
+
+    index: int
+    timestamp: float
+    objects: list[Track] = field(default_factory=list)
+    events: list[Event] = field(default_factory=list)
+    P: int = 0
+    P_rule: int = 0
+    thr_t: float = float("nan")
+    sets: dict[str, list[int]] = field(default_factory=dict)
+    seconds: float = 0.0
+
+    @property
+    def highlight(self) -> bool:
+        """A frame with an object of ME above the sudden-change level (book: ME > 0.9)."""
+        return any(o.diagnostics.get("highlight", False) for o in self.objects)
+
+    @property
+    def max_me(self) -> float:
+        return max((o.motion_entropy or 0.0 for o in self.objects), default=0.0)
+
+    def counts(self) -> dict[str, int]:
+        from granvid.concept.entropy import CONT_MOV, RND_MOV
+
+        out = {CONT_MOV: 0, RND_MOV: 0, SUDD_CHNG: 0}
+        for o in self.objects:
+            out[o.motion_class] += 1
+        return out
+
+
+class Conceptualizer:
+    """``concept.update(frame) -> FrameConcept``; see the module docstring."""
+
+    def __init__(self, config: ConceptConfig | None = None, **overrides: Any) -> None:
+        c = config or ConceptConfig()
+        if overrides:
+            c = ConceptConfig(**{**asdict(c), **overrides})
+        if c.near < 0 or c.min_object < 1 or c.event_hold < 0:
+            raise ParameterError("near and event_hold must be >= 0, min_object >= 1")
+        if c.reference not in ("bbox", "centroid"):
+            raise ParameterError(f"reference must be 'bbox' or 'centroid', got {c.reference!r}")
+        if not 0 <= c.cont_max < c.sudden_min <= 1:
+            raise ParameterError("need 0 <= cont_max < sudden_min <= 1")
+        self.config = c
+        self.granulator = MotionGranulator(
+            P_max=c.P_max,
+            th=c.th,
+            thr_factor=c.thr_factor,
+            thr_source=c.thr_source,
+            pairs=c.pairs,
+            min_size=c.min_size,
+            adaptive_P=c.adaptive_P,
+        )
+        self._prev: dict[int, np.ndarray] = {}  # id -> xyxy granule box of the last frame
+        self._next_id = 1
+        self._next_event = 1
+        self._open: dict[int, dict[str, Any]] = {}  # object id -> open event
+        self._continuous: dict[int, int] = {}  # object id -> last frame it was in low(O_t)
+        self._index = -1
+
+    # -- Algorithm 5 -----------------------------------------------------------------------------
+    def _groups(self, g: MotionGranules) -> list[np.ndarray]:
+        """Algorithm 5: granules largest first; each joins every group it is near (nested
+        granules are near by definition), until no two groups are near. A group's axis of
+        motion is its largest granule's."""
+        c = self.config
+        axis = _motion_axes(g)
+        groups: list[list[int]] = []
+        boxes: list[np.ndarray] = []
+        axes: list[int] = []
+        for m in np.argsort(-g.size, kind="stable"):
+            b = g.box[m].astype(np.int64)
+            ax = int(axis[m])
+            hit = [
+                i
+                for i, gb in enumerate(boxes)
+                if _near(b, gb, c.near, c.near_scale, _common_axis(ax, axes[i]))
+            ]
+            for i in hit[:0:-1]:
+                groups[hit[0]] += groups.pop(i)
+                ob = boxes.pop(i)
+                axes.pop(i)
+                b = np.r_[np.minimum(b[:2], ob[:2]), np.maximum(b[2:], ob[2:])]
+            if hit:
+                ob = boxes[hit[0]]
+                groups[hit[0]].append(int(m))
+                boxes[hit[0]] = np.r_[np.minimum(b[:2], ob[:2]), np.maximum(b[2:], ob[2:])]
+            else:
+                groups.append([int(m)])
+                boxes.append(b)
+                axes.append(ax)
+        merged = True
+        while merged:  # a grown group may now be near another
+            merged = False
+            for i, j in itertools.combinations(range(len(boxes)), 2):
+                if _near(boxes[i], boxes[j], c.near, c.near_scale, _common_axis(axes[i], axes[j])):
+                    groups[i] += groups.pop(j)
+                    ob = boxes.pop(j)
+                    axes.pop(j)
+                    boxes[i] = np.r_[
+                        np.minimum(boxes[i][:2], ob[:2]), np.maximum(boxes[i][2:], ob[2:])
+                    ]
+                    merged = True
+                    break
+        return [np.asarray(gr) for gr in groups]
+
+    def _join_by_history(self, g: MotionGranules, groups: list[np.ndarray]) -> list[np.ndarray]:
+        """Groups lying mostly (≥ half their box) inside the same previous object's tube, moving
+        along the same axis and aligned across it (overlapping by half the smaller extent) are
+        one object: when a uniform object slows down its interior stops changing and only its
+        leading and trailing edges remain, farther apart than ``near``."""
+        if len(groups) < 2 or not self._prev:
+            return groups
+        prev = np.array(list(self._prev.values()), float)  # xyxy
+        axis = _motion_axes(g)
+        owner = []
+        for gr in groups:
+            bb = g.box[gr]
+            b = np.r_[bb[:, :2].min(0), bb[:, 2:].max(0)].astype(float)
+            iw = np.clip(np.minimum(b[2], prev[:, 2]) - np.maximum(b[0], prev[:, 0]), 0, None)
+            ih = np.clip(np.minimum(b[3], prev[:, 3]) - np.maximum(b[1], prev[:, 1]), 0, None)
+            share = iw * ih / max((b[2] - b[0]) * (b[3] - b[1]), 1.0)
+            k = int(np.argmax(share))
+            owner.append(k if share[k] >= 0.5 else -1 - len(owner))
+        merged: dict[int, list[tuple[list[np.ndarray], np.ndarray, int]]] = {}
+        for k, gr in zip(owner, groups):
+            bb = g.box[gr]
+            b = np.r_[bb[:, :2].min(0), bb[:, 2:].max(0)]
+            ax = int(axis[gr[np.argmax(g.size[gr])]])
+            for members in merged.setdefault(k, []):
+                if _near(members[1], b, 0, np.inf, _common_axis(members[2], ax)):
+                    members[0].append(gr)
+                    members[1][:] = np.r_[
+                        np.minimum(members[1][:2], b[:2]), np.maximum(members[1][2:], b[2:])
+                    ]
+                    break
+            else:
+                merged[k].append(([gr], b.copy(), ax))
+        return [np.concatenate(m[0]) for v in merged.values() for m in v]
+
+    def _match(self, boxes: list[np.ndarray]) -> list[int]:
+        ids = [-1] * len(boxes)
+        if boxes and self._prev:
+            pid = list(self._prev)
+            a = np.array([[b[0], b[1], b[2] - b[0], b[3] - b[1]] for b in boxes], float)
+            pb = np.array([self._prev[i] for i in pid], float)
+            p = np.c_[pb[:, :2], pb[:, 2:] - pb[:, :2]]
+            iou = iou_matrix(a, p)
+            for flat in np.argsort(-iou, axis=None):
+                r, c = divmod(int(flat), len(pid))
+                if iou[r, c] < self.config.match_iou:
+                    break
+                if ids[r] < 0 and pid[c] not in ids:
+                    ids[r] = pid[c]
+        for k in range(len(ids)):
+            if ids[k] < 0:
+                ids[k] = self._next_id
+                self._next_id += 1
+        return ids
+
+    # -- per frame -------------------------------------------------------------------------------
+    def update(self, frame: Frame | np.ndarray) -> FrameConcept:
+        """Conceptualize the next frame (RGB or gray, or a :class:`Frame`)."""
+        t0 = time.perf_counter()
+        if isinstance(frame, Frame):
+            index, ts, image = frame.index, frame.timestamp, frame.image
+        else:
+            index, ts, image = self._index + 1, float("nan"), frame
+        self._index = index
+        c = self.config
+        g = self.granulator.update(image)
+        fc = FrameConcept(index, ts)
+        if g is None:
+            fc.seconds = time.perf_counter() - t0
+            return fc
+        fc.P, fc.thr_t, fc.P_rule = g.P, g.thr_t, g.P_rule
+        groups = self._join_by_history(g, self._groups(g))
+        groups = [gr for gr in groups if g.size[gr].sum() >= c.min_object]
+        all_boxes, now_boxes, parts = [], [], []
+        for gr in groups:
+            cnt = g.count[gr]  # members × P
+            tot = cnt.sum(axis=0)
+            with np.errstate(invalid="ignore", divide="ignore"):
+                cen = (np.nan_to_num(g.centroid[gr]) * cnt[..., None]).sum(0) / tot[:, None]
+            cen[tot == 0] = np.nan
+            bb = g.box[gr]
+            all_boxes.append(np.r_[bb[:, :2].min(0), bb[:, 2:].max(0)])
+            if c.reference == "bbox" and g.tau is not None:
+                cen = _extent_centres(g.tau, all_boxes[-1])
+            cur = g.bbox[gr][cnt[:, 0] > 0, 0]
+            now_boxes.append(
+                np.r_[cur[:, :2].min(0), cur[:, 2:].max(0)] if cur.size else all_boxes[-1]
+            )
+            parts.append(cen)
+        ids = self._match(all_boxes)
+        sets: dict[str, list[int]] = {
+            k: [] for k in ("lower_object", "upper_object", "lower_background", "upper_background")
+        }
+        for gr, i, ab, nb, cen in zip(groups, ids, all_boxes, now_boxes, parts):
+            d = _minor_axis_quiet(displacements(cen), c.sign_tol)
+            me, info = motion_entropy(
+                d, mode=c.me_mode, rel_tol=c.rel_tol, sc_deadzone=c.sc_deadzone
+            )
+            mem = membership(d)
+            if mem.lower_object:
+                self._continuous[i] = index
+            was_continuous = index - self._continuous.get(i, -(10**9)) <= c.P_max
+            kind = static_transition(d)
+            turned = c.reversals and was_continuous and reversal(d)
+            consistent = kind == "start" or (kind == "stop" and was_continuous)
+            cls = decide(
+                mem, me, cont_max=c.cont_max, sudden_min=c.sudden_min, strict=c.strict,
+                consistent=consistent or not c.consistent, turned=turned,
+            )  # fmt: skip
+            H, W = g.labels.shape[1:]
+            at_border = (
+                ab[0] <= c.border
+                or ab[1] <= c.border
+                or ab[2] >= W - c.border
+                or (ab[3] >= H - c.border)
+            )
+            if at_border and cls == SUDD_CHNG:
+                cls = RND_MOV  # entering or leaving the view: "newly appeared" (Algorithm 6)
+            info["at_border"] = bool(at_border)
+            info["reversal"] = turned
+            info["change_frame"] = index - change_offset(d) + 1
+            for k in sets:
+                if getattr(mem, k):
+                    sets[k].append(i)
+            box = Box(float(nb[0]), float(nb[1]), float(nb[2] - nb[0]), float(nb[3] - nb[1]))
+            approx = None
+            if c.masks:
+                approx = Approximation(g.mask(gr, 0), g.mask(gr))
+            moving = bool(np.abs(d[0]).sum() > 0) if d.shape[0] else False
+            fc.objects.append(
+                Track(
+                    i,
+                    box,
+                    TrackState.MOVING if moving else TrackState.STOPPED,
+                    approx,
+                    motion_class=cls,
+                    motion_entropy=me,
+                    diagnostics={
+                        **info,
+                        "displacements": d.tolist(),
+                        "highlight": me > c.sudden_min,
+                        "granules": int(gr.size),
+                        "pixels": int(g.size[gr].sum()),
+                        "trail": [float(v) for v in ab],
+                    },
+                )
+            )
+        fc.sets = sets
+        self._prev = {o.id: np.asarray(o.diagnostics["trail"]) for o in fc.objects}
+        self._continuous = {
+            k: v for k, v in self._continuous.items() if index - v <= c.P_max
+        }  # bounded memory
+        fc.events = self._events(fc)
+        fc.seconds = time.perf_counter() - t0
+        return fc
+
+    def _events(self, fc: FrameConcept) -> list[Event]:
+        """Open, update and end events. An object that turns ``SuddChng`` next to an event
+        opened in the last ``event_hold`` frames (aligned and within ``near_scale`` × its
+        extent, :func:`_near`) joins it: a uniform object that starts moving shows its two
+        edges as two objects first."""
+        c = self.config
+        out: list[Event] = []
+        updated: set[int] = set()
+        for o in fc.objects:
+            if o.motion_class != SUDD_CHNG:
+                continue
+            ev = self._open.get(o.id)
+            if ev is None:
+                b = np.asarray(o.box.as_xyxy())
+                for other in self._open.values():
+                    ob = np.asarray(other["box"].as_xyxy())
+                    if fc.index - other["start"] <= c.event_hold and (
+                        _near(b, ob, c.near, c.near_scale, 0)
+                        or _near(b, ob, c.near, c.near_scale, 1)
+                    ):
+                        ev = self._open[o.id] = other
+                        break
+            phase = "update" if ev is not None else "new"
+            if ev is None:
+                ev = self._open[o.id] = {
+                    "event_id": self._next_event,
+                    "start": fc.index,
+                    "change_frame": o.diagnostics["change_frame"],
+                }
+                self._next_event += 1
+            ev["last"] = fc.index
+            ev["box"], ev["me"] = o.box, o.motion_entropy
+            if ev["event_id"] in updated:
+                continue  # one message per event and frame
+            updated.add(ev["event_id"])
+            out.append(self._event(fc, o.id, ev, phase, o.motion_class))
+        ended: set[int] = set()
+        for oid in list(self._open):
+            ev = self._open[oid]
+            if fc.index - ev["last"] > c.event_hold:
+                if ev["event_id"] not in ended:
+                    ended.add(ev["event_id"])
+                    out.append(self._event(fc, oid, ev, "end", None))
+                del self._open[oid]
+        return out
+
+    @staticmethod
+    def _event(
+        fc: FrameConcept, oid: int, ev: dict[str, Any], phase: str, cls: str | None
+    ) -> Event:
+        return Event(
+            fc.index,
+            phase,
+            oid,
+            fc.timestamp,
+            ev["box"],
+            ev["me"],
+            {"event_id": ev["event_id"], "label": "sudden-change", "start_frame": ev["start"],
+             "change_frame": ev["change_frame"], "class": cls},
+        )  # fmt: skip
+
+    def close(self, index: int | None = None, timestamp: float = float("nan")) -> list[Event]:
+        """End every open event (end of stream); returns the ``end`` events."""
+        fc = FrameConcept(self._index if index is None else index, timestamp)
+        out, seen = [], set()
+        for oid, ev in self._open.items():
+            if ev["event_id"] not in seen:
+                seen.add(ev["event_id"])
+                out.append(self._event(fc, oid, ev, "end", None))
+        self._open.clear()
+        return out
+
+
+def _extent_centres(tau: np.ndarray, box: np.ndarray) -> np.ndarray:
+    """Per pair, the centre ``(y, x)`` of the bounding box of ``τ_p`` inside ``box``
+    (``x0, y0, x1, y1``); NaN for a pair with no change there."""
+    x0, y0, x1, y1 = (int(v) for v in box)
+    sub = tau[:, y0:y1, x0:x1]
+    rows, cols = sub.any(axis=2), sub.any(axis=1)
+    h, w = rows.shape[1], cols.shape[1]
+    has = rows.any(axis=1)
+    ymin, ymax = rows.argmax(1), h - 1 - rows[:, ::-1].argmax(1)
+    xmin, xmax = cols.argmax(1), w - 1 - cols[:, ::-1].argmax(1)
+    out = np.stack([(ymin + ymax) / 2.0 + y0, (xmin + xmax) / 2.0 + x0], axis=1)
+    out[~has] = np.nan
+    return out
+
+
+def _minor_axis_quiet(d: np.ndarray, tol: float) -> np.ndarray:
+    """Zero the components of at most ``tol`` pixels on the axis of smaller mean |d|."""
+    if tol <= 0 or d.shape[0] == 0:
+        return d
+    minor = int(np.argmin(np.abs(d).mean(axis=0)))
+    d = d.copy()
+    d[np.abs(d[:, minor]) <= tol, minor] = 0
+    return d
+
+
+def _near(a: np.ndarray, b: np.ndarray, near: int, scale: float, axis: int) -> bool:
+    """Boxes (``x0, y0, x1, y1``) within ``near`` px of each other; or, for two groups moving
+    along the same ``axis`` (1 = x, 0 = y; −1 = none shared), aligned across it — overlapping
+    by at least half the smaller extent — with a gap along it of at most ``scale`` × that
+    extent (the leading and trailing edges of one uniform object)."""
+    gx = max(a[0], b[0]) - min(a[2], b[2])  # gap in x (negative: overlap)
+    gy = max(a[1], b[1]) - min(a[3], b[3])
+    if gx <= near and gy <= near:
+        return True
+    if axis == 1:
+        hy = min(a[3] - a[1], b[3] - b[1])
+        return bool(gy <= -0.5 * hy and gx <= scale * hy)
+    if axis == 0:
+        wx = min(a[2] - a[0], b[2] - b[0])
+        return bool(gx <= -0.5 * wx and gy <= scale * wx)
+    return False
+
+
+def _motion_axes(g: MotionGranules) -> np.ndarray:
+    """Per motion granule, its axis of motion (1 = x, 0 = y; −1 when it barely moves) from its
+    slice centroids."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # granules with one non-empty slice
+        mean_d = np.nan_to_num(np.nanmean(g.centroid[:, :-1] - g.centroid[:, 1:], axis=1))
+    axis = np.where(np.abs(mean_d[:, 1]) >= np.abs(mean_d[:, 0]), 1, 0)
+    axis[np.abs(mean_d).max(axis=1) < 0.5] = -1  # (nearly) static: no axis of its own
+    return axis
+
+
+def _common_axis(a: int, b: int) -> int:
+    """The axis two groups share (−1: none); a group without an axis takes the other's."""
+    if a == -1:
+        return b
+    return a if b in (a, -1) else -1

@@ -1,0 +1,201 @@
+"""Rough sets over a frame (Eq. 7.5), motion entropy (Eqs. 7.6–7.9) and Algorithm 6's decision
+(book §7.3.2–7.4, SPEC §7.2). Pure functions over the displacement vectors of one object.
+
+Displacements ``d`` are the ``(P − 1) × 2`` signed integer vectors of Eq. 7.4, most recent
+first. ``|d|`` is the Manhattan norm; two vectors' signs *agree* when both components agree, a
+zero component agreeing with anything.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from granvid.errors import ParameterError
+
+__all__ = [
+    "CONT_MOV",
+    "RND_MOV",
+    "SUDD_CHNG",
+    "RoughMembership",
+    "membership",
+    "signs_agree",
+    "motion_entropy",
+    "decide",
+    "reversal",
+    "static_transition",
+    "change_offset",
+]
+
+CONT_MOV, RND_MOV, SUDD_CHNG = "ContMov", "RndMov", "SuddChng"
+
+
+def signs_agree(a: np.ndarray, b: np.ndarray) -> bool:
+    """Both components agree in sign (a zero component agrees with anything)."""
+    sa, sb = np.sign(a), np.sign(b)
+    return bool(np.all((sa == sb) | (sa == 0) | (sb == 0)))
+
+
+@dataclass(frozen=True)
+class RoughMembership:
+    """Where an object's motion granule lies among the four rough sets of Eq. 7.5."""
+
+    lower_object: bool  # |d_p| > 0 for all p, all signs agree (continuous mover)
+    upper_object: bool  # |d_p| > 0 for some p, at least two d_p share a sign
+    lower_background: bool  # |d_p| = 0 for all p (static)
+    upper_background: bool  # |d_p| = 0 for some p
+
+    @property
+    def object_boundary(self) -> bool:
+        return self.upper_object and not self.lower_object
+
+    @property
+    def background_boundary(self) -> bool:
+        return self.upper_background and not self.lower_background
+
+
+def membership(d: np.ndarray) -> RoughMembership:
+    """The four memberships of Eq. 7.5 from the displacements ``d`` (``n × 2``)."""
+    d = np.asarray(d).reshape(-1, 2)
+    if d.shape[0] == 0:
+        raise ParameterError("at least one displacement is needed")
+    norm = np.abs(d).sum(axis=1)
+    moving = norm > 0
+    nz = d[moving]
+    agree_all = all(signs_agree(nz[0], v) for v in nz[1:]) if nz.shape[0] else False
+    share = any(
+        signs_agree(nz[i], nz[j]) for i in range(nz.shape[0]) for j in range(i + 1, nz.shape[0])
+    )
+    return RoughMembership(
+        lower_object=bool(moving.all() and agree_all),
+        upper_object=bool(moving.any() and share),
+        lower_background=bool(not moving.any()),
+        upper_background=bool((~moving).any()),
+    )
+
+
+def _large_share(v: np.ndarray, mode: str, rel_tol: float) -> float:
+    """``|V_L| / |V|`` with ``V_L = {v ≥ mean(v)}``: Manhattan magnitudes (``"magnitude"``) or
+    per axis on the signed values, averaged (``"per-axis"``). With ``rel_tol`` a magnitude
+    counts as large from ``(1 − rel_tol)·mean`` on."""
+    if v.shape[0] == 0:
+        return 1.0
+    if mode == "magnitude":
+        m = np.abs(v).sum(axis=1).astype(np.float64)
+        return float(np.mean(m >= (1.0 - rel_tol) * m.mean() - 1e-12))
+    return float(np.mean([np.mean(v[:, k] >= v[:, k].mean() - 1e-12) for k in range(2)]))
+
+
+def motion_entropy(
+    d: np.ndarray, *, mode: str = "magnitude", rel_tol: float = 0.5, sc_deadzone: float = 1.0
+) -> tuple[float, dict[str, float]]:
+    """Motion entropy ``ME = MR·e^(1−MR)`` of an object (Eqs. 7.6–7.9).
+
+    ``Shift`` = the displacements ``d`` (most recent first), ``SC_p = Shift_p − Shift_{p−1}``;
+    ``VR = 1 − |Shift_L|/|Shift|``, ``AR = 1 − |SC_L|/|SC|``, ``MR = (VR + AR)/2``, where
+    ``X_L = {x ∈ X : x ≥ mean(X)}`` — **[decision]** compared as Manhattan magnitudes
+    (``mode="magnitude"``, default) or per axis on signed values, averaged (``"per-axis"``).
+    Constant velocity gives ME = 0; ME is increasing in MR on [0, 1]. Returns ME and the parts.
+
+    **[decision]** The literal test ``x ≥ mean`` is scale-free: one pixel of measurement noise
+    in five equal shifts (2, 2, 2, 2, 1) already gives VR = 0.2, and one non-zero SC among
+    zeros gives AR = 0.75 — a steady walker would read ME ≈ 0.8. Two tolerances, both at the
+    one-pixel quantum of Eq. 7.4, keep the measure about motion: a shift is *large* from half
+    the mean magnitude on (``rel_tol = 0.5``), and SC components of at most ``sc_deadzone``
+    pixels are rounding, not acceleration. ``rel_tol=0, sc_deadzone=0`` is the literal book.
+    """
+    if mode not in ("magnitude", "per-axis"):
+        raise ParameterError(f"mode must be 'magnitude' or 'per-axis', got {mode!r}")
+    if not 0 <= rel_tol < 1 or sc_deadzone < 0:
+        raise ParameterError("need 0 <= rel_tol < 1 and sc_deadzone >= 0")
+    shift = np.asarray(d, np.float64).reshape(-1, 2)
+    if shift.shape[0] < 2:
+        raise ParameterError("motion entropy needs at least two displacements (P >= 3)")
+    sc = shift[:-1] - shift[1:]
+    sc[np.abs(sc) <= sc_deadzone] = 0.0
+    vr = 1.0 - _large_share(shift, mode, rel_tol)
+    ar = 1.0 - _large_share(sc, mode, 0.0)
+    mr = 0.5 * (vr + ar)
+    me = mr * float(np.exp(1.0 - mr))
+    return me, {"VR": vr, "AR": ar, "MR": mr}
+
+
+def reversal(d: np.ndarray, *, run: int = 2) -> bool:
+    """A direction change inside the window: the displacements split into a recent and an older
+    run, each of at least ``run`` moving displacements whose signs agree among themselves, and
+    the two runs disagree (zero displacements, which agree with anything, are skipped)."""
+    d = np.asarray(d).reshape(-1, 2)
+    nz = d[np.abs(d).sum(axis=1) > 0]
+    for k in range(run, nz.shape[0] - run + 1):
+        a, b = nz[:k], nz[k:]
+        if (
+            all(signs_agree(a[0], v) for v in a[1:])
+            and all(signs_agree(b[0], v) for v in b[1:])
+            and not signs_agree(a[-1], b[0])
+        ):
+            return True
+    return False
+
+
+def static_transition(d: np.ndarray, *, run: int = 2) -> str | None:
+    """``"stop"`` (moving-to-static: recent zeros, older moving), ``"start"`` (static-to-moving)
+    or None: the zero displacements form one run at one end of the window, the moving ones —
+    at least ``run`` of them — the rest, agreeing in sign."""
+    d = np.asarray(d).reshape(-1, 2)
+    moving = np.abs(d).sum(axis=1) > 0
+    if moving.sum() < run or moving.all():
+        return None
+    if np.count_nonzero(moving[1:] != moving[:-1]) != 1:
+        return None
+    nz = d[moving]
+    if not all(signs_agree(nz[0], v) for v in nz[1:]):
+        return None
+    return "start" if moving[0] else "stop"
+
+
+def change_offset(d: np.ndarray) -> int:
+    """How many displacements back the motion pattern changed: the length of the recent run
+    (of zeros, or of moving displacements agreeing with the most recent one) before the first
+    displacement that breaks it; the whole length when nothing breaks it."""
+    d = np.asarray(d).reshape(-1, 2)
+    moving = np.abs(d).sum(axis=1) > 0
+    for j in range(1, d.shape[0]):
+        if moving[j] != moving[0] or (moving[0] and not signs_agree(d[0], d[j])):
+            return j
+    return d.shape[0]
+
+
+def decide(
+    m: RoughMembership, me: float, *, cont_max: float = 0.2, sudden_min: float = 0.9,
+    strict: bool = True, consistent: bool = True, turned: bool = False,
+) -> str:  # fmt: skip
+    """Algorithm 6: ``ContMov`` if in ``low(O_t)`` or ``ME ≤ 0.2``; ``SuddChng`` if in
+    ``upp(B_t) − low(B_t)`` and ``ME > 0.9``; ``RndMov`` (noise / newly appeared) otherwise.
+
+    The book's third rule (``upp(O_t) − low(O_t)`` and ``0.2 < ME ≤ 0.9``) leaves two cases
+    unassigned — ``ME > 0.9`` with no zero displacement, and a background-boundary object with
+    ``ME ≤ 0.9`` outside the object boundary. **[decision]** both go to ``RndMov``, the "other"
+    class of §7.3.2. ``strict=False`` decides by ME alone (ContMov ≤ 0.2 < RndMov ≤ 0.9 <
+    SuddChng).
+
+    ``consistent`` (from :func:`static_transition`): **[decision]** the book's sudden changes
+    are "static-to-moving or moving-to-static"; a jittering mover also has zero shifts among
+    large ones (ME > 0.9 in the background boundary), but scattered and with moving shifts that
+    point every way. A ``SuddChng`` by ME needs the window to be one such transition; pass
+    ``True`` to skip the test (Algorithm 6 alone).
+
+    ``turned`` (from :func:`reversal`): **[decision, beyond Algorithm 6]** a reversal at
+    constant speed keeps every shift's magnitude, so VR = 0 and ME ≤ 0.82 whatever the reading;
+    an object-boundary object whose displacements form two opposite consistent runs is
+    ``SuddChng`` too (the conceptualizer's ``reversals`` switch; off gives Algorithm 6 alone).
+    """
+    if m.lower_object:
+        return CONT_MOV
+    if me > sudden_min and consistent and (m.background_boundary or not strict):
+        return SUDD_CHNG
+    if turned and m.object_boundary:
+        return SUDD_CHNG
+    if me <= cont_max:
+        return CONT_MOV
+    return RND_MOV

@@ -1,0 +1,214 @@
+"""Two-layer motion granules (book §7.3.1, Eqs. 7.1–7.4; SPEC §7.1 — the seed lost the
+equations, so every reading below is a **[reconstruction]** with its switch).
+
+Per frame ``t``, with ``f`` the gray frames:
+
+* temporal values (Eq. 7.1) ``TV_p = |f_{t−p+1} − f_{t−p}|``, ``p = 1..P`` — consecutive pairs
+  (``pairs="consecutive"``, default), or ``|f_t − f_{t−p}|`` (``pairs="reference"``);
+  binarized ``τ_p = TV_p > th``;
+* ``P`` (book §7.5.1): the smallest ``P ∈ [2, P_max]`` for which adding ``τ_{P+1}`` no longer
+  changes the union of the binarized maps ("no longer changes" allows ``grow_tol``, a share
+  of the union's pixels, default 0.5 %, so one noisy pixel is not growth), at least 3 (two
+  displacements). **[decision]** computed and reported every frame (``P_rule``) but used only
+  with ``adaptive_P=True``: the union stops growing exactly when the recent pairs stop
+  changing — at a stop, a start or a reversal, when the motion retraces itself — so the rule
+  shrinks the window to three pairs at the very frames whose history Algorithm 6 needs, and a
+  stopped object vanishes before its stop is seen. For a continuous mover it gives
+  ``P_max`` anyway (every older pair adds the trail). Default: ``P = P_max`` (6);
+* ``Thr_t = thr_factor · median`` of the non-zero TV values (book: 0.3 × median TV_p).
+  **[decision]** ``thr_source="changed"`` (default) takes the median over the pixels the
+  binarized maps mark (``τ_p = 1``): with sensor noise nearly every TV value is non-zero and
+  their median is the noise level; ``"nonzero"`` is the literal reading;
+* first layer (Eq. 7.2): in each pair ``p``, 8-connected pixels with ``TV_p > Thr_t`` and
+  ``|TV_p(x_j) − TV_p(x_i)| ≤ Thr_t`` (``x_i`` the seed) — compiled region growing;
+* second layer (Eq. 7.3): first-layer granules sharing a pixel position in any two pairs form
+  one motion granule (transitive closure): a tube in ``(x, y, p)`` whose slice ``p`` is what
+  moved in pair ``p``. Granules smaller than ``min_size`` pixels (all slices) are dropped;
+* reference points (Eq. 7.4): each slice's rounded centroid ``c(M^p)``; ``d_p = c(M^p) −
+  c(M^{p+1})`` for ``p = 1..P−1``; an empty slice gives ``d_p = 0``.
+
+:class:`MotionGranulator` keeps the last ``P_max + 1`` frames (bounded memory) and computes one
+new difference per frame.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from dataclasses import dataclass
+
+import numpy as np
+
+from granvid.errors import ParameterError
+from granvid.granules import _kernels as K
+from granvid.types import to_gray
+
+__all__ = ["MotionGranules", "MotionGranulator", "displacements", "choose_P"]
+
+
+@dataclass
+class MotionGranules:
+    """The motion granules of one frame.
+
+    ``count[m, p]``, ``centroid[m, p]`` (``y, x``, NaN for an empty slice) and ``bbox[m, p]``
+    (``x0, y0, x1, y1``) describe slice ``p`` (pair ``p + 1`` of Eq. 7.1) of granule ``m``;
+    ``size[m]`` is its pixel count over all slices and ``box[m]`` its bounding box over all
+    slices. ``labels`` (``P × H × W`` int32, −1 outside) are the first-layer granules and
+    ``motion_of[g]`` their motion granule (−1 for a dropped one); ``tau`` the binarized maps.
+    """
+
+    P: int
+    thr_t: float
+    count: np.ndarray
+    centroid: np.ndarray
+    bbox: np.ndarray
+    size: np.ndarray
+    box: np.ndarray
+    labels: np.ndarray
+    motion_of: np.ndarray
+    tau: np.ndarray | None = None  # P × H × W binarized TV (τ_p), when computed by update()
+    P_rule: int = 0  # the P of the book's rule (used only with adaptive_P)
+
+    def __len__(self) -> int:
+        return int(self.size.size)
+
+    def mask(self, m: int | np.ndarray, p: int | None = None) -> np.ndarray:
+        """Pixels of granule(s) ``m`` in slice ``p`` (all slices when ``None``), H × W bool."""
+        sel = np.isin(self.motion_of, np.atleast_1d(m))
+        lab = self.labels if p is None else self.labels[p : p + 1]
+        hit = np.zeros(lab.shape, bool)
+        ok = lab >= 0
+        hit[ok] = sel[lab[ok]]
+        return hit.any(axis=0)
+
+
+def displacements(centroid: np.ndarray) -> np.ndarray:
+    """Signed integer displacements ``d_p = c(M^p) − c(M^{p+1})`` (Eq. 7.4) from ``P × 2``
+    slice centroids (NaN = empty slice); a pair touching an empty slice gives 0. Returns
+    ``(P − 1) × 2`` int (``dy, dx``)."""
+    c = np.rint(np.asarray(centroid, np.float64))
+    d = c[:-1] - c[1:]
+    d[~np.isfinite(d)] = 0
+    return d.astype(np.int64)
+
+
+def choose_P(tau: np.ndarray, *, p_min: int = 2, grow_tol: float = 0.005) -> int:
+    """Smallest ``P`` (≥ ``p_min``) for which adding ``τ_{P+1}`` no longer grows the union of
+    the binarized maps ``tau`` (``P_max × H × W`` bool) by more than ``grow_tol`` of it."""
+    pmax = tau.shape[0]
+    if pmax <= p_min:
+        return pmax
+    union = np.logical_or.reduce(tau[:p_min], axis=0)
+    n = int(union.sum())
+    for P in range(p_min, pmax):
+        union |= tau[P]
+        m = int(union.sum())
+        if m - n <= grow_tol * max(n, 1):
+            return P
+        n = m
+    return pmax
+
+
+class MotionGranulator:
+    """Stream frames through :meth:`update`; see the module docstring for every step."""
+
+    def __init__(
+        self,
+        *,
+        P_max: int = 6,
+        th: float = 15.0,
+        thr_factor: float = 0.3,
+        thr_source: str = "changed",
+        pairs: str = "consecutive",
+        grow_tol: float = 0.005,
+        min_size: int = 15,
+        adaptive_P: bool = False,
+    ) -> None:
+        if P_max < 3:
+            raise ParameterError(f"P_max must be >= 3 (two displacements), got {P_max}")
+        if not th > 0 or not thr_factor > 0:
+            raise ParameterError("th and thr_factor must be > 0")
+        if thr_source not in ("changed", "nonzero"):
+            raise ParameterError(f"thr_source must be 'changed' or 'nonzero', got {thr_source!r}")
+        if pairs not in ("consecutive", "reference"):
+            raise ParameterError(f"pairs must be 'consecutive' or 'reference', got {pairs!r}")
+        if min_size < 1:
+            raise ParameterError(f"min_size must be >= 1, got {min_size}")
+        self.P_max, self.th, self.thr_factor = P_max, th, thr_factor
+        self.thr_source, self.pairs, self.grow_tol = thr_source, pairs, grow_tol
+        self.min_size, self.adaptive_P = min_size, adaptive_P
+        self._frames: deque[np.ndarray] = deque(maxlen=P_max + 1)
+        self._diffs: deque[np.ndarray] = deque(maxlen=P_max)  # consecutive |f_k − f_{k−1}|
+        self._shape: tuple[int, int] | None = None
+
+    @property
+    def ready(self) -> bool:
+        """Enough frames for ``P = 3`` pairs (two displacements)."""
+        return len(self._frames) >= 4
+
+    def reset(self) -> None:
+        self._frames.clear()
+        self._diffs.clear()
+
+    def update(self, frame: np.ndarray) -> MotionGranules | None:
+        """Add a frame (RGB or gray); the motion granules once 4 frames are held, else None."""
+        g = np.asarray(to_gray(np.asarray(frame)), np.float32)
+        if g.ndim != 2 or g.size == 0:
+            raise ParameterError(f"expected an H×W(×3) frame, got shape {np.shape(frame)}")
+        if self._shape is not None and g.shape != self._shape:
+            raise ParameterError(f"frame size changed from {self._shape} to {g.shape}")
+        self._shape = g.shape
+        if self._frames:
+            self._diffs.appendleft(np.abs(g - self._frames[0]))
+        self._frames.appendleft(g)
+        if not self.ready:
+            return None
+        if self.pairs == "consecutive":
+            tv = np.stack(self._diffs)  # TV_p = |f_{t−p+1} − f_{t−p}|
+        else:
+            tv = np.stack([np.abs(self._frames[0] - f) for f in list(self._frames)[1:]])
+        tau = tv > self.th
+        p_rule = max(choose_P(tau, grow_tol=self.grow_tol), 3)
+        P = p_rule if self.adaptive_P else tv.shape[0]
+        tv, tau = tv[:P], tau[:P]
+        vals = tv[tau] if self.thr_source == "changed" else tv[tv > 0]
+        thr_t = self.thr_factor * float(np.median(vals)) if vals.size else float("inf")
+        out = self.granulate(tv, thr_t)
+        out.tau, out.P_rule = tau, p_rule
+        return out
+
+    def granulate(self, tv: np.ndarray, thr_t: float) -> MotionGranules:
+        """Both layers over a given ``P × H × W`` TV stack at threshold ``thr_t``."""
+        P, H, W = tv.shape
+        flat = np.ascontiguousarray(tv, np.float32).ravel()
+        labels = np.full(P * H * W, -1, np.int32)
+        empty = np.zeros((0, P), np.int64)
+        if not np.isfinite(thr_t):
+            return MotionGranules(
+                P, thr_t, empty, np.zeros((0, P, 2)), np.zeros((0, P, 4), np.int64),
+                np.zeros(0, np.int64), np.zeros((0, 4), np.int64),
+                labels.reshape(P, H, W), np.zeros(0, np.int32),
+            )  # fmt: skip
+        layer = np.empty(P * H * W, np.int32)
+        qy = np.empty(H * W, np.int32)
+        qx = np.empty(H * W, np.int32)
+        n = K.grow_motion_layers(flat, P, H, W, np.float32(thr_t), labels, layer, qy, qx)
+        motion_of = np.empty(n, np.int32)
+        m = K.merge_motion_layers(labels, P, H * W, n, motion_of) if n else 0
+        count, sy, sx, bb = K.motion_slice_stats(labels, motion_of, layer, P, H, W, m)
+        size = count.sum(axis=1)
+        keep = np.flatnonzero(size >= self.min_size)
+        remap = np.full(max(m, 1), -1, np.int32)
+        remap[keep] = np.arange(keep.size, dtype=np.int32)
+        motion_of = remap[motion_of] if n else motion_of
+        count, sy, sx, bb, size = count[keep], sy[keep], sx[keep], bb[keep], size[keep]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            cen = np.stack([sy / count, sx / count], axis=-1)
+        cen[count == 0] = np.nan
+        big = np.where(count[..., None] > 0, bb, [W, H, 0, 0])
+        box = np.stack(
+            [big[..., 0].min(1), big[..., 1].min(1), big[..., 2].max(1), big[..., 3].max(1)],
+            axis=1,
+        ) if keep.size else np.zeros((0, 4), np.int64)  # fmt: skip
+        return MotionGranules(
+            P, thr_t, count, cen, bb, size, box, labels.reshape(P, H, W), motion_of
+        )
