@@ -297,7 +297,7 @@ class Conceptualizer:
             bb = g.box[gr]
             all_boxes.append(np.r_[bb[:, :2].min(0), bb[:, 2:].max(0)])
             if c.reference == "bbox" and g.tau is not None:
-                cen = _extent_centres(g.tau, all_boxes[-1])
+                cen = _extent_centres(g.tau, all_boxes[-1], c.near)
             cur = g.bbox[gr][cnt[:, 0] > 0, 0]
             now_boxes.append(
                 np.r_[cur[:, :2].min(0), cur[:, 2:].max(0)] if cur.size else all_boxes[-1]
@@ -443,10 +443,13 @@ class Conceptualizer:
         return out
 
 
-def _extent_centres(tau: np.ndarray, box: np.ndarray) -> np.ndarray:
+def _extent_centres(tau: np.ndarray, box: np.ndarray, margin: int) -> np.ndarray:
     """Per pair, the centre ``(y, x)`` of the bounding box of ``τ_p`` inside ``box``
-    (``x0, y0, x1, y1``); NaN for a pair with no change there."""
-    x0, y0, x1, y1 = (int(v) for v in box)
+    (``x0, y0, x1, y1``) grown by ``margin`` (thin changes at the leading edge may fall in
+    granules too small to keep); NaN for a pair with no change there."""
+    H, W = tau.shape[1:]
+    x0, y0 = max(int(box[0]) - margin, 0), max(int(box[1]) - margin, 0)
+    x1, y1 = min(int(box[2]) + margin, W), min(int(box[3]) + margin, H)
     sub = tau[:, y0:y1, x0:x1]
     rows, cols = sub.any(axis=2), sub.any(axis=1)
     h, w = rows.shape[1], cols.shape[1]

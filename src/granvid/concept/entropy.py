@@ -122,20 +122,17 @@ def motion_entropy(
 
 
 def reversal(d: np.ndarray, *, run: int = 2) -> bool:
-    """A direction change inside the window: the displacements split into a recent and an older
-    run, each of at least ``run`` moving displacements whose signs agree among themselves, and
-    the two runs disagree (zero displacements, which agree with anything, are skipped)."""
+    """A direction change inside the window: along the major axis of motion (larger mean
+    |d|), the non-zero components form a recent and an older run of at least ``run`` each,
+    of opposite signs (one sign change; the minor axis is ignored — a flickering part of a
+    walker moves its extent up and down without any change of direction)."""
     d = np.asarray(d).reshape(-1, 2)
-    nz = d[np.abs(d).sum(axis=1) > 0]
-    for k in range(run, nz.shape[0] - run + 1):
-        a, b = nz[:k], nz[k:]
-        if (
-            all(signs_agree(a[0], v) for v in a[1:])
-            and all(signs_agree(b[0], v) for v in b[1:])
-            and not signs_agree(a[-1], b[0])
-        ):
-            return True
-    return False
+    v = d[:, int(np.argmax(np.abs(d).mean(axis=0)))]
+    sg = np.sign(v[v != 0])
+    if sg.size < 2 * run or np.count_nonzero(sg[1:] != sg[:-1]) != 1:
+        return False
+    k = int(np.flatnonzero(sg[1:] != sg[:-1])[0]) + 1
+    return k >= run and sg.size - k >= run
 
 
 def static_transition(d: np.ndarray, *, run: int = 2) -> str | None:
