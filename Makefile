@@ -7,7 +7,10 @@ TSTAMP   := $(VENV)/.granvid-test-installed
 DEMO_OUT ?= out/demo
 PYTEST_ARGS ?=
 
-.PHONY: demo test test-fast bench lint clean venv
+.PHONY: demo test test-fast bench lint clean venv services
+
+# Root installs directly; anyone else through sudo (when there is one).
+SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
 $(BIN)/python:
 	$(PY) -m venv $(VENV)
@@ -21,7 +24,7 @@ $(STAMP): pyproject.toml | $(BIN)/python
 # Test install: torch first (a CPU wheel on local disk; a looser pin pulls CUDA), then extras.
 $(TSTAMP): $(STAMP)
 	$(BIN)/python -m pip install -q "torch==2.13.0"
-	$(BIN)/python -m pip install -q -e ".[test,dl]"
+	$(BIN)/python -m pip install -q -e ".[test,dl,iot]"
 	# Norfair (the mog2-norfair baseline) pins numpy<2 but runs on numpy 2: install it without
 	# its pins, its own dependencies from the test extra
 	$(BIN)/python -m pip install -q --no-deps "norfair==2.3.0"
@@ -34,10 +37,17 @@ venv: $(STAMP)
 demo: $(STAMP)
 	$(BIN)/granvid demo -o $(DEMO_OUT)
 
-test: $(TSTAMP)
+# Services the tests start themselves (the MQTT tests run their own Mosquitto on a free
+# loopback port and stop it): only the Debian package is needed.
+services:
+	@command -v mosquitto >/dev/null || [ -x /usr/sbin/mosquitto ] || { \
+	  $(SUDO) apt-get update -qq && \
+	  DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install -y -qq --no-install-recommends mosquitto; }
+
+test: $(TSTAMP) services
 	$(BIN)/python -m pytest $(PYTEST_ARGS)
 
-test-fast: $(TSTAMP)
+test-fast: $(TSTAMP) services
 	$(BIN)/python -m pytest -m "not slow" $(PYTEST_ARGS)
 
 bench: $(STAMP)

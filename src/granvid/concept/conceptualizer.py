@@ -123,8 +123,12 @@ class FrameConcept:
 
     @property
     def highlight(self) -> bool:
-        """A frame with an object of ME above the sudden-change level (book: ME > 0.9)."""
-        return any(o.diagnostics.get("highlight", False) for o in self.objects)
+        """A frame with an object of ME above the sudden-change level (book: ME > 0.9) or
+        classed ``SuddChng`` (a reversal, whose ME stays lower)."""
+        return any(
+            o.diagnostics.get("highlight", False) or o.motion_class == SUDD_CHNG
+            for o in self.objects
+        )
 
     @property
     def max_me(self) -> float:

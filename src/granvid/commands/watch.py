@@ -1,0 +1,133 @@
+"""``granvid watch SOURCE``: conceptualize a live camera, an RTSP stream or a file replayed at
+its real frame rate, and raise alerts (book §7.5.4's LED, plus MQTT, webhook, JSON lines).
+
+Sinks combine freely: ``--gpio-pin 18 [--led-ms 500]``, ``--mqtt mqtt://user@host:1883/prefix``
+(password from ``$GRANVID_MQTT_PASSWORD``), ``--webhook URL``, ``--jsonl PATH``; or a YAML file
+with Frigate-style names (``--config``; flags win). The runner drops frames rather than fall
+behind, reconnects a camera/stream that drops, and on SIGINT/SIGTERM ends open events, flushes
+and closes every sink. With ``-o OUT`` it writes ``summary.json`` (``frames``, ``events``,
+``event_frames``, ``dropped``, ``fps``, ``cpu_share``, ``latency_ms``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+from granvid.cli import command
+
+_DEFAULTS = {"height": 240, "fps": 15.0, "gpio_pin": None, "led_ms": 500}
+
+
+@command("watch", "live events from a camera, stream or real-time file replay (LED, MQTT, ...)")
+def configure(p: argparse.ArgumentParser) -> None:
+    p.add_argument("source", nargs="?", help="camera index, rtsp:// URL or a video file/folder")
+    p.add_argument("--config", help="YAML settings (mqtt, gpio, webhook, jsonl, detect, cameras)")
+    p.add_argument("--height", type=int, default=None, help="processing height (default 240)")
+    p.add_argument("--fps", type=float, default=None, help="camera read rate (default 15)")
+    p.add_argument("--speed", type=float, default=1.0, help="file replay speed (1 = real time)")
+    p.add_argument("--duration", type=float, help="stop after this many seconds")
+    p.add_argument("--gpio-pin", type=int, default=None, help="BCM pin of the LED (e.g. 18)")
+    p.add_argument("--led-ms", type=int, default=None, help="LED on-time per event (ms)")
+    p.add_argument("--mqtt", help="mqtt://[user@]host[:port]/prefix")
+    p.add_argument("--mqtt-password-env", default="GRANVID_MQTT_PASSWORD")
+    p.add_argument("--mqtt-client-id")
+    p.add_argument("--webhook", help="http(s):// URL to POST each event to")
+    p.add_argument("--jsonl", help="append each event to this JSON-lines file")
+    p.add_argument("-o", "--output", help="folder for summary.json")
+
+
+def _settings(args: argparse.Namespace) -> dict:
+    from granvid.errors import ParameterError
+    from granvid.iot import load_config
+
+    s = dict(_DEFAULTS)
+    if args.config:
+        s.update(load_config(args.config))
+    for k in ("source", "height", "fps", "gpio_pin", "led_ms", "mqtt", "mqtt_client_id",
+              "webhook", "jsonl"):  # fmt: skip
+        v = getattr(args, k, None)
+        if v is not None:
+            s[k] = v
+    if not s.get("source"):
+        raise ParameterError("granvid watch needs a SOURCE (or cameras: in --config)")
+    return s
+
+
+def run(args: argparse.Namespace) -> int:
+    import logging
+    import signal
+    import sys
+    import threading
+    from pathlib import Path
+
+    from granvid.io.writers import write_summary
+    from granvid.iot import JSONLSink, LEDSink, LiveRunner, MQTTSink, WatchConfig, WebhookSink
+
+    logging.basicConfig(format="granvid watch: %(message)s", level=logging.INFO, stream=sys.stderr)
+    t0 = time.perf_counter()
+    s = _settings(args)
+    sinks = []
+    if s.get("gpio_pin") is not None:
+        sinks.append(LEDSink(int(s["gpio_pin"]), int(s["led_ms"])))
+    if s.get("mqtt"):
+        sinks.append(
+            MQTTSink(
+                s["mqtt"], password_env=args.mqtt_password_env, client_id=s.get("mqtt_client_id")
+            )
+        )
+    if s.get("webhook"):
+        sinks.append(WebhookSink(s["webhook"]))
+    if s.get("jsonl"):
+        sinks.append(JSONLSink(s["jsonl"]))
+    runner = LiveRunner(
+        WatchConfig(str(s["source"]), height=s["height"], fps=float(s["fps"]), speed=args.speed),
+        sinks,
+    )
+    timer = None
+    if args.duration:
+        timer = threading.Timer(args.duration, runner.stop)
+        timer.daemon = True
+        timer.start()
+
+    def on_signal(signum, frame):  # noqa: ANN001, ARG001
+        runner.stop()
+
+    old = {sig: signal.signal(sig, on_signal) for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        result = runner.run()
+    finally:
+        for sig, h in old.items():
+            signal.signal(sig, h)
+        if timer is not None:
+            timer.cancel()
+    if args.output:
+        lat = result["latency_ms"]
+        summary = {
+            "command": "watch",
+            "source": str(s["source"]),
+            "frames": result["frames"],
+            "fps": result["fps"],
+            "seconds": round(time.perf_counter() - t0, 3),
+            "size": list(runner.size),
+            "source_fps": runner.source_fps,
+            "events": result["events"],
+            "event_frames": result["event_frames"],
+            "dropped": result["dropped"],
+            "cpu_share": result["cpu_share"],
+            "latency_ms": lat,
+            "files": {"jsonl": s["jsonl"]} if s.get("jsonl") else {},
+        }
+        write_summary(Path(args.output), summary)
+    if result["error"]:
+        print(f"granvid watch: {result['error']}", file=sys.stderr)
+    print(
+        f"watch: {result['frames']} frames processed, {result['dropped']} dropped, "
+        f"{result['events']} events, CPU {100 * (result['cpu_share'] or 0):.0f} %"
+    )
+    return 1 if result["error"] and is_live_error(result) else 0
+
+
+def is_live_error(result: dict) -> bool:
+    """A live source that could not be brought back is a failed run."""
+    return "gave up" in (result["error"] or "")

@@ -1,0 +1,245 @@
+"""Writing conceptualization results as they come (``granvid conceptualize`` / ``analyze``).
+
+:class:`ConceptRecorder` takes one :class:`~granvid.concept.FrameConcept` per frame and writes,
+flushed per frame so a killed run keeps what it made:
+
+* ``events.jsonl`` — one line per event message (``type`` new / update / end, ``event_id``,
+  ``object_id``, ``frame``, ``change_frame``, ``timecode``, ``box``, ``class``, ``ME``);
+* ``frames.csv`` — per frame ``P`` (used and the book's rule), ``Thr_t``, object count, class
+  counts, the largest ME, highlight flag and the time the conceptualizer took;
+* ``objects.csv`` — per frame and object: id, class, ME, VR, AR, box;
+* ``highlights/`` — JPEG of every highlight frame (ME > 0.9) and ``highlights.csv`` with
+  timecodes (HH:MM:SS.mmm).
+
+It keeps only what the report needs (per-frame maxima and a bounded number of thumbnails).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import cv2
+import numpy as np
+
+from granvid.concept.conceptualizer import FrameConcept
+from granvid.concept.entropy import CONT_MOV, RND_MOV, SUDD_CHNG
+from granvid.io.report import figure_img, jpeg_img, table_html, timecode
+from granvid.io.writers import CSVWriter, JSONLinesWriter
+from granvid.types import Frame
+
+__all__ = ["ConceptRecorder"]
+
+
+class ConceptRecorder:
+    """See the module docstring. ``thumbs`` bounds the event thumbnails kept for the report."""
+
+    def __init__(self, out: str | Path, *, thumbs: int = 24, highlight_jpegs: bool = True) -> None:
+        self.out = Path(out)
+        self.out.mkdir(parents=True, exist_ok=True)
+        self.events = JSONLinesWriter(self.out / "events.jsonl")
+        self.frames = CSVWriter(
+            self.out / "frames.csv",
+            ["frame", "timecode", "P", "P_rule", "thr_t", "objects", CONT_MOV, RND_MOV, SUDD_CHNG,
+             "max_me", "highlight", "ms"],
+        )  # fmt: skip
+        self.objects = CSVWriter(
+            self.out / "objects.csv",
+            ["frame", "id", "class", "me", "vr", "ar", "x", "y", "w", "h"],
+        )
+        self.highlight_jpegs = highlight_jpegs
+        self._hl: CSVWriter | None = None
+        self.thumbs_max = thumbs
+        self.thumbs: list[tuple[int, str, str]] = []  # frame, caption, <img>
+        self.timeline: list[tuple[int, float, dict[str, int]]] = []
+        self.n = 0
+        self.highlights = 0
+        self.event_frames: list[int] = []
+        self.event_count = 0
+        self.seconds = 0.0
+
+    @property
+    def files(self) -> dict[str, str]:
+        f = {
+            "events": str(self.out / "events.jsonl"),
+            "frames_csv": str(self.out / "frames.csv"),
+            "objects_csv": str(self.out / "objects.csv"),
+        }
+        if self._hl is not None:
+            f["highlights"] = str(self.out / "highlights.csv")
+        return f
+
+    def add(self, frame: Frame, fc: FrameConcept, annotated: np.ndarray | None = None) -> None:
+        tc = timecode(frame.timestamp)
+        counts = fc.counts()
+        self.n += 1
+        self.seconds += fc.seconds
+        self.timeline.append((fc.index, fc.max_me, counts))
+        self.frames.write(
+            {
+                "frame": fc.index,
+                "timecode": tc,
+                "P": fc.P,
+                "P_rule": fc.P_rule,
+                "thr_t": fc.thr_t,
+                "objects": len(fc.objects),
+                **counts,
+                "max_me": fc.max_me,
+                "highlight": int(fc.highlight),
+                "ms": 1000 * fc.seconds,
+            }
+        )
+        for o in fc.objects:
+            d = o.diagnostics
+            self.objects.write(
+                {
+                    "frame": fc.index,
+                    "id": o.id,
+                    "class": o.motion_class,
+                    "me": o.motion_entropy,
+                    "vr": d["VR"],
+                    "ar": d["AR"],
+                    "x": o.box.x,
+                    "y": o.box.y,
+                    "w": o.box.w,
+                    "h": o.box.h,
+                }
+            )
+        image = annotated if annotated is not None else frame.image
+        for e in fc.events:
+            rec: dict[str, Any] = {
+                "type": e.type,
+                "event_id": e.info["event_id"],
+                "label": e.info["label"],
+                "object_id": e.object_id,
+                "frame": e.frame,
+                "change_frame": e.info["change_frame"],
+                "timecode": tc,
+                "timestamp": e.timestamp,
+                "box": e.box,
+                "class": e.info["class"],
+                "ME": e.score,
+            }
+            self.events.write(rec)
+            if e.type == "new":
+                self.event_count += 1
+                self.event_frames.append(int(e.info["change_frame"]))
+                if len(self.thumbs) < self.thumbs_max:
+                    cap = f"event {e.info['event_id']} · frame {e.frame} · {tc} · ME {e.score:.2f}"
+                    self.thumbs.append((e.frame, cap, jpeg_img(image, alt=cap)))
+        if fc.highlight:
+            self.highlights += 1
+            if self.highlight_jpegs:
+                if self._hl is None:
+                    (self.out / "highlights").mkdir(exist_ok=True)
+                    self._hl = CSVWriter(
+                        self.out / "highlights.csv", ["frame", "timecode", "max_me", "file"]
+                    )
+                name = f"highlights/{fc.index:06d}.jpg"
+                cv2.imwrite(
+                    str(self.out / name),
+                    cv2.cvtColor(image, cv2.COLOR_RGB2BGR),
+                    [cv2.IMWRITE_JPEG_QUALITY, 88],
+                )
+                self._hl.write(
+                    {"frame": fc.index, "timecode": tc, "max_me": fc.max_me, "file": name}
+                )
+
+    def add_end_events(self, events: list, frame_index: int, timestamp: float) -> None:
+        """Write the ``end`` messages of :meth:`Conceptualizer.close`."""
+        for e in events:
+            self.events.write(
+                {
+                    "type": "end",
+                    "event_id": e.info["event_id"],
+                    "label": e.info["label"],
+                    "object_id": e.object_id,
+                    "frame": frame_index,
+                    "change_frame": e.info["change_frame"],
+                    "timecode": timecode(timestamp),
+                    "timestamp": timestamp,
+                    "box": e.box,
+                    "class": None,
+                    "ME": e.score,
+                }
+            )
+
+    def summary(self) -> dict[str, Any]:
+        """``events``, ``event_frames``, ``highlights``, ``reduction`` (README keys)."""
+        return {
+            "events": self.event_count,
+            "event_frames": sorted(self.event_frames),
+            "highlights": self.highlights,
+            "reduction": round(1.0 - self.highlights / self.n, 4) if self.n else None,
+        }
+
+    def close(self) -> None:
+        for w in (self.events, self.frames, self.objects, self._hl):
+            if w is not None:
+                w.close()
+
+    # -- report ----------------------------------------------------------------------------------
+    def report_sections(self, fps: float | None) -> list[tuple[str, str]]:
+        """HTML sections: ME timeline, events, Table 7.4-style reduction, timing."""
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        out: list[tuple[str, str]] = []
+        if self.timeline:
+            fr = np.array([t[0] for t in self.timeline])
+            me = np.array([t[1] for t in self.timeline])
+            fig, (a1, a2) = plt.subplots(
+                2, 1, figsize=(10, 4.2), sharex=True, gridspec_kw={"height_ratios": [2, 1]}
+            )
+            a1.plot(fr, me, lw=1, color="#444")
+            a1.axhline(0.9, color="#2a6", ls="--", lw=0.8, label="ME 0.9 (sudden change)")
+            a1.axhline(0.2, color="#c33", ls=":", lw=0.8, label="ME 0.2 (continuous)")
+            for f in self.event_frames:
+                a1.axvline(f, color="#2a6", alpha=0.35, lw=2)
+            a1.set_ylabel("max ME")
+            a1.set_ylim(-0.02, 1.05)
+            a1.legend(fontsize=7, loc="upper right")
+            for cls, col in ((CONT_MOV, "#e61e1e"), (RND_MOV, "#a032c8"), (SUDD_CHNG, "#1ec83c")):
+                a2.plot(fr, [t[2][cls] for t in self.timeline], lw=1, color=col, label=cls)
+            a2.set_ylabel("objects")
+            a2.set_xlabel("frame")
+            a2.legend(fontsize=7, ncol=3, loc="upper right")
+            fig.tight_layout()
+            out.append(("Motion entropy over time", figure_img(fig, alt="ME timeline")))
+        if self.thumbs:
+            figs = "".join(
+                f"<figure>{img}<figcaption>{cap}</figcaption></figure>"
+                for _, cap, img in self.thumbs
+            )
+            more = (
+                f"<p class=muted>first {len(self.thumbs)} of {self.event_count} events</p>"
+                if self.event_count > len(self.thumbs)
+                else ""
+            )
+            out.append(
+                ("Probable events (sudden changes)", f"<div class=thumbs>{figs}</div>{more}")
+            )
+        else:
+            out.append(("Probable events (sudden changes)", "<p>No sudden change detected.</p>"))
+        s = self.summary()
+        red = table_html(
+            ["frames", "highlight frames (ME > 0.9)", "frames needing no further processing",
+             "share"],
+            [[self.n, self.highlights, self.n - self.highlights,
+              f"{100 * s['reduction']:.1f} %" if s["reduction"] is not None else "–"]],
+        )  # fmt: skip
+        out.append(("Reduction (book Table 7.4)", red))
+        ms = 1000 * self.seconds / self.n if self.n else float("nan")
+        out.append(
+            (
+                "Timing",
+                table_html(
+                    ["stage", "ms / frame", "frames / s"],
+                    [["conceptualization", ms, 1000 / ms if ms > 0 else float("nan")]]
+                    + ([["whole run", 1000 / fps, fps]] if fps else []),
+                ),
+            )
+        )
+        return out

@@ -1,0 +1,17 @@
+"""Live runner and alert sinks (book ch. 7 IoT): GPIO LED, MQTT, webhook, JSON lines."""
+
+from granvid.iot.runner import LiveRunner, WatchConfig, event_message, is_live, load_config
+from granvid.iot.sinks import JSONLSink, LEDSink, MQTTSink, WebhookSink, parse_mqtt_url
+
+__all__ = [
+    "LiveRunner",
+    "WatchConfig",
+    "event_message",
+    "is_live",
+    "load_config",
+    "LEDSink",
+    "MQTTSink",
+    "WebhookSink",
+    "JSONLSink",
+    "parse_mqtt_url",
+]

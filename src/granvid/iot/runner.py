@@ -1,0 +1,344 @@
+"""The live runner behind ``granvid watch`` (book §7.5.4: a Raspberry Pi camera that lights an
+LED when a probable event is seen).
+
+Two threads. The *capture* thread reads the source — a camera, an RTSP/HTTP stream, or a file
+replayed at its own frame rate (× ``speed``) — and keeps only the newest frame; the
+*processing* loop conceptualizes whatever frame is newest, so it never falls behind the
+camera: frames it had no time for are dropped and counted. A camera or stream that stops is
+reopened with doubling back-off (up to ``reconnect`` attempts); a file ends the run. Events go
+to every sink (:mod:`granvid.iot.sinks`) with the annotated frame as a JPEG snapshot on new
+events. ``stop()`` (SIGINT/SIGTERM in the CLI) ends the loop; open events are ended, sinks
+flushed and closed, and the run's numbers returned: frames read / processed / dropped, events,
+CPU share and the capture-to-alert latency (p50 / p95).
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import cv2
+import numpy as np
+
+from granvid.concept import Conceptualizer
+from granvid.errors import GranvidError, ParameterError, SourceError
+from granvid.io import open_source
+from granvid.iot.sinks import Sink
+from granvid.types import Event, Frame
+
+__all__ = ["WatchConfig", "LiveRunner", "event_message", "load_config", "is_live"]
+
+log = logging.getLogger("granvid.iot")
+
+
+def is_live(spec: str | int) -> bool:
+    """A camera index or a network stream (as opposed to a file or folder)."""
+    s = str(spec)
+    return s.isdigit() or s.split("://", 1)[0].lower() in ("rtsp", "rtsps", "http", "https", "rtmp")
+
+
+@dataclass
+class WatchConfig:
+    """Settings of the live runner (defaults from SPEC §7.2: 320×240, 15 fps, BCM pin 18)."""
+
+    source: str
+    height: int | None = 240
+    fps: float = 15.0  # the rate a camera is read at (files keep their own rate)
+    speed: float = 1.0  # replay speed of a file (1 = real time)
+    reconnect: int = 5
+    P_max: int = 6
+    events_log: str | None = None
+    concept: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if not self.speed > 0 or not self.fps > 0:
+            raise ParameterError("speed and fps must be > 0")
+        if self.reconnect < 0:
+            raise ParameterError("reconnect must be >= 0")
+
+
+def event_message(e: Event, run_id: str, captured_at: float) -> dict[str, Any]:
+    """The message every sink gets: Frigate-like ``type`` new / update / end and a stable
+    ``id`` (``run_id``-``event_id``) shared by the three."""
+    b = e.box
+    return {
+        "type": e.type,
+        "id": f"{run_id}-{e.info['event_id']}",
+        "label": e.info["label"],
+        "object_id": e.object_id,
+        "class": e.info["class"],
+        "ME": None if e.score is None else round(float(e.score), 4),
+        "box": None if b is None else [round(b.x, 1), round(b.y, 1), round(b.w, 1), round(b.h, 1)],
+        "frame": e.frame,
+        "change_frame": e.info["change_frame"],
+        "start_frame": e.info["start_frame"],
+        "video_time": None if e.timestamp is None or not np.isfinite(e.timestamp) else e.timestamp,
+        "captured_at": captured_at,
+        "sent_at": time.time(),
+    }
+
+
+def load_config(path: str | Path) -> dict[str, Any]:
+    """Read a YAML settings file with Frigate-style names::
+
+        mqtt: {host: broker.local, port: 1883, user: granvid, topic_prefix: granvid,
+               client_id: porch}          # password from $GRANVID_MQTT_PASSWORD
+        gpio: {pin: 18, led_ms: 500}
+        webhook: {url: "http://hass.local:8123/api/webhook/granvid"}
+        jsonl: {path: events.jsonl}
+        detect: {height: 240, fps: 15}
+        cameras: {porch: {path: "rtsp://cam.local/stream1"}}   # one camera
+
+    Returns the flat option names of ``granvid watch`` (command-line flags win over it).
+    """
+    try:
+        import yaml
+    except ImportError as e:  # pragma: no cover - the iot extra is missing
+        raise ParameterError("--config needs PyYAML: pip install 'granvid[iot]'") from e
+    p = Path(path)
+    if not p.is_file():
+        raise SourceError(f"{p}: no such config file")
+    try:
+        doc = yaml.safe_load(p.read_text(encoding="utf-8")) or {}
+    except yaml.YAMLError as e:
+        raise ParameterError(f"{p}: not valid YAML ({str(e).splitlines()[0]})") from None
+    if not isinstance(doc, dict):
+        raise ParameterError(f"{p}: expected a mapping at the top level")
+    known = {"mqtt", "gpio", "webhook", "jsonl", "detect", "cameras"}
+    unknown = set(doc) - known
+    if unknown:
+        raise ParameterError(f"{p}: unknown section(s) {sorted(unknown)}; known: {sorted(known)}")
+    out: dict[str, Any] = {}
+    if m := doc.get("mqtt"):
+        who = f"{m['user']}@" if m.get("user") else ""
+        out["mqtt"] = f"mqtt://{who}{m.get('host', 'localhost')}:{m.get('port', 1883)}/" + str(
+            m.get("topic_prefix", "granvid")
+        )
+        if m.get("password"):
+            raise ParameterError(f"{p}: put the MQTT password in $GRANVID_MQTT_PASSWORD")
+        if m.get("client_id"):
+            out["mqtt_client_id"] = str(m["client_id"])
+    if g := doc.get("gpio"):
+        out["gpio_pin"] = int(g.get("pin", 18))
+        out["led_ms"] = int(g.get("led_ms", 500))
+    if w := doc.get("webhook"):
+        out["webhook"] = str(w["url"])
+    if j := doc.get("jsonl"):
+        out["jsonl"] = str(j["path"])
+    if d := doc.get("detect"):
+        if "height" in d:
+            out["height"] = int(d["height"])
+        if "fps" in d:
+            out["fps"] = float(d["fps"])
+    if c := doc.get("cameras"):
+        if len(c) != 1:
+            raise ParameterError(f"{p}: granvid watch runs one camera; {len(c)} are configured")
+        (cam,) = c.values()
+        out["source"] = str(cam["path"])
+    return out
+
+
+class LiveRunner:
+    """See the module docstring. ``run()`` blocks until the source ends or :meth:`stop`."""
+
+    def __init__(self, config: WatchConfig, sinks: Sequence[Sink] = ()) -> None:
+        self.config = config
+        self.sinks = list(sinks)
+        self.conceptualizer = Conceptualizer(P_max=config.P_max, **config.concept)
+        self.run_id = time.strftime("%Y%m%dT%H%M%S")
+        self._stop = threading.Event()
+        self._cond = threading.Condition()
+        self._latest: tuple[Frame, float] | None = None
+        self._ended = False
+        self._error: GranvidError | None = None
+        self.read = self.processed = self.dropped = 0
+        self.reconnects = 0
+        self.latencies: list[float] = []  # capture -> alert, new events (s)
+        self.frame_latencies: list[float] = []  # capture -> result, every processed frame (s)
+        self.events: list[dict[str, Any]] = []
+        self.event_frames: list[int] = []
+        self.size: tuple[int, int] = (0, 0)
+        self.source_fps: float | None = None
+
+    def stop(self) -> None:
+        self._stop.set()
+        with self._cond:
+            self._cond.notify_all()
+
+    # -- capture thread --------------------------------------------------------------------------
+    def _open(self):
+        c = self.config
+        return open_source(c.source, height=c.height, fps=c.fps if is_live(c.source) else None)
+
+    def _capture(self, src) -> None:
+        c = self.config
+        live = is_live(c.source)
+        attempts = 0
+        try:
+            while not self._stop.is_set():
+                try:
+                    t_start = time.monotonic()
+                    first_ts: float | None = None
+                    for f in src:
+                        if self._stop.is_set():
+                            return
+                        if not live:  # replay at the file's own rate
+                            first_ts = f.timestamp if first_ts is None else first_ts
+                            due = t_start + (f.timestamp - first_ts) / c.speed
+                            if (wait := due - time.monotonic()) > 0 and self._stop.wait(wait):
+                                return
+                        attempts = 0
+                        with self._cond:
+                            if self._latest is not None:
+                                self.dropped += 1
+                            self._latest = (f, time.monotonic())
+                            self.read += 1
+                            self._cond.notify()
+                    if not live:
+                        return
+                    raise SourceError(f"{src.description}: stream ended")
+                except SourceError as e:
+                    if not live or attempts >= c.reconnect:
+                        if live:
+                            self._error = SourceError(f"{e} (gave up after {attempts} reconnects)")
+                        else:
+                            self._error = e
+                        return
+                    attempts += 1
+                    self.reconnects += 1
+                    delay = min(2.0 ** (attempts - 1), 10.0)
+                    log.warning("%s; reconnecting in %.0f s (attempt %d)", e, delay, attempts)
+                    src.close()
+                    if self._stop.wait(delay):
+                        return
+                    try:
+                        src = self._open()
+                    except SourceError as e2:
+                        log.warning("%s", e2)
+                        src = _Broken(str(e2))
+        finally:
+            src.close()
+            with self._cond:
+                self._ended = True
+                self._cond.notify_all()
+
+    # -- processing loop -------------------------------------------------------------------------
+    def _dispatch(self, e: Event, frame: Frame, t_cap: float, snapshot: bytes | None) -> None:
+        msg = event_message(e, self.run_id, time.time() - (time.monotonic() - t_cap))
+        for s in self.sinks:
+            try:
+                s.send(msg, snapshot)
+            except GranvidError as err:  # a sink's own problem never stops the runner
+                log.warning("%s sink: %s", s.name, err)
+        self.events.append(msg)
+        if e.type == "new":
+            self.latencies.append(time.monotonic() - t_cap)
+            self.event_frames.append(int(e.info["change_frame"]))
+
+    def _warm_up(self) -> None:
+        """Compile the kernels on a few synthetic frames of the source's size, so the first
+        real frames are not dropped while numba compiles (or loads its cache)."""
+        w, h = self.size
+        rng = np.random.default_rng(0)
+        cz = Conceptualizer(P_max=self.config.P_max, **self.config.concept)
+        img = rng.integers(0, 255, (h, w, 3), dtype=np.uint8)
+        for k in range(self.config.P_max + 2):
+            cz.update(np.roll(img, 3 * k, axis=1))
+
+    def run(self) -> dict[str, Any]:
+        from granvid.io.writers import annotate
+
+        src = self._open()  # a camera that does not exist fails here, before any thread
+        self.size, self.source_fps = src.size, src.fps
+        self._warm_up()
+        for s in self.sinks:
+            s.open()
+        cap = threading.Thread(
+            target=self._capture, args=(src,), name="granvid-capture", daemon=True
+        )
+        wall0, cpu0 = time.monotonic(), time.process_time()
+        cap.start()
+        last: Frame | None = None
+        try:
+            while True:
+                with self._cond:
+                    while self._latest is None and not self._ended and not self._stop.is_set():
+                        self._cond.wait(0.5)
+                    if self._latest is None:
+                        break
+                    frame, t_cap = self._latest
+                    self._latest = None
+                fc = self.conceptualizer.update(frame)
+                self.processed += 1
+                last = frame
+                self.frame_latencies.append(time.monotonic() - t_cap)
+                snapshot = None
+                if any(e.type == "new" for e in fc.events):
+                    shown = annotate(
+                        frame.image,
+                        fc.objects,
+                        frame_index=frame.index,
+                        color_by="class",
+                        label="EVENT",
+                    )
+                    ok, buf = cv2.imencode(".jpg", cv2.cvtColor(shown, cv2.COLOR_RGB2BGR))
+                    snapshot = buf.tobytes() if ok else None
+                for e in fc.events:
+                    self._dispatch(e, frame, t_cap, snapshot if e.type == "new" else None)
+        finally:
+            self.stop()
+            cap.join(5.0)
+            if last is not None:
+                for e in self.conceptualizer.close(last.index, last.timestamp):
+                    self._dispatch(e, last, time.monotonic(), None)
+            for s in self.sinks:
+                try:
+                    s.close()
+                except Exception as err:  # noqa: BLE001 - closing must reach every sink
+                    log.warning("%s sink: %s", s.name, err)
+        wall = time.monotonic() - wall0
+        cpu = time.process_time() - cpu0
+        if self._error is not None and self.processed == 0:
+            raise self._error
+        return self.summary(wall, cpu)
+
+    def summary(self, wall: float, cpu: float) -> dict[str, Any]:
+        lat = np.array(self.latencies) * 1000
+        flat = np.array(self.frame_latencies) * 1000
+        return {
+            "frames": self.processed,
+            "read": self.read,
+            "dropped": self.dropped,
+            "events": sum(1 for m in self.events if m["type"] == "new"),
+            "event_frames": sorted(self.event_frames),
+            "fps": round(self.processed / wall, 2) if wall > 0 else None,
+            "cpu_share": round(cpu / wall, 3) if wall > 0 else None,
+            "latency_ms": {
+                "alert_p50": round(float(np.percentile(lat, 50)), 2) if lat.size else None,
+                "alert_p95": round(float(np.percentile(lat, 95)), 2) if lat.size else None,
+                "frame_p50": round(float(np.percentile(flat, 50)), 2) if flat.size else None,
+                "frame_p95": round(float(np.percentile(flat, 95)), 2) if flat.size else None,
+            },
+            "reconnects": self.reconnects,
+            "error": None if self._error is None else str(self._error),
+        }
+
+
+class _Broken:
+    """Stands in for a source that could not be reopened: iterating raises at once."""
+
+    description = "source"
+
+    def __init__(self, why: str) -> None:
+        self.why = why
+
+    def __iter__(self):
+        raise SourceError(self.why)
+
+    def close(self) -> None:
+        pass

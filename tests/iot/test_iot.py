@@ -1,0 +1,283 @@
+import json
+import shutil
+import socket
+import subprocess
+import threading
+import time
+from http.server import BaseHTTPRequestHandler, HTTPServer
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from granvid.concept import Conceptualizer
+from granvid.errors import ParameterError, SourceError
+from granvid.io import open_source
+from granvid.iot import (
+    JSONLSink,
+    LEDSink,
+    LiveRunner,
+    MQTTSink,
+    WatchConfig,
+    WebhookSink,
+    load_config,
+    parse_mqtt_url,
+)
+from granvid.synth import make_scene
+
+
+@pytest.fixture(scope="module")
+def video(tmp_path_factory):
+    """A synthetic sudden-change scene (a car stops, a walker turns) as an MP4 at 15 fps."""
+    from granvid.synth.overlay import write_videos
+
+    d = tmp_path_factory.mktemp("scene")
+    scene = make_scene("sudden-change", frames=120, seed=0)
+    scene.write(d)
+    write_videos(scene, d)
+    return d / "video.mp4"
+
+
+def _offline_change_frames(path):
+    cz = Conceptualizer()
+    out = []
+    with open_source(path, height=240) as src:
+        for f in src:
+            out += [e.info["change_frame"] for e in cz.update(f).events if e.type == "new"]
+    return out
+
+
+def _run(video, sinks, speed=2.0, **kw):
+    return LiveRunner(WatchConfig(str(video), speed=speed, **kw), sinks).run()
+
+
+def test_realtime_replay_agrees_with_offline(video, tmp_path):
+    """Book Table 7.6 analogue: live and offline event frames agree within 2 frames."""
+    offline = _offline_change_frames(video)
+    jl = JSONLSink(tmp_path / "events.jsonl")
+    res = _run(video, [jl])
+    assert res["dropped"] == 0 and res["frames"] == 120
+    assert offline and len(res["event_frames"]) == len(offline)
+    for a, b in zip(sorted(offline), res["event_frames"]):
+        assert abs(a - b) <= 2
+    msgs = [json.loads(line) for line in (tmp_path / "events.jsonl").read_text().splitlines()]
+    news = {m["id"] for m in msgs if m["type"] == "new"}
+    ends = {m["id"] for m in msgs if m["type"] == "end"}
+    assert news and news == ends  # every event ends, under the same stable id
+    assert res["latency_ms"]["alert_p50"] is not None and res["cpu_share"] > 0
+
+
+def test_led_lights_on_each_event(video):
+    from gpiozero.pins.mock import MockFactory
+
+    led = LEDSink(18, led_ms=30, pin_factory=MockFactory())
+    res = _run(video, [led])
+    time.sleep(0.1)
+    states = [s.state for s in led.pin.states]
+    ons = sum(1 for a, b in zip(states, states[1:]) if not a and b)
+    assert res["events"] >= 1 and ons == res["events"] == led.lit
+    assert states[-1] is False  # off again after led_ms and on close
+
+
+class _Hook(BaseHTTPRequestHandler):
+    fail_first = 0
+    received: list = []
+
+    def do_POST(self):  # noqa: N802
+        body = self.rfile.read(int(self.headers["Content-Length"]))
+        if type(self).fail_first > 0:
+            type(self).fail_first -= 1
+            self.send_response(500)
+        else:
+            type(self).received.append(json.loads(body))
+            self.send_response(200)
+        self.end_headers()
+
+    def log_message(self, *a):  # quiet
+        pass
+
+
+def _serve(handler):
+    srv = HTTPServer(("127.0.0.1", 0), handler)
+    threading.Thread(target=srv.serve_forever, daemon=True).start()
+    return srv
+
+
+def test_webhook_retries_after_500_and_survives_a_dead_one(video):
+    _Hook.fail_first, _Hook.received = 2, []
+    srv = _serve(_Hook)
+    hook = WebhookSink(f"http://127.0.0.1:{srv.server_port}/hook", backoff=0.05)
+    dead = WebhookSink("http://127.0.0.1:9/nothing", retries=1, backoff=0.01, timeout=0.2)
+    res = _run(video, [hook, dead])
+    srv.shutdown()
+    assert res["events"] >= 1
+    assert hook.sent == len(_Hook.received) == len(res and _Hook.received) > 0
+    assert {m["type"] for m in _Hook.received} >= {"new", "end"}
+    assert dead.sent == 0 and dead.failed > 0  # logged, not raised
+
+
+def _free_port():
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+class Broker:
+    """A real Mosquitto on a free loopback port (Debian ``mosquitto``; make test installs it)."""
+
+    def __init__(self, tmp: Path) -> None:
+        exe = shutil.which("mosquitto") or (
+            "/usr/sbin/mosquitto" if Path("/usr/sbin/mosquitto").exists() else None
+        )
+        if exe is None:
+            pytest.skip("mosquitto is not installed (make test installs it with apt-get)")
+        self.exe, self.port = exe, _free_port()
+        self.conf = tmp / "mosquitto.conf"
+        self.conf.write_text(f"listener {self.port} 127.0.0.1\nallow_anonymous true\n")
+        self.proc = None
+
+    def start(self):
+        self.proc = subprocess.Popen([self.exe, "-c", str(self.conf)], stdout=subprocess.DEVNULL,
+                                     stderr=subprocess.DEVNULL)  # fmt: skip
+        for _ in range(100):
+            try:
+                socket.create_connection(("127.0.0.1", self.port), 0.1).close()
+                return
+            except OSError:
+                time.sleep(0.05)
+        raise RuntimeError("mosquitto did not start")
+
+    def stop(self):
+        if self.proc is not None:
+            self.proc.terminate()
+            self.proc.wait(5)
+            self.proc = None
+
+
+@pytest.fixture
+def broker(tmp_path):
+    b = Broker(tmp_path)
+    b.start()
+    yield b
+    b.stop()
+
+
+def _subscribe(port, topic="granvid/#"):
+    import paho.mqtt.client as mqtt
+
+    got: list = []
+    ready = threading.Event()
+    c = mqtt.Client(callback_api_version=mqtt.CallbackAPIVersion.VERSION2)
+
+    def on_connect(client, userdata, flags, reason, props):
+        client.subscribe(topic, qos=1)
+
+    c.on_connect = on_connect
+    c.on_subscribe = lambda *a: ready.set()
+    c.on_message = lambda client, userdata, msg: got.append((msg.topic, msg.payload, msg.retain))
+    c.connect("127.0.0.1", port)
+    c.loop_start()
+    assert ready.wait(5)
+    return c, got
+
+
+def test_mqtt_availability_events_and_snapshot(video, broker):
+    sub, got = _subscribe(broker.port)
+    sink = MQTTSink(f"mqtt://127.0.0.1:{broker.port}/granvid")
+    res = _run(video, [sink])
+    time.sleep(0.3)
+    sub.loop_stop()
+    topics = [t for t, _, _ in got]
+    avail = [p.decode() for t, p, _ in got if t == "granvid/available"]
+    assert avail[0] == "online" and avail[-1] == "offline"
+    events = [json.loads(p) for t, p, _ in got if t == "granvid/events"]
+    assert {"new", "end"} <= {e["type"] for e in events}
+    assert sum(e["type"] == "new" for e in events) == res["events"]
+    for e in events:
+        assert {"id", "box", "class", "ME", "frame", "captured_at", "sent_at"} <= set(e)
+    snaps = [p for t, p, _ in got if t == "granvid/snapshot"]
+    assert snaps and snaps[0][:2] == b"\xff\xd8"  # JPEG
+    assert "granvid/events" in topics and sink.dropped == 0
+
+
+@pytest.mark.slow
+def test_mqtt_queues_while_the_broker_is_down(video, broker):
+    """The broker dies before the first event and comes back later: the events queued in the
+    meantime are delivered when it is back."""
+    sink = MQTTSink(f"mqtt://127.0.0.1:{broker.port}/granvid", max_backoff=1)
+    runner = LiveRunner(WatchConfig(str(video), speed=1.0), [sink])
+    out: dict = {}
+    th = threading.Thread(target=lambda: out.update(runner.run()))
+    th.start()
+    assert sink.connected.wait(10)
+    broker.stop()  # first event is at ~3.5 s of video
+    time.sleep(4.5)
+    queued = len(sink.queue)
+    broker.start()
+    sub, got = _subscribe(broker.port)  # subscribe before the sink's reconnect back-off ends
+    th.join(30)
+    time.sleep(0.3)
+    sub.loop_stop()
+    events = [json.loads(p) for t, p, _ in got if t == "granvid/events"]
+    assert queued >= 1  # an event was waiting while the broker was down
+    assert any(e["type"] == "new" for e in events)
+    assert out["events"] >= 1 and not sink.queue
+
+
+def test_refused_broker_and_bad_sources_do_not_crash(video, tmp_path):
+    port = _free_port()  # nothing listens there
+    sink = MQTTSink(f"mqtt://127.0.0.1:{port}/granvid", max_backoff=1)
+    res = _run(video, [sink], speed=8.0)
+    assert res["frames"] > 0 and res["events"] >= 1 and len(sink.queue) >= 1
+    with pytest.raises(SourceError):
+        LiveRunner(WatchConfig("7")).run()  # no such camera
+    with pytest.raises(SourceError):
+        LiveRunner(WatchConfig(str(tmp_path / "missing.mp4"))).run()
+
+
+def test_single_frame_and_still_videos(tmp_path):
+    import cv2
+
+    still = tmp_path / "still"
+    still.mkdir()
+    img = np.full((120, 160, 3), 128, np.uint8)
+    for i in range(12):
+        cv2.imwrite(str(still / f"{i:04d}.png"), img)
+    res = _run(still, [], speed=50)  # faster than it can process: frames may be dropped
+    assert res["read"] == 12 == res["frames"] + res["dropped"] and res["events"] == 0
+    one = tmp_path / "one"
+    one.mkdir()
+    cv2.imwrite(str(one / "0000.png"), img)
+    assert _run(one, [], speed=50)["frames"] == 1
+
+
+def test_mqtt_url_and_yaml_config(tmp_path):
+    t = parse_mqtt_url("mqtt://cam@broker.local/home/porch")
+    assert (t.host, t.port, t.prefix, t.user) == ("broker.local", 1883, "home/porch", "cam")
+    assert "secret" not in str(t)
+    with pytest.raises(ParameterError):
+        parse_mqtt_url("mqtt://cam:secret@broker.local")
+    with pytest.raises(ParameterError):
+        parse_mqtt_url("http://broker.local")
+    cfg = tmp_path / "c.yml"
+    cfg.write_text(
+        "mqtt: {host: b.local, port: 1884, user: u, topic_prefix: x, client_id: porch}\n"
+        "gpio: {pin: 17, led_ms: 250}\nwebhook: {url: 'http://h/x'}\ndetect: {height: 180}\n"
+        "cameras: {porch: {path: 'rtsp://cam/1'}}\n"
+    )
+    c = load_config(cfg)
+    assert c == {
+        "mqtt": "mqtt://u@b.local:1884/x",
+        "mqtt_client_id": "porch",
+        "gpio_pin": 17,
+        "led_ms": 250,
+        "webhook": "http://h/x",
+        "height": 180,
+        "source": "rtsp://cam/1",
+    }
+    cfg.write_text("mqtt: {host: b, password: hunter2}\n")
+    with pytest.raises(ParameterError):
+        load_config(cfg)
+    cfg.write_text("frigate: {}\n")
+    with pytest.raises(ParameterError):
+        load_config(cfg)
