@@ -22,7 +22,7 @@ def _events(out):
 def test_extent_reference_measures_the_velocity_exactly():
     cz = Conceptualizer()
     fc = None
-    for t, f in enumerate(_square_video(n=10)):
+    for f in _square_video(n=10):
         fc = cz.update(np.repeat(f.astype(np.uint8)[..., None], 3, axis=2))
     assert len(fc.objects) == 1
     o = fc.objects[0]
