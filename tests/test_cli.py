@@ -80,13 +80,19 @@ def test_usage_error_exit_2(capsys):
 
 
 def test_demo(tmp_path, capsys):
-    rc, out, err = run(capsys, "demo", "-o", str(tmp_path / "d"), "--frames", "40")
+    rc, out, err = run(capsys, "demo", "-o", str(tmp_path / "d"), "--frames", "90")
     assert rc == 0, err
-    s = json.loads((tmp_path / "d" / "summary.json").read_text())
-    assert s["frames"] == 40 and s["events"] >= 1 and {"MOTA", "IDF1", "IDSW"} <= set(s)
-    assert (tmp_path / "d" / "gt_overlay.mp4").stat().st_size > 1000
-    assert (tmp_path / "d" / "tracks.mp4").stat().st_size > 1000
-    assert "gt_overlay.mp4" in out and "tracks.mp4" in out
+    d = tmp_path / "d"
+    s = json.loads((d / "summary.json").read_text())
+    assert s["frames"] == 90 and {"MOTA", "IDF1", "IDSW", "HOTA", "events", "reduction"} <= set(s)
+    assert s["tracks"] >= 2 and s["MOTA"] > 0.3
+    ev = json.loads((d / "labelled_events.json").read_text())
+    assert len(ev["labelled"]) == 2 and ev["found_within_2"]  # at least one change is found
+    for name in ("gt_overlay.mp4", "analysis.mp4"):
+        assert (d / name).stat().st_size > 1000
+    html = (d / "report.html").read_text()
+    assert "Motion entropy over time" in html and "data:image/png;base64," in html
+    assert "report.html" in out and "analysis.mp4" in out
 
 
 def test_granulate_image_and_video(tmp_path, capsys):
@@ -509,3 +515,75 @@ def test_track_self_correct_flag(tmp_path, capsys):
         capsys, "track", src, "--method", "nrft", "--self-correct", "0.5", "-o", str(tmp_path / "b")
     )
     assert rc == 2 and "re-sptmp only" in err
+
+
+def test_conceptualize_writes_events_highlights_and_report(tmp_path, capsys):
+    import csv
+
+    from granvid.synth import make_scene
+
+    scene = make_scene("stop-go", frames=110, seed=0)
+    scene.write(tmp_path / "s")
+    labelled = [e["frame"] for e in scene.sudden_events]
+    out = tmp_path / "c"
+    rc, text, err = run(
+        capsys, "conceptualize", str(tmp_path / "s"), "-o", str(out), "--save-video", "--report"
+    )
+    assert rc == 0, err
+    s = json.loads((out / "summary.json").read_text())
+    assert s["frames"] == 110 and s["events"] == 2
+    assert [abs(a - b) <= 2 for a, b in zip(s["event_frames"], labelled)] == [True, True]
+    assert 0 < s["reduction"] < 1 and s["highlights"] >= 1 and s["fps"] > 0
+    rows = list(csv.DictReader(open(out / "highlights.csv")))
+    assert len(rows) == s["highlights"] and rows[0]["timecode"].startswith("00:00:0")
+    assert (out / rows[0]["file"]).stat().st_size > 1000
+    events = [json.loads(x) for x in (out / "events.jsonl").read_text().splitlines()]
+    assert [e["type"] for e in events].count("new") == 2
+    assert {"ContMov", "RndMov", "SuddChng", "max_me"} <= set(
+        next(csv.DictReader(open(out / "frames.csv")))
+    )
+    assert (out / "concept.mp4").stat().st_size > 1000
+    assert "Reduction (book Table 7.4)" in (out / "report.html").read_text()
+
+
+def test_conceptualize_single_frame_and_still_video(tmp_path, capsys):
+    import cv2
+
+    d = tmp_path / "still"
+    d.mkdir()
+    for i in range(6):
+        cv2.imwrite(str(d / f"{i:03d}.png"), np.full((60, 80, 3), 100, np.uint8))
+    rc, _, err = run(capsys, "conceptualize", str(d), "-o", str(tmp_path / "a"), "--report")
+    assert rc == 0, err
+    s = json.loads((tmp_path / "a" / "summary.json").read_text())
+    assert s["events"] == 0 and s["highlights"] == 0 and s["reduction"] == 1.0
+    one = tmp_path / "one"
+    one.mkdir()
+    cv2.imwrite(str(one / "000.png"), np.full((60, 80, 3), 100, np.uint8))
+    rc, _, err = run(capsys, "conceptualize", str(one), "-o", str(tmp_path / "b"))
+    assert rc == 0 and "need at least 4" in err
+
+
+def test_watch_cli_replays_a_file_and_rejects_bad_input(tmp_path, capsys):
+    from granvid.synth import make_scene
+    from granvid.synth.overlay import write_videos
+
+    scene = make_scene("stop-go", frames=100, seed=0)
+    scene.write(tmp_path / "s")
+    write_videos(scene, tmp_path / "s")
+    out = tmp_path / "w"
+    rc, text, err = run(
+        capsys, "watch", str(tmp_path / "s" / "video.mp4"), "--speed", "4", "--gpio-pin", "18",
+        "--jsonl", str(tmp_path / "ev.jsonl"), "-o", str(out),
+    )  # fmt: skip
+    assert rc == 0, err
+    s = json.loads((out / "summary.json").read_text())
+    assert s["events"] >= 1 and s["frames"] + s["dropped"] == 100
+    assert {"alert_p50", "alert_p95"} <= set(s["latency_ms"]) and s["cpu_share"] > 0
+    assert (tmp_path / "ev.jsonl").read_text().count('"type":"new"') == s["events"]
+    rc, _, err = run(capsys, "watch", "9")
+    assert rc == 1 and len(err.strip().splitlines()) == 1  # no such camera: one line
+    rc, _, err = run(capsys, "watch", str(tmp_path / "s" / "video.mp4"), "--mqtt", "mqtt://u:pw@h")
+    assert rc == 2 and "password" in err
+    rc, _, err = run(capsys, "watch")
+    assert rc == 2 and "SOURCE" in err

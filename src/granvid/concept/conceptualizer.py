@@ -75,7 +75,10 @@ class ConceptConfig:
     reversal also needs that history); ``border``: an
     object whose granules come within this many pixels of the frame edge is entering or
     leaving the view — its extent is clipped, which mimics a stop — and is never ``SuddChng``
-    (**[decision]**; the book's ``RndMov`` covers "newly appeared"); ``adaptive_P``: use the
+    (**[decision]**; the book's ``RndMov`` covers "newly appeared"); ``shrink``: likewise a
+    "stop" whose changed extent shrank below ``shrink`` × its largest before stopping (going
+    behind an occluder) or a "start" whose extent grew (coming out) is no sudden change
+    (**[decision]**; the book assumes no occlusion in ch. 7, §7.5.1); ``adaptive_P``: use the
     book's P rule instead of ``P_max`` (see :mod:`granvid.granules.motion` for why it is off).
     ``masks``: attach each object's lower (current pair) / upper (all pairs) pixels to its
     Track (costs a pass per object).
@@ -98,6 +101,7 @@ class ConceptConfig:
     reversals: bool = True
     consistent: bool = True
     border: int = 1
+    shrink: float = 0.7
     adaptive_P: bool = False
     strict: bool = True
     cont_max: float = 0.2
@@ -300,18 +304,21 @@ class Conceptualizer:
             cen[tot == 0] = np.nan
             bb = g.box[gr]
             all_boxes.append(np.r_[bb[:, :2].min(0), bb[:, 2:].max(0)])
-            if c.reference == "bbox" and g.tau is not None:
-                cen = _extent_centres(g.tau, all_boxes[-1], c.near)
+            ext = np.full((g.P, 2), np.nan)
+            if g.tau is not None:
+                ecen, ext = _extent_centres(g.tau, all_boxes[-1], c.near)
+                if c.reference == "bbox":
+                    cen = ecen
             cur = g.bbox[gr][cnt[:, 0] > 0, 0]
             now_boxes.append(
                 np.r_[cur[:, :2].min(0), cur[:, 2:].max(0)] if cur.size else all_boxes[-1]
             )
-            parts.append(cen)
+            parts.append((cen, ext))
         ids = self._match(all_boxes)
         sets: dict[str, list[int]] = {
             k: [] for k in ("lower_object", "upper_object", "lower_background", "upper_background")
         }
-        for gr, i, ab, nb, cen in zip(groups, ids, all_boxes, now_boxes, parts):
+        for gr, i, ab, nb, (cen, ext) in zip(groups, ids, all_boxes, now_boxes, parts):
             d = _minor_axis_quiet(displacements(cen), c.sign_tol)
             me, info = motion_entropy(
                 d, mode=c.me_mode, rel_tol=c.rel_tol, sc_deadzone=c.sc_deadzone
@@ -321,6 +328,8 @@ class Conceptualizer:
                 self._continuous[i] = index
             was_continuous = index - self._continuous.get(i, -(10**9)) <= c.P_max
             kind = static_transition(d)
+            if kind is not None and _hidden_or_emerging(kind, ext, d, c.shrink):
+                kind = None
             turned = c.reversals and was_continuous and reversal(d)
             consistent = kind == "start" or (kind == "stop" and was_continuous)
             cls = decide(
@@ -447,10 +456,26 @@ class Conceptualizer:
         return out
 
 
-def _extent_centres(tau: np.ndarray, box: np.ndarray, margin: int) -> np.ndarray:
-    """Per pair, the centre ``(y, x)`` of the bounding box of ``τ_p`` inside ``box``
-    (``x0, y0, x1, y1``) grown by ``margin`` (thin changes at the leading edge may fall in
-    granules too small to keep); NaN for a pair with no change there."""
+def _hidden_or_emerging(kind: str, ext: np.ndarray, d: np.ndarray, shrink: float) -> bool:
+    """A "stop" whose changed extent (along the axis of motion) shrank before it stopped, or a
+    "start" whose extent grew after it started, is an object going behind / coming out from
+    an occluder, not a static↔moving change: the youngest (stop) or oldest (start) non-empty
+    pair is under ``shrink`` × the largest one."""
+    if shrink <= 0 or d.shape[0] == 0:
+        return False
+    axis = int(np.argmax(np.abs(d).mean(axis=0)))
+    e = ext[:, axis]
+    e = e[np.isfinite(e)]
+    if e.size < 2 or e.max() <= 0:
+        return False
+    edge = e[0] if kind == "stop" else e[-1]
+    return bool(edge < shrink * e.max())
+
+
+def _extent_centres(tau: np.ndarray, box: np.ndarray, margin: int) -> tuple[np.ndarray, np.ndarray]:
+    """Per pair, the centre ``(y, x)`` and the size ``(h, w)`` of the bounding box of ``τ_p``
+    inside ``box`` (``x0, y0, x1, y1``) grown by ``margin`` (thin changes at the leading edge
+    may fall in granules too small to keep); NaN for a pair with no change there."""
     H, W = tau.shape[1:]
     x0, y0 = max(int(box[0]) - margin, 0), max(int(box[1]) - margin, 0)
     x1, y1 = min(int(box[2]) + margin, W), min(int(box[3]) + margin, H)
@@ -461,8 +486,10 @@ def _extent_centres(tau: np.ndarray, box: np.ndarray, margin: int) -> np.ndarray
     ymin, ymax = rows.argmax(1), h - 1 - rows[:, ::-1].argmax(1)
     xmin, xmax = cols.argmax(1), w - 1 - cols[:, ::-1].argmax(1)
     out = np.stack([(ymin + ymax) / 2.0 + y0, (xmin + xmax) / 2.0 + x0], axis=1)
+    size = np.stack([ymax - ymin + 1.0, xmax - xmin + 1.0], axis=1)
     out[~has] = np.nan
-    return out
+    size[~has] = np.nan
+    return out, size
 
 
 def _minor_axis_quiet(d: np.ndarray, tol: float) -> np.ndarray:

@@ -135,10 +135,11 @@ def reversal(d: np.ndarray, *, run: int = 2) -> bool:
     return k >= run and sg.size - k >= run
 
 
-def static_transition(d: np.ndarray, *, run: int = 2) -> str | None:
+def static_transition(d: np.ndarray, *, run: int = 2, ratio: float = 2.0) -> str | None:
     """``"stop"`` (moving-to-static: recent zeros, older moving), ``"start"`` (static-to-moving)
     or None: the zero displacements form one run at one end of the window, the moving ones —
-    at least ``run`` of them — the rest, agreeing in sign."""
+    at least ``run`` of them — the rest, agreeing in sign and steady (largest / smallest
+    magnitude at most ``ratio``: a mover, not a flicker)."""
     d = np.asarray(d).reshape(-1, 2)
     moving = np.abs(d).sum(axis=1) > 0
     if moving.sum() < run or moving.all():
@@ -147,6 +148,9 @@ def static_transition(d: np.ndarray, *, run: int = 2) -> str | None:
         return None
     nz = d[moving]
     if not all(signs_agree(nz[0], v) for v in nz[1:]):
+        return None
+    mag = np.abs(nz).sum(axis=1)
+    if mag.max() > ratio * mag.min():
         return None
     return "start" if moving[0] else "stop"
 

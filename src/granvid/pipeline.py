@@ -1,0 +1,103 @@
+"""The main job in one pass: unsupervised tracking (NRFT, ch. 4), conceptualization (ch. 7) and
+the ground-truth-free trust indices (ch. 5) on every frame.
+
+>>> from granvid.pipeline import analyze                                   # doctest: +SKIP
+>>> for r in analyze("street.mp4", height=240):                            # doctest: +SKIP
+...     print(r.index, [(t.id, t.motion_class) for t in r.tracks], r.events)
+
+Each :class:`~granvid.types.FrameResult` holds the tracks — each with the motion class and
+motion entropy of the conceptualized object it overlaps most (IoU ≥ ``class_iou``) and its
+trust indices ``k``, ``f``, ``b`` in ``diagnostics`` from the second frame it is seen —, the
+frame's events and per-stage timings (``track``, ``concept``, ``trust``, seconds).
+:class:`Analyzer` keeps the three stages' states; ``analyze()`` iterates a source through it.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Iterator
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from granvid.concept import Conceptualizer, FrameConcept
+from granvid.metrics.trust import TrustScorer
+from granvid.types import Frame, FrameResult, Track, iou_matrix
+
+__all__ = ["Analyzer", "AnalysisFrame", "analyze"]
+
+
+@dataclass
+class AnalysisFrame(FrameResult):
+    """A :class:`FrameResult` plus what the stages found: the conceptualized objects and the
+    trust rows (``id``, ``k``, ``f``, ``b``, ``flagged``)."""
+
+    concept: FrameConcept | None = None
+    trust: list[dict[str, Any]] = field(default_factory=list)
+
+
+class Analyzer:
+    """NRFT + Conceptualizer + TrustScorer on the same frames (see the module docstring)."""
+
+    def __init__(
+        self,
+        *,
+        tracker: Any = None,
+        conceptualizer: Conceptualizer | None = None,
+        trust: TrustScorer | None = None,
+        class_iou: float = 0.1,
+    ) -> None:
+        from granvid.track.nrft import NRFTTracker
+
+        self.tracker = tracker if tracker is not None else NRFTTracker()
+        self.concept = conceptualizer if conceptualizer is not None else Conceptualizer()
+        self.trust = trust if trust is not None else TrustScorer()
+        self.class_iou = class_iou
+
+    def update(self, frame: Frame) -> AnalysisFrame:
+        t0 = time.perf_counter()
+        tracks: list[Track] = self.tracker.update(frame)
+        t1 = time.perf_counter()
+        fc = self.concept.update(frame)
+        t2 = time.perf_counter()
+        visible = {t.id: t.box for t in tracks if t.state.value != "occluded"}
+        rows = self.trust.update(frame.image, visible)
+        t3 = time.perf_counter()
+        by_id = {r["id"]: r for r in rows}
+        if tracks and fc.objects:
+            iou = iou_matrix(
+                np.array([t.box.as_array() for t in tracks]),
+                np.array([o.box.as_array() for o in fc.objects]),
+            )
+            for i, t in enumerate(tracks):
+                j = int(np.argmax(iou[i]))
+                if iou[i, j] >= self.class_iou:
+                    t.motion_class = fc.objects[j].motion_class
+                    t.motion_entropy = fc.objects[j].motion_entropy
+        for t in tracks:
+            if t.id in by_id:
+                r = by_id[t.id]
+                t.diagnostics.update(k=r["k"], f=r["f"], b=r["b"], trust_flag=r["flagged"])
+                t.score = r["k"]
+        return AnalysisFrame(
+            frame.index,
+            frame.timestamp,
+            tracks,
+            list(fc.events),
+            {"track": t1 - t0, "concept": t2 - t1, "trust": t3 - t2},
+            concept=fc,
+            trust=rows,
+        )
+
+
+def analyze(
+    source: Any, *, height: int | None = None, analyzer: Analyzer | None = None
+) -> Iterator[AnalysisFrame]:
+    """Iterate the main job over a source (anything :func:`granvid.io.open_source` opens)."""
+    from granvid.io import open_source
+
+    a = analyzer or Analyzer()
+    with open_source(source, height=height) as src:
+        for f in src:
+            yield a.update(f)
