@@ -118,6 +118,7 @@ def markdown_table(rows: Sequence[Row]) -> str:
 
 def load_suites() -> None:
     """Import the modules that define suites."""
+    from granvid.bench import concept as _concept  # noqa: F401
     from granvid.bench import granules as _granules  # noqa: F401
     from granvid.bench import io as _io  # noqa: F401
     from granvid.bench import segment as _segment  # noqa: F401

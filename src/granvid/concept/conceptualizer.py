@@ -18,13 +18,13 @@ objects and the open events.
 
 from __future__ import annotations
 
-import itertools
 import time
 import warnings
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
 import numpy as np
+from numba import njit
 
 from granvid.concept.entropy import (
     RND_MOV,
@@ -178,52 +178,23 @@ class Conceptualizer:
         self._index = -1
 
     # -- Algorithm 5 -----------------------------------------------------------------------------
-    def _groups(self, g: MotionGranules) -> list[np.ndarray]:
-        """Algorithm 5: granules largest first; each joins every group it is near (nested
-        granules are near by definition), until no two groups are near. A group's axis of
-        motion is its largest granule's."""
-        c = self.config
-        axis = _motion_axes(g)
-        groups: list[list[int]] = []
-        boxes: list[np.ndarray] = []
-        axes: list[int] = []
-        for m in np.argsort(-g.size, kind="stable"):
-            b = g.box[m].astype(np.int64)
-            ax = int(axis[m])
-            hit = [
-                i
-                for i, gb in enumerate(boxes)
-                if _near(b, gb, c.near, c.near_scale, _common_axis(ax, axes[i]))
-            ]
-            for i in hit[:0:-1]:
-                groups[hit[0]] += groups.pop(i)
-                ob = boxes.pop(i)
-                axes.pop(i)
-                b = np.r_[np.minimum(b[:2], ob[:2]), np.maximum(b[2:], ob[2:])]
-            if hit:
-                ob = boxes[hit[0]]
-                groups[hit[0]].append(int(m))
-                boxes[hit[0]] = np.r_[np.minimum(b[:2], ob[:2]), np.maximum(b[2:], ob[2:])]
-            else:
-                groups.append([int(m)])
-                boxes.append(b)
-                axes.append(ax)
-        merged = True
-        while merged:  # a grown group may now be near another
-            merged = False
-            for i, j in itertools.combinations(range(len(boxes)), 2):
-                if _near(boxes[i], boxes[j], c.near, c.near_scale, _common_axis(axes[i], axes[j])):
-                    groups[i] += groups.pop(j)
-                    ob = boxes.pop(j)
-                    axes.pop(j)
-                    boxes[i] = np.r_[
-                        np.minimum(boxes[i][:2], ob[:2]), np.maximum(boxes[i][2:], ob[2:])
-                    ]
-                    merged = True
-                    break
-        return [np.asarray(gr) for gr in groups]
+    def _groups(self, g: MotionGranules, axes: np.ndarray) -> list[np.ndarray]:
+        """Algorithm 5: granules, largest first, join every group they are near (nested
+        granules are near by definition) until no two groups are near — the transitive closure
+        of :func:`_near` over the growing group boxes (compiled, :func:`_group_boxes`). A
+        group's axis of motion is its largest granule's."""
+        if len(g) == 0:
+            return []
+        order = np.argsort(-g.size, kind="stable")
+        label = _group_boxes(
+            g.box[order].astype(np.float64), axes[order].astype(np.int64),
+            float(self.config.near), float(self.config.near_scale),
+        )  # fmt: skip
+        return [order[label == k] for k in range(int(label.max()) + 1)]
 
-    def _join_by_history(self, g: MotionGranules, groups: list[np.ndarray]) -> list[np.ndarray]:
+    def _join_by_history(
+        self, g: MotionGranules, groups: list[np.ndarray], axis: np.ndarray
+    ) -> list[np.ndarray]:
         """Groups lying mostly (≥ half their box) inside the same previous object's tube, moving
         along the same axis and aligned across it (overlapping by half the smaller extent) are
         one object: when a uniform object slows down its interior stops changing and only its
@@ -231,7 +202,6 @@ class Conceptualizer:
         if len(groups) < 2 or not self._prev:
             return groups
         prev = np.array(list(self._prev.values()), float)  # xyxy
-        axis = _motion_axes(g)
         owner = []
         for gr in groups:
             bb = g.box[gr]
@@ -293,7 +263,8 @@ class Conceptualizer:
             fc.seconds = time.perf_counter() - t0
             return fc
         fc.P, fc.thr_t, fc.P_rule = g.P, g.thr_t, g.P_rule
-        groups = self._join_by_history(g, self._groups(g))
+        axes = _motion_axes(g)
+        groups = self._join_by_history(g, self._groups(g, axes), axes)
         groups = [gr for gr in groups if g.size[gr].sum() >= c.min_object]
         all_boxes, now_boxes, parts = [], [], []
         for gr in groups:
@@ -536,3 +507,93 @@ def _common_axis(a: int, b: int) -> int:
     if a == -1:
         return b
     return a if b in (a, -1) else -1
+
+
+@njit(cache=True)
+def _near_nb(a0, a1, a2, a3, b0, b1, b2, b3, ax, near, scale):  # pragma: no cover - compiled
+    gx = max(a0, b0) - min(a2, b2)
+    gy = max(a1, b1) - min(a3, b3)
+    if gx <= near and gy <= near:
+        return True
+    if ax == 1:
+        hy = min(a3 - a1, b3 - b1)
+        return gy <= -0.5 * hy and gx <= scale * hy
+    if ax == 0:
+        wx = min(a2 - a0, b2 - b0)
+        return gx <= -0.5 * wx and gy <= scale * wx
+    return False
+
+
+@njit(cache=True)
+def _group_boxes(boxes, axes, near, scale):  # pragma: no cover - compiled
+    """Group labels (0..k−1, in order of first member) of ``n × 4`` boxes given largest
+    first: each box joins every group it is near (:func:`_near` on the group's box and axis),
+    then groups are merged while any two are near."""
+    n = boxes.shape[0]
+    gb = np.empty((n, 4))
+    gax = np.empty(n, np.int64)
+    owner = np.empty(n, np.int64)  # group of each box
+    alive = np.zeros(n, np.bool_)
+    k = 0
+    for i in range(n):
+        b = boxes[i]
+        hit = -1
+        for j in range(k):
+            if not alive[j]:
+                continue
+            a = gax[j]
+            ax = axes[i] if a == -1 else (a if axes[i] == a or axes[i] == -1 else -1)
+            if _near_nb(gb[j, 0], gb[j, 1], gb[j, 2], gb[j, 3], b[0], b[1], b[2], b[3], ax, near,
+                        scale):  # fmt: skip
+                if hit == -1:
+                    hit = j
+                    gb[j, 0] = min(gb[j, 0], b[0])
+                    gb[j, 1] = min(gb[j, 1], b[1])
+                    gb[j, 2] = max(gb[j, 2], b[2])
+                    gb[j, 3] = max(gb[j, 3], b[3])
+                else:  # merge group j into the first group hit
+                    alive[j] = False
+                    for q in range(4):
+                        gb[hit, q] = (
+                            min(gb[hit, q], gb[j, q]) if q < 2 else max(gb[hit, q], gb[j, q])
+                        )
+                    for r in range(i):
+                        if owner[r] == j:
+                            owner[r] = hit
+        if hit == -1:
+            gb[k] = b
+            gax[k] = axes[i]
+            alive[k] = True
+            hit = k
+            k += 1
+        owner[i] = hit
+    changed = True
+    while changed:
+        changed = False
+        for i in range(k):
+            if not alive[i]:
+                continue
+            for j in range(i + 1, k):
+                if not alive[j]:
+                    continue
+                a, c = gax[i], gax[j]
+                ax = c if a == -1 else (a if c == a or c == -1 else -1)
+                if _near_nb(gb[i, 0], gb[i, 1], gb[i, 2], gb[i, 3], gb[j, 0], gb[j, 1], gb[j, 2],
+                            gb[j, 3], ax, near, scale):  # fmt: skip
+                    alive[j] = False
+                    for q in range(4):
+                        gb[i, q] = min(gb[i, q], gb[j, q]) if q < 2 else max(gb[i, q], gb[j, q])
+                    for r in range(n):
+                        if owner[r] == j:
+                            owner[r] = i
+                    changed = True
+    relabel = np.full(k, -1, np.int64)
+    m = 0
+    out = np.empty(n, np.int64)
+    for i in range(n):
+        o = owner[i]
+        if relabel[o] == -1:
+            relabel[o] = m
+            m += 1
+        out[i] = relabel[o]
+    return out

@@ -8,6 +8,7 @@ zero component agreeing with anything.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -31,10 +32,20 @@ __all__ = [
 CONT_MOV, RND_MOV, SUDD_CHNG = "ContMov", "RndMov", "SuddChng"
 
 
-def signs_agree(a: np.ndarray, b: np.ndarray) -> bool:
+def signs_agree(a, b) -> bool:
     """Both components agree in sign (a zero component agrees with anything)."""
-    sa, sb = np.sign(a), np.sign(b)
-    return bool(np.all((sa == sb) | (sa == 0) | (sb == 0)))
+    return not (a[0] * b[0] < 0 or a[1] * b[1] < 0)
+
+
+def _rows(d) -> list[tuple[float, float]]:
+    """Displacements as a list of ``(dy, dx)`` (the functions below are per-object and tiny:
+    plain Python beats numpy's per-call cost here)."""
+    a = np.asarray(d).reshape(-1, 2)
+    return [(float(y), float(x)) for y, x in a.tolist()]
+
+
+def _moving(v: tuple[float, float]) -> bool:
+    return v[0] != 0 or v[1] != 0
 
 
 @dataclass(frozen=True)
@@ -57,34 +68,36 @@ class RoughMembership:
 
 def membership(d: np.ndarray) -> RoughMembership:
     """The four memberships of Eq. 7.5 from the displacements ``d`` (``n × 2``)."""
-    d = np.asarray(d).reshape(-1, 2)
-    if d.shape[0] == 0:
+    r = _rows(d)
+    if not r:
         raise ParameterError("at least one displacement is needed")
-    norm = np.abs(d).sum(axis=1)
-    moving = norm > 0
-    nz = d[moving]
-    agree_all = all(signs_agree(nz[0], v) for v in nz[1:]) if nz.shape[0] else False
-    share = any(
-        signs_agree(nz[i], nz[j]) for i in range(nz.shape[0]) for j in range(i + 1, nz.shape[0])
-    )
+    nz = [v for v in r if _moving(v)]
+    agree_all = bool(nz) and all(signs_agree(nz[0], v) for v in nz[1:])
+    share = any(signs_agree(nz[i], nz[j]) for i in range(len(nz)) for j in range(i + 1, len(nz)))
     return RoughMembership(
-        lower_object=bool(moving.all() and agree_all),
-        upper_object=bool(moving.any() and share),
-        lower_background=bool(not moving.any()),
-        upper_background=bool((~moving).any()),
+        lower_object=len(nz) == len(r) and agree_all,
+        upper_object=bool(nz) and share,
+        lower_background=not nz,
+        upper_background=len(nz) < len(r),
     )
 
 
-def _large_share(v: np.ndarray, mode: str, rel_tol: float) -> float:
+def _large_share(v: list, mode: str, rel_tol: float) -> float:
     """``|V_L| / |V|`` with ``V_L = {v ≥ mean(v)}``: Manhattan magnitudes (``"magnitude"``) or
     per axis on the signed values, averaged (``"per-axis"``). With ``rel_tol`` a magnitude
     counts as large from ``(1 − rel_tol)·mean`` on."""
-    if v.shape[0] == 0:
+    if not v:
         return 1.0
     if mode == "magnitude":
-        m = np.abs(v).sum(axis=1).astype(np.float64)
-        return float(np.mean(m >= (1.0 - rel_tol) * m.mean() - 1e-12))
-    return float(np.mean([np.mean(v[:, k] >= v[:, k].mean() - 1e-12) for k in range(2)]))
+        m = [abs(a) + abs(b) for a, b in v]
+        lim = (1.0 - rel_tol) * sum(m) / len(m) - 1e-12
+        return sum(x >= lim for x in m) / len(m)
+    out = 0.0
+    for k in range(2):
+        c = [p[k] for p in v]
+        lim = sum(c) / len(c) - 1e-12
+        out += sum(x >= lim for x in c) / len(c)
+    return out / 2
 
 
 def motion_entropy(
@@ -109,15 +122,17 @@ def motion_entropy(
         raise ParameterError(f"mode must be 'magnitude' or 'per-axis', got {mode!r}")
     if not 0 <= rel_tol < 1 or sc_deadzone < 0:
         raise ParameterError("need 0 <= rel_tol < 1 and sc_deadzone >= 0")
-    shift = np.asarray(d, np.float64).reshape(-1, 2)
-    if shift.shape[0] < 2:
+    shift = _rows(d)
+    if len(shift) < 2:
         raise ParameterError("motion entropy needs at least two displacements (P >= 3)")
-    sc = shift[:-1] - shift[1:]
-    sc[np.abs(sc) <= sc_deadzone] = 0.0
+    sc = [
+        tuple(0.0 if abs(a[k] - b[k]) <= sc_deadzone else a[k] - b[k] for k in range(2))
+        for a, b in zip(shift[:-1], shift[1:])
+    ]
     vr = 1.0 - _large_share(shift, mode, rel_tol)
     ar = 1.0 - _large_share(sc, mode, 0.0)
     mr = 0.5 * (vr + ar)
-    me = mr * float(np.exp(1.0 - mr))
+    me = mr * math.exp(1.0 - mr)
     return me, {"VR": vr, "AR": ar, "MR": mr}
 
 
@@ -126,13 +141,11 @@ def reversal(d: np.ndarray, *, run: int = 2) -> bool:
     |d|), the non-zero components form a recent and an older run of at least ``run`` each,
     of opposite signs (one sign change; the minor axis is ignored — a flickering part of a
     walker moves its extent up and down without any change of direction)."""
-    d = np.asarray(d).reshape(-1, 2)
-    v = d[:, int(np.argmax(np.abs(d).mean(axis=0)))]
-    sg = np.sign(v[v != 0])
-    if sg.size < 2 * run or np.count_nonzero(sg[1:] != sg[:-1]) != 1:
-        return False
-    k = int(np.flatnonzero(sg[1:] != sg[:-1])[0]) + 1
-    return k >= run and sg.size - k >= run
+    r = _rows(d)
+    ax = 0 if sum(abs(v[0]) for v in r) > sum(abs(v[1]) for v in r) else 1
+    sg = [1 if v[ax] > 0 else -1 for v in r if v[ax] != 0]
+    flips = [i for i in range(1, len(sg)) if sg[i] != sg[i - 1]]
+    return len(flips) == 1 and flips[0] >= run and len(sg) - flips[0] >= run
 
 
 def static_transition(d: np.ndarray, *, run: int = 2, ratio: float = 2.0) -> str | None:
@@ -140,17 +153,17 @@ def static_transition(d: np.ndarray, *, run: int = 2, ratio: float = 2.0) -> str
     or None: the zero displacements form one run at one end of the window, the moving ones —
     at least ``run`` of them — the rest, agreeing in sign and steady (largest / smallest
     magnitude at most ``ratio``: a mover, not a flicker)."""
-    d = np.asarray(d).reshape(-1, 2)
-    moving = np.abs(d).sum(axis=1) > 0
-    if moving.sum() < run or moving.all():
+    r = _rows(d)
+    moving = [_moving(v) for v in r]
+    nz = [v for v, m in zip(r, moving) if m]
+    if len(nz) < run or len(nz) == len(r):
         return None
-    if np.count_nonzero(moving[1:] != moving[:-1]) != 1:
+    if sum(moving[i] != moving[i - 1] for i in range(1, len(r))) != 1:
         return None
-    nz = d[moving]
     if not all(signs_agree(nz[0], v) for v in nz[1:]):
         return None
-    mag = np.abs(nz).sum(axis=1)
-    if mag.max() > ratio * mag.min():
+    mag = [abs(v[0]) + abs(v[1]) for v in nz]
+    if max(mag) > ratio * min(mag):
         return None
     return "start" if moving[0] else "stop"
 
@@ -159,12 +172,12 @@ def change_offset(d: np.ndarray) -> int:
     """How many displacements back the motion pattern changed: the length of the recent run
     (of zeros, or of moving displacements agreeing with the most recent one) before the first
     displacement that breaks it; the whole length when nothing breaks it."""
-    d = np.asarray(d).reshape(-1, 2)
-    moving = np.abs(d).sum(axis=1) > 0
-    for j in range(1, d.shape[0]):
-        if moving[j] != moving[0] or (moving[0] and not signs_agree(d[0], d[j])):
+    r = _rows(d)
+    m0 = _moving(r[0]) if r else False
+    for j in range(1, len(r)):
+        if _moving(r[j]) != m0 or (m0 and not signs_agree(r[0], r[j])):
             return j
-    return d.shape[0]
+    return len(r)
 
 
 def decide(

@@ -401,15 +401,18 @@ def inclusion_masks(labels, member, n, beta, lower, upper):  # pragma: no cover 
 
 
 @njit(cache=True)
-def grow_motion_layers(tv, P, H, W, thr, labels, layer, qy_, qx_):  # pragma: no cover
+def grow_motion_layers(tv, P, H, W, thr, labels, layer, qy_, qx_, stats):  # pragma: no cover
     """First layer of motion granules (Eq. 7.2) over ``tv`` (flat P·H·W float32).
 
     In each layer ``p`` separately, a granule grows from a seed through 8-connected pixels with
     ``tv > thr`` and ``|tv(x_j) − tv(x_i)| ≤ thr`` (``x_i`` the seed). ``labels`` (P·H·W int32)
-    must be −1 filled; ``layer[g]`` receives granule ``g``'s layer. Returns the granule count.
+    must be −1 filled; ``layer[g]`` receives granule ``g``'s layer and ``stats[g]`` its pixel
+    count, coordinate sums and bounding box ``(n, Σy, Σx, x0, y0, x1, y1)``. Returns the
+    granule count, or −1 when ``stats`` has too few rows (call again with more).
     """
     HW = H * W
     n = 0
+    cap = stats.shape[0]
     for sp in range(P):
         base = sp * HW
         for sy in range(H):
@@ -417,6 +420,8 @@ def grow_motion_layers(tv, P, H, W, thr, labels, layer, qy_, qx_):  # pragma: no
                 s = base + sy * W + sx
                 if labels[s] >= 0 or tv[s] <= thr:
                     continue
+                if n >= cap:
+                    return -1
                 labels[s] = n
                 layer[n] = sp
                 ref = tv[s]
@@ -424,10 +429,28 @@ def grow_motion_layers(tv, P, H, W, thr, labels, layer, qy_, qx_):  # pragma: no
                 tail = 1
                 qy_[0] = sy
                 qx_[0] = sx
+                cnt = 0
+                sumy = 0
+                sumx = 0
+                x0 = sx
+                y0 = sy
+                x1 = sx
+                y1 = sy
                 while head < tail:
                     qy = qy_[head]
                     qx = qx_[head]
                     head += 1
+                    cnt += 1
+                    sumy += qy
+                    sumx += qx
+                    if qx < x0:
+                        x0 = qx
+                    if qx > x1:
+                        x1 = qx
+                    if qy < y0:
+                        y0 = qy
+                    if qy > y1:
+                        y1 = qy
                     for k in range(8):
                         y = qy + _DY[k]
                         x = qx + _DX[k]
@@ -447,6 +470,13 @@ def grow_motion_layers(tv, P, H, W, thr, labels, layer, qy_, qx_):  # pragma: no
                             qy_[tail] = y
                             qx_[tail] = x
                             tail += 1
+                stats[n, 0] = cnt
+                stats[n, 1] = sumy
+                stats[n, 2] = sumx
+                stats[n, 3] = x0
+                stats[n, 4] = y0
+                stats[n, 5] = x1 + 1
+                stats[n, 6] = y1 + 1
                 n += 1
     return n
 
@@ -494,39 +524,3 @@ def merge_motion_layers(labels, P, HW, n, parent):  # pragma: no cover - compile
     for g in range(n):
         parent[g] = root_id[roots[g]]
     return m
-
-
-@njit(cache=True)
-def motion_slice_stats(labels, motion_of, layer, P, H, W, m):  # pragma: no cover - compiled
-    """Per motion granule and layer: pixel count, coordinate sums and bounding box
-    (``x0, y0, x1, y1`` exclusive). Empty slices keep count 0."""
-    count = np.zeros((m, P), np.int64)
-    sy = np.zeros((m, P), np.float64)
-    sx = np.zeros((m, P), np.float64)
-    bb = np.empty((m, P, 4), np.int64)
-    for a in range(m):
-        for p in range(P):
-            bb[a, p, 0] = W
-            bb[a, p, 1] = H
-            bb[a, p, 2] = 0
-            bb[a, p, 3] = 0
-    HW = H * W
-    for p in range(P):
-        for y in range(H):
-            for x in range(W):
-                g = labels[p * HW + y * W + x]
-                if g < 0:
-                    continue
-                a = motion_of[g]
-                count[a, p] += 1
-                sy[a, p] += y
-                sx[a, p] += x
-                if x < bb[a, p, 0]:
-                    bb[a, p, 0] = x
-                if y < bb[a, p, 1]:
-                    bb[a, p, 1] = y
-                if x + 1 > bb[a, p, 2]:
-                    bb[a, p, 2] = x + 1
-                if y + 1 > bb[a, p, 3]:
-                    bb[a, p, 3] = y + 1
-    return count, sy, sx, bb

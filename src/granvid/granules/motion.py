@@ -36,6 +36,7 @@ from __future__ import annotations
 from collections import deque
 from dataclasses import dataclass
 
+import cv2
 import numpy as np
 
 from granvid.errors import ParameterError
@@ -137,7 +138,7 @@ class MotionGranulator:
         self.thr_source, self.pairs, self.grow_tol = thr_source, pairs, grow_tol
         self.min_size, self.adaptive_P = min_size, adaptive_P
         self._frames: deque[np.ndarray] = deque(maxlen=P_max + 1)
-        self._diffs: deque[np.ndarray] = deque(maxlen=P_max)  # consecutive |f_k − f_{k−1}|
+        self._n_pairs = 0
         self._shape: tuple[int, int] | None = None
 
     @property
@@ -147,40 +148,80 @@ class MotionGranulator:
 
     def reset(self) -> None:
         self._frames.clear()
-        self._diffs.clear()
+        self._n_pairs = 0
+
+    def _alloc(self, H: int, W: int) -> None:
+        P = self.P_max
+        self._tv = np.zeros((P, H, W), np.float32)  # TV_p, most recent pair first
+        self._tau = np.zeros((P, H, W), bool)
+        self._hist = np.zeros((P, 256), np.int64)  # histogram of each pair's TV (see update)
+        self._labels = np.empty(P * H * W, np.int32)
+        self._layer = np.empty(P * H * W, np.int32)
+        self._qy = np.empty(H * W, np.int32)
+        self._qx = np.empty(H * W, np.int32)
 
     def update(self, frame: np.ndarray) -> MotionGranules | None:
-        """Add a frame (RGB or gray); the motion granules once 4 frames are held, else None."""
-        g = np.asarray(to_gray(np.asarray(frame)), np.float32)
+        """Add a frame (RGB or gray); the motion granules once 4 frames are held, else None.
+
+        Gray levels are rounded to integers, so TV values are integers 0..255 and the median of
+        Thr_t comes exactly from per-pair histograms kept with the pairs (one new pair per frame
+        for consecutive pairs). The returned ``labels`` and ``tau`` live in buffers reused by
+        the next call.
+        """
+        g = _gray_levels(np.asarray(frame))
         if g.ndim != 2 or g.size == 0:
             raise ParameterError(f"expected an H×W(×3) frame, got shape {np.shape(frame)}")
         if self._shape is not None and g.shape != self._shape:
             raise ParameterError(f"frame size changed from {self._shape} to {g.shape}")
+        if self._shape is None:
+            self._alloc(*g.shape)
         self._shape = g.shape
         if self._frames:
-            self._diffs.appendleft(np.abs(g - self._frames[0]))
+            self._push(g)
         self._frames.appendleft(g)
         if not self.ready:
             return None
-        if self.pairs == "consecutive":
-            tv = np.stack(self._diffs)  # TV_p = |f_{t−p+1} − f_{t−p}|
-        else:
-            tv = np.stack([np.abs(self._frames[0] - f) for f in list(self._frames)[1:]])
-        tau = tv > self.th
+        n = self._n_pairs
+        tv, tau = self._tv[:n], self._tau[:n]
         p_rule = max(choose_P(tau, grow_tol=self.grow_tol), 3)
-        P = p_rule if self.adaptive_P else tv.shape[0]
+        P = p_rule if self.adaptive_P else n
         tv, tau = tv[:P], tau[:P]
-        vals = tv[tau] if self.thr_source == "changed" else tv[tv > 0]
-        thr_t = self.thr_factor * float(np.median(vals)) if vals.size else float("inf")
+        hist = self._hist[:P].sum(axis=0)
+        if self.thr_source == "nonzero":
+            hist = np.bincount(tv.astype(np.int64).ravel(), minlength=256)
+            hist[0] = 0
+        thr_t = self.thr_factor * _hist_median(hist) if hist.sum() else float("inf")
         out = self.granulate(tv, thr_t)
         out.tau, out.P_rule = tau, p_rule
         return out
+
+    def _push(self, g: np.ndarray) -> None:
+        """Shift the pair buffers by one and fill pair 1 (``|f_t − f_{t−1}|``; for
+        ``pairs="reference"`` every pair is recomputed against ``f_t``)."""
+        self._tv[1:] = self._tv[:-1]
+        self._tau[1:] = self._tau[:-1]
+        self._hist[1:] = self._hist[:-1]
+        self._n_pairs = min(self._n_pairs + 1, self.P_max)
+        prev = list(self._frames)
+        todo = range(self._n_pairs) if self.pairs == "reference" else range(1)
+        for p in todo:
+            np.abs(g - prev[p], out=self._tv[p])
+            np.greater(self._tv[p], self.th, out=self._tau[p])
+            self._hist[p] = np.bincount(self._tv[p][self._tau[p]].astype(np.int64), minlength=256)[
+                :256
+            ]
 
     def granulate(self, tv: np.ndarray, thr_t: float) -> MotionGranules:
         """Both layers over a given ``P × H × W`` TV stack at threshold ``thr_t``."""
         P, H, W = tv.shape
         flat = np.ascontiguousarray(tv, np.float32).ravel()
-        labels = np.full(P * H * W, -1, np.int32)
+        buf = getattr(self, "_labels", None)
+        if buf is not None and buf.size >= P * H * W and self._qy.size == H * W:
+            labels, layer, qy, qx = buf[: P * H * W], self._layer, self._qy, self._qx
+        else:  # a stack given directly, not through update()
+            labels, layer = np.empty(P * H * W, np.int32), np.empty(P * H * W, np.int32)
+            qy, qx = np.empty(H * W, np.int32), np.empty(H * W, np.int32)
+        labels.fill(-1)
         empty = np.zeros((0, P), np.int64)
         if not np.isfinite(thr_t):
             return MotionGranules(
@@ -188,13 +229,32 @@ class MotionGranulator:
                 np.zeros(0, np.int64), np.zeros((0, 4), np.int64),
                 labels.reshape(P, H, W), np.zeros(0, np.int32),
             )  # fmt: skip
-        layer = np.empty(P * H * W, np.int32)
-        qy = np.empty(H * W, np.int32)
-        qx = np.empty(H * W, np.int32)
-        n = K.grow_motion_layers(flat, P, H, W, np.float32(thr_t), labels, layer, qy, qx)
+        while True:
+            st = getattr(self, "_stats", None)
+            if st is None:
+                st = self._stats = np.empty((4096, 7), np.int64)
+            n = K.grow_motion_layers(flat, P, H, W, np.float32(thr_t), labels, layer, qy, qx, st)
+            if n >= 0:
+                break
+            self._stats = np.empty((2 * st.shape[0], 7), np.int64)  # more granules than rows
+            labels.fill(-1)
         motion_of = np.empty(n, np.int32)
         m = K.merge_motion_layers(labels, P, H * W, n, motion_of) if n else 0
-        count, sy, sx, bb = K.motion_slice_stats(labels, motion_of, layer, P, H, W, m)
+        st, lay = st[:n], layer[:n]
+        count = np.zeros((m, P), np.int64)
+        sy, sx = np.zeros((m, P)), np.zeros((m, P))
+        bb = np.empty((m, P, 4), np.int64)
+        bb[..., :2] = (W, H)
+        bb[..., 2:] = 0
+        if n:
+            idx = (motion_of, lay)
+            np.add.at(count, idx, st[:, 0])
+            np.add.at(sy, idx, st[:, 1])
+            np.add.at(sx, idx, st[:, 2])
+            np.minimum.at(bb[..., 0], idx, st[:, 3])
+            np.minimum.at(bb[..., 1], idx, st[:, 4])
+            np.maximum.at(bb[..., 2], idx, st[:, 5])
+            np.maximum.at(bb[..., 3], idx, st[:, 6])
         size = count.sum(axis=1)
         keep = np.flatnonzero(size >= self.min_size)
         remap = np.full(max(m, 1), -1, np.int32)
@@ -212,3 +272,23 @@ class MotionGranulator:
         return MotionGranules(
             P, thr_t, count, cen, bb, size, box, labels.reshape(P, H, W), motion_of
         )
+
+
+def _hist_median(hist: np.ndarray) -> float:
+    """The median (``np.median``'s convention) of the integers counted by ``hist``."""
+    c = np.cumsum(hist)
+    n = int(c[-1])
+    lo = int(np.searchsorted(c, (n - 1) // 2 + 1))
+    hi = int(np.searchsorted(c, n // 2 + 1))
+    return 0.5 * (lo + hi)
+
+
+_BOOK_WEIGHTS = np.array([[0.3, 0.59, 0.11]], np.float32)
+
+
+def _gray_levels(frame: np.ndarray) -> np.ndarray:
+    """Integer gray levels (as float32) with the book's weights (:func:`granvid.types.to_gray`,
+    rounded); uint8 RGB goes through one OpenCV pass."""
+    if frame.ndim == 3 and frame.dtype == np.uint8 and frame.shape[2] == 3:
+        return cv2.transform(frame, _BOOK_WEIGHTS).astype(np.float32)
+    return np.rint(np.asarray(to_gray(frame), np.float32))

@@ -1,0 +1,47 @@
+"""Per-frame cost of conceptualization (ch. 7) at 320×240 vs MOG2 on the same frames, and the
+pipeline of ``granvid analyze`` (NRFT + conceptualization + trust)."""
+
+from __future__ import annotations
+
+from granvid.bench import Row, mog2_ms, single_thread, suite, time_ms
+
+
+@suite("concept")
+def bench_concept(n: int = 120) -> list[Row]:
+    from granvid.concept import Conceptualizer
+    from granvid.pipeline import Analyzer
+    from granvid.synth import make_scene
+    from granvid.types import Frame
+
+    rows: list[Row] = []
+    with single_thread():
+        for scenario in ("sudden-change", "random-motion"):
+            scene = make_scene(scenario, frames=n, seed=0)
+            frames = [Frame(t, t / 15, scene.render(t)[0]) for t in range(n)]
+            mog = mog2_ms([f.image for f in frames])
+
+            def concept(frames=frames) -> None:
+                cz = Conceptualizer()
+                for f in frames:
+                    cz.update(f)
+
+            concept()  # compile / load the numba cache
+            rows.append(
+                Row("concept", "conceptualizer", "320x240", n, time_ms(concept, repeat=3, per=n),
+                    mog, f"synthetic {scenario}")
+            )  # fmt: skip
+        scene = make_scene("occlusion+sudden-change", frames=n, seed=6)
+        frames = [Frame(t, t / 15, scene.render(t)[0]) for t in range(n)]
+        mog = mog2_ms([f.image for f in frames])
+
+        def pipeline() -> None:
+            a = Analyzer()
+            for f in frames:
+                a.update(f)
+
+        pipeline()
+        rows.append(
+            Row("concept", "analyze (nrft+concept+trust)", "320x240", n,
+                time_ms(pipeline, repeat=2, per=n), mog, "synthetic occlusion+sudden-change")
+        )  # fmt: skip
+    return rows
