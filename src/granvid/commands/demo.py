@@ -22,9 +22,10 @@ DEMO_SCENARIO = "occlusion+sudden-change"
 def configure(p: argparse.ArgumentParser) -> None:
     p.add_argument("-o", "--output", default="out/demo", help="output folder")
     p.add_argument("--frames", type=int, default=150)
-    # seed 6: both labelled changes are found there (over seeds 0-7 the combined occlusion +
-    # sudden-change scene is the hardest case of ch. 7; docs/results/ch7.md has the rates)
-    p.add_argument("--seed", type=int, default=6)
+    # the combined occlusion + sudden-change scene is ch. 7's hardest case: the car stops half
+    # behind the pillar, which reads as occlusion, and only the walker's turn is found on most
+    # seeds (docs/results/ch7.md has the rates); seed 0 shows that and tracks well
+    p.add_argument("--seed", type=int, default=0)
 
 
 def run(args: argparse.Namespace) -> int:

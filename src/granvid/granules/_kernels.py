@@ -401,11 +401,11 @@ def inclusion_masks(labels, member, n, beta, lower, upper):  # pragma: no cover 
 
 
 @njit(cache=True)
-def grow_motion_layers(tv, P, H, W, thr, labels, layer, qy_, qx_, stats):  # pragma: no cover
+def grow_motion_layers(tv, P, H, W, thr, low, labels, layer, qy_, qx_, stats):  # pragma: no cover
     """First layer of motion granules (Eq. 7.2) over ``tv`` (flat P·H·W float32).
 
     In each layer ``p`` separately, a granule grows from a seed through 8-connected pixels with
-    ``tv > thr`` and ``|tv(x_j) − tv(x_i)| ≤ thr`` (``x_i`` the seed). ``labels`` (P·H·W int32)
+    ``tv > low`` and ``|tv(x_j) − tv(x_i)| ≤ thr`` (``x_i`` the seed). ``labels`` (P·H·W int32)
     must be −1 filled; ``layer[g]`` receives granule ``g``'s layer and ``stats[g]`` its pixel
     count, coordinate sums and bounding box ``(n, Σy, Σx, x0, y0, x1, y1)``. Returns the
     granule count, or −1 when ``stats`` has too few rows (call again with more).
@@ -418,7 +418,7 @@ def grow_motion_layers(tv, P, H, W, thr, labels, layer, qy_, qx_, stats):  # pra
         for sy in range(H):
             for sx in range(W):
                 s = base + sy * W + sx
-                if labels[s] >= 0 or tv[s] <= thr:
+                if labels[s] >= 0 or tv[s] <= low:
                     continue
                 if n >= cap:
                     return -1
@@ -460,7 +460,7 @@ def grow_motion_layers(tv, P, H, W, thr, labels, layer, qy_, qx_, stats):  # pra
                         if labels[r] >= 0:
                             continue
                         v = tv[r]
-                        if v <= thr:
+                        if v <= low:
                             continue
                         d = v - ref
                         if d < 0:

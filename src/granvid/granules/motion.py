@@ -20,7 +20,11 @@ Per frame ``t``, with ``f`` the gray frames:
   binarized maps mark (``τ_p = 1``): with sensor noise nearly every TV value is non-zero and
   their median is the noise level; ``"nonzero"`` is the literal reading;
 * first layer (Eq. 7.2): in each pair ``p``, 8-connected pixels with ``TV_p > Thr_t`` and
-  ``|TV_p(x_j) − TV_p(x_i)| ≤ Thr_t`` (``x_i`` the seed) — compiled region growing;
+  ``|TV_p(x_j) − TV_p(x_i)| ≤ Thr_t`` (``x_i`` the seed) — compiled region growing.
+  **[decision]** ``changed_only=True`` (default) also asks ``τ_p`` (``TV_p > th``): Thr_t is
+  30 % of a typical change, which on real video (compression, waving trees, sensor noise)
+  lets whole road surfaces into one granule; the points of the first layer are the points
+  that *changed*. ``False`` is the literal reading;
 * second layer (Eq. 7.3): first-layer granules sharing a pixel position in any two pairs form
   one motion granule (transitive closure): a tube in ``(x, y, p)`` whose slice ``p`` is what
   moved in pair ``p``. Granules smaller than ``min_size`` pixels (all slices) are dropped;
@@ -123,6 +127,7 @@ class MotionGranulator:
         grow_tol: float = 0.005,
         min_size: int = 15,
         adaptive_P: bool = False,
+        changed_only: bool = True,
     ) -> None:
         if P_max < 3:
             raise ParameterError(f"P_max must be >= 3 (two displacements), got {P_max}")
@@ -136,7 +141,7 @@ class MotionGranulator:
             raise ParameterError(f"min_size must be >= 1, got {min_size}")
         self.P_max, self.th, self.thr_factor = P_max, th, thr_factor
         self.thr_source, self.pairs, self.grow_tol = thr_source, pairs, grow_tol
-        self.min_size, self.adaptive_P = min_size, adaptive_P
+        self.min_size, self.adaptive_P, self.changed_only = min_size, adaptive_P, changed_only
         self._frames: deque[np.ndarray] = deque(maxlen=P_max + 1)
         self._n_pairs = 0
         self._shape: tuple[int, int] | None = None
@@ -233,7 +238,10 @@ class MotionGranulator:
             st = getattr(self, "_stats", None)
             if st is None:
                 st = self._stats = np.empty((4096, 7), np.int64)
-            n = K.grow_motion_layers(flat, P, H, W, np.float32(thr_t), labels, layer, qy, qx, st)
+            low = np.float32(max(thr_t, self.th) if self.changed_only else thr_t)
+            n = K.grow_motion_layers(
+                flat, P, H, W, np.float32(thr_t), low, labels, layer, qy, qx, st
+            )
             if n >= 0:
                 break
             self._stats = np.empty((2 * st.shape[0], 7), np.int64)  # more granules than rows
