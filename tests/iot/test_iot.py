@@ -281,3 +281,66 @@ def test_mqtt_url_and_yaml_config(tmp_path):
     cfg.write_text("frigate: {}\n")
     with pytest.raises(ParameterError):
         load_config(cfg)
+
+
+class _FlakySource:
+    """A 'camera' that breaks after a few frames (the runner must reopen it)."""
+
+    def __init__(self, frames, break_after):
+        self.frames, self.break_after = frames, break_after
+        self.size, self.fps, self.description = (160, 120), 15.0, "flaky camera"
+
+    def __iter__(self):
+        for k, f in enumerate(self.frames):
+            if k == self.break_after:
+                raise SourceError("flaky camera: read failed")
+            yield f
+
+    def close(self):
+        pass
+
+
+@pytest.mark.slow
+def test_live_source_that_drops_is_reopened(monkeypatch):
+    from granvid.iot import runner as R
+    from granvid.types import Frame
+
+    img = np.full((120, 160, 3), 90, np.uint8)
+    frames = [Frame(i, i / 15, img) for i in range(6)]
+    opened = []
+
+    def fake_open(self):
+        opened.append(1)
+        return _FlakySource(frames, break_after=4)  # every connection breaks after 4 frames
+
+    monkeypatch.setattr(R.LiveRunner, "_open", fake_open)
+    monkeypatch.setattr(R, "is_live", lambda spec: True)
+    runner = LiveRunner(WatchConfig("0", reconnect=5))
+    timer = threading.Timer(6.0, runner.stop)
+    timer.start()
+    res = runner.run()
+    timer.cancel()
+    assert res["reconnects"] >= 2 and len(opened) >= 3  # reopened with back-off, 1 s then 2 s
+    assert res["read"] >= 3 * 4 and res["error"] is None
+
+
+@pytest.mark.slow
+def test_sigterm_flushes_and_writes_the_summary(video, tmp_path):
+    import signal
+    import sys
+
+    jl = tmp_path / "ev.jsonl"
+    p = subprocess.Popen(
+        [sys.executable, "-m", "granvid", "watch", str(video), "--jsonl", str(jl), "-o",
+         str(tmp_path / "o"), "--speed", "1"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+    )  # fmt: skip
+    time.sleep(6.0)  # past the first event (~3.5 s of video)
+    p.send_signal(signal.SIGTERM)
+    out, err = p.communicate(timeout=30)
+    assert p.returncode == 0, err.decode()
+    s = json.loads((tmp_path / "o" / "summary.json").read_text())
+    assert 0 < s["frames"] < 120  # stopped early, numbers kept
+    msgs = [json.loads(x) for x in jl.read_text().splitlines()]
+    news = {m["id"] for m in msgs if m["type"] == "new"}
+    assert news and news == {m["id"] for m in msgs if m["type"] == "end"}  # open events ended
