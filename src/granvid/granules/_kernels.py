@@ -271,6 +271,30 @@ def stats_labels(labels, vals, n):  # pragma: no cover - compiled
 
 
 @njit(cache=True)
+def mean_labels(labels, vals, n):  # pragma: no cover - compiled
+    """Per-granule means of ``k`` images at once: ``vals`` is ``k × N × C`` (any real dtype)
+    under flat ``labels``; returns ``k × n × C`` float64 (0 for an empty granule)."""
+    k, N, C = vals.shape
+    cnt = np.zeros(n, np.int64)
+    s = np.zeros((k, n, C), np.float64)
+    for i in range(N):
+        g = labels[i]
+        if g < 0:
+            continue
+        cnt[g] += 1
+        for f in range(k):
+            for c in range(C):
+                s[f, g, c] += vals[f, i, c]
+    out = np.zeros((k, n, C), np.float64)
+    for g in range(n):
+        if cnt[g]:
+            for f in range(k):
+                for c in range(C):
+                    out[f, g, c] = s[f, g, c] / cnt[g]
+    return out
+
+
+@njit(cache=True)
 def minmax_labels(labels, vals, n):  # pragma: no cover - compiled
     """Per-granule min and max of a 1-D ``vals`` under flat ``labels`` (the RE hot path)."""
     lo = np.full(n, np.inf, np.float32)

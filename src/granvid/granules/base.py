@@ -130,6 +130,17 @@ class Granulation:
             cnt, s, lo, hi = K.stats_labels(self.labels.ravel(), v, self.n)
         return GranuleStats(cnt, s, lo, hi)
 
+    def means(self, *images: np.ndarray) -> list[np.ndarray]:
+        """Per-granule means (``n × C`` float64, as :meth:`stats`) of several images of the
+        granulation's size in one pass (crisp granulations; overlapping ones go through
+        :meth:`stats`)."""
+        if self.indptr is not None or not images:
+            return [self.stats(im).mean for im in images]
+        vals = np.stack([np.asarray(im).reshape(self.labels.size, -1) for im in images])
+        if vals.shape[1] != self.labels.size:
+            raise ParameterError(f"images do not match the granulation's {self.shape}")
+        return list(K.mean_labels(self.labels.ravel(), vals, self.n))
+
     def reduce(self, values: np.ndarray, op: str = "mean") -> np.ndarray:
         """Per-granule ``mean``/``min``/``max``/``sum`` of a per-pixel array (``n`` or
         ``n × C``)."""

@@ -131,7 +131,7 @@ class _Track:
     mask: np.ndarray | None
     corners: deque = field(default_factory=deque)
     models: deque = field(default_factory=deque)
-    colors: dict = field(default_factory=dict)
+    colors: tuple[np.ndarray, np.ndarray] | None = None  # model's colour granules, counts
     hits: int = 1
     missing: int = 0
     confirmed: bool = False
@@ -167,7 +167,7 @@ class NRFTTracker:
         P = min(self.P, len(self._frames) - 1)
         frames = list(self._frames)[::-1][: P + 1]  # f_t, f_{t-1}, …
         need = P + 1 if self.config.past != "background" else self.config.object_maps + 1
-        means = [gran.stats(f).mean for f in frames[: min(need, P + 1)]]
+        means = gran.means(*frames[: min(need, P + 1)])
         cur = means[0]
         dP = np.zeros(gran.n, bool)
         if self.config.past != "background":
@@ -176,7 +176,7 @@ class NRFTTracker:
         if self.config.background:
             mu = self._bg.mu
             if mu is not None:
-                bmean = gran.stats(mu.reshape(H, W, -1)).mean
+                (bmean,) = gran.means(mu.reshape(H, W, -1))
                 dP |= np.abs(cur - bmean).max(axis=1) > self.T2
         low = np.zeros((H, W), bool)
         upp = np.zeros((H, W), bool)
@@ -229,7 +229,7 @@ class NRFTTracker:
             return self._fm_cache[c]
         gran, frames, means, dP, T1, _ = self._fm
         while len(means) <= c:
-            means.append(gran.stats(frames[len(means)]).mean)
+            means.extend(gran.means(frames[len(means)]))
         H, W = gran.shape
         labels = gran.labels.ravel()
         dc = np.abs(means[c - 1] - means[c]).max(axis=1) > T1
@@ -261,20 +261,14 @@ class NRFTTracker:
         if cs.shape[0] < 2:
             return np.zeros((4, 2)), 1
         V = np.diff(cs, axis=0)  # (k-1) × 4 × 2
-        shift = np.zeros((4, 2))
-        sizes = []
-        for q in range(4):
-            v = V[:, q]
-            nv = np.abs(v - v[-1]).max(axis=1) <= c.ThV
-            sizes.append(int(nv.sum()))
-            mv = v[nv].mean(axis=0)
-            ma = np.zeros(2)
-            if acceleration and v.shape[0] >= 2:
-                A = np.diff(v, axis=0)
-                na = np.abs(A - A[-1]).max(axis=1) <= c.ThA
-                ma = A[na].mean(axis=0)
-            shift[q] = mv + ma
-        return shift, min(sizes)
+        nv = np.abs(V - V[-1]).max(axis=2) <= c.ThV  # (k-1) × 4: the velocity granules
+        sizes = nv.sum(axis=0)
+        shift = (V * nv[..., None]).sum(axis=0) / sizes[:, None]  # ℵ_V includes the last shift
+        if acceleration and V.shape[0] >= 2:
+            A = np.diff(V, axis=0)
+            na = np.abs(A - A[-1]).max(axis=2) <= c.ThA
+            shift = shift + (A * na[..., None]).sum(axis=0) / na.sum(axis=0)[:, None]
+        return shift, int(sizes.min())
 
     def _predict(self, t: _Track, W: int, H: int) -> Box:
         """Eq. 4.12 per corner; **[decision]** the four corner moves are averaged into one
@@ -287,30 +281,32 @@ class NRFTTracker:
         return Box(b.x + d[0], b.y + d[1], b.w, b.h)
 
     # -- step 5: roughness of the location estimate --------------------------------------------
-    def _colorgran(self, img: np.ndarray, mask: np.ndarray) -> dict:
+    def _colorgran(self, img: np.ndarray, mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Colour granules (Eq. 3.5, bins of ``thr_c`` per channel) of the masked pixels, with
         their pixel counts."""
         return self._colorgran_px(img[mask])
 
-    def _colorgran_px(self, px: np.ndarray) -> dict:
+    def _colorgran_px(self, px: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The colour granules (one bin per ``thr_c`` step and channel) present among ``px``,
+        as sorted codes, and their pixel counts."""
         if px.size == 0:
-            return {}
-        q = (px // np.uint8(max(1, int(self.config.thr_c)))).astype(np.int32)
+            return np.zeros(0, np.int64), np.zeros(0, np.int64)
+        q = (px // np.uint8(max(1, int(self.config.thr_c)))).astype(np.int64)
         code = (q[:, 0] * 256 + q[:, 1]) * 256 + q[:, 2]  # one integer per colour granule
-        keys, counts = np.unique(code, return_counts=True)
-        return dict(zip(keys.tolist(), counts.tolist()))
+        return np.unique(code, return_counts=True)
 
     def _roughness(self, img: np.ndarray, t: _Track, pred: Box) -> float:
         """Eq. 4.13, ``RÕ = 1 − |colorgran(L̃) ∩ colorgran(O_m)| / |colorgran(O_m)|``, with
         **[decision]** each model granule weighted by its pixels (textured objects have many
         rare colour granules that come and go with noise)."""
         H, W = img.shape[:2]
-        if not t.colors:
+        if t.colors is None or not t.colors[1].sum():
             return 0.0
+        keys, counts = t.colors
         rs, cs = pred.pixel_slices(W, H)
-        here = self._colorgran_px(img[rs, cs].reshape(-1, img.shape[2]))
-        total = sum(t.colors.values())
-        return 1.0 - sum(v for k, v in t.colors.items() if k in here) / total
+        here, _ = self._colorgran_px(img[rs, cs].reshape(-1, img.shape[2]))
+        covered = np.isin(keys, here, assume_unique=True)
+        return 1.0 - int(counts[covered].sum()) / int(counts.sum())
 
     # -- step 6: intuitionistic entropy -----------------------------------------------------------
     def _ei(
