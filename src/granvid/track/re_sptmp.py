@@ -66,8 +66,13 @@ class RESpTmpConfig:
     segment covers the background around the target. ``trim``: **[decision]** the refit box
     spans the ``trim``…``1 − trim`` quantiles of those pixels' coordinates (0 = their full
     extent); on OTB *Crossing* 0.05 lifts the mean IoU from 0.16 to 0.56 by ignoring a car that
-    passes behind the pedestrian, at the price of a slight shrinking bias (on the synthetic
-    ``single`` scene the mean IoU falls from 0.80 to 0.56).
+    passes behind the pedestrian, at the price of a shrinking bias (boxes ≈ 0.84 of the true
+    area). ``unbias``: **[decision]** the reported box is the trimmed one grown about its centre
+    by ``1/(1 − 2·trim)`` (the span of those quantiles on an evenly filled extent), while the
+    tracker keeps searching from the trimmed box — growing that one feeds back and floods
+    (Crossing 0.56 → 0.33); reporting it unbiased gives Crossing 0.569 and the synthetic
+    walker 0.62–0.63 (from 0.55). ``keep_aspect``: report boxes with the first box's aspect
+    ratio (same area); Crossing 0.609 but the synthetic walker 0.53, so off by default.
     """
 
     tpe_frames: int = 3
@@ -84,6 +89,8 @@ class RESpTmpConfig:
     context: float = 1.0
     refit: str = "lower"
     trim: float = 0.05
+    unbias: bool = True
+    keep_aspect: bool = False
 
 
 class RESpTmpTracker:
@@ -187,6 +194,7 @@ class RESpTmpTracker:
         pix = img[sel] if sel.any() else img[rs, cs].reshape(-1, 3)
         self._color_model(pix.astype(np.float32))
         self._box = inside
+        self._aspect = inside.w / max(inside.h, 1e-9)
         self._velocity = (0.0, 0.0)
         self._lost = 0
         return Track(
@@ -256,12 +264,29 @@ class RESpTmpTracker:
             state = TrackState.MOVING if np.hypot(*self._velocity) > 0.5 else TrackState.STOPPED
         return Track(
             self.track_id,
-            self._box,
+            self._reported(found) if found is not None else self._box,
             state,
             Approximation(lower, mask),
             predicted_box=search,
             diagnostics={"threshold": self.threshold, "object_pixels": int(mask.sum())},
         )
+
+    def _reported(self, box: Box) -> Box:
+        """The box given out: with ``unbias`` the trimmed box grown about its centre by
+        ``1 / (1 − 2·trim)`` — the ``trim``…``1 − trim`` quantiles of an evenly filled extent
+        span ``1 − 2·trim`` of it. The tracker itself keeps the trimmed box (growing the box it
+        searches from would feed back: a larger box takes in more background next frame)."""
+        t = self.config.trim
+        cx, cy = box.centroid
+        if self.config.unbias and t > 0:
+            k = 1.0 / (1.0 - 2.0 * t)
+            box = Box(cx - k * box.w / 2, cy - k * box.h / 2, k * box.w, k * box.h)
+        if self.config.keep_aspect:
+            area = box.w * box.h
+            w = float(np.sqrt(area * self._aspect))
+            h = area / max(w, 1e-9)
+            box = Box(cx - w / 2, cy - h / 2, w, h)
+        return box
 
     def _fit(self, mask: np.ndarray) -> Box | None:
         """Box of the mask's pixels; with ``trim > 0`` from the ``trim`` and ``1 − trim`` quantiles
