@@ -208,8 +208,8 @@ class MotionGranulator:
         self._hist[1:] = self._hist[:-1]
         self._n_pairs = min(self._n_pairs + 1, self.P_max)
         prev = list(self._frames)
-        todo = range(self._n_pairs) if self.pairs == "reference" else range(1)
-        for p in todo:
+        fill = range(self._n_pairs) if self.pairs == "reference" else range(1)
+        for p in fill:
             np.abs(g - prev[p], out=self._tv[p])
             np.greater(self._tv[p], self.th, out=self._tau[p])
             self._hist[p] = np.bincount(self._tv[p][self._tau[p]].astype(np.int64), minlength=256)[
