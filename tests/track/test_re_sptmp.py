@@ -30,13 +30,13 @@ def _run_single(seed):
 
 @pytest.mark.parametrize("seed", [0, 1])
 def test_follows_the_synthetic_walker(seed):
-    # Measured level (docs/results/ch2.md): mean IoU 0.62-0.63 (min 0.56), recall ≈ 0.83; the
-    # book's Table 2.1 level (IoU ≥ 0.7 every frame, P/R/F ≥ 0.85) is not reached on textured
-    # scenes.
+    # Measured level (docs/results/ch2.md): mean IoU 0.62-0.63 (min 0.56), recall ≈ 0.83,
+    # F ≈ 0.76; the book's Table 2.1 level (IoU ≥ 0.7 every frame, P/R/F ≥ 0.85) is not reached
+    # on textured scenes.
     ious, (p, r, f) = _run_single(seed)
     assert ious.min() > 0.5  # never loses the walker
     assert ious.mean() > 0.58
-    assert r > 0.75
+    assert r > 0.75 and f > 0.72
 
 
 @pytest.mark.slow

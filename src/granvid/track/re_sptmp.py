@@ -73,6 +73,9 @@ class RESpTmpConfig:
     (Crossing 0.56 → 0.33); reporting it unbiased gives Crossing 0.569 and the synthetic
     walker 0.62–0.63 (from 0.55). ``keep_aspect``: report boxes with the first box's aspect
     ratio (same area); Crossing 0.609 but the synthetic walker 0.53, so off by default.
+    ``clip_to_box``: the Track's lower/upper approximations are cut to the reported box (the
+    reconstruction outside it is TPE's trail): pixel F on the synthetic walker 0.70–0.72 →
+    0.76–0.77 (precision 0.61–0.67 → 0.71–0.76); the tracking itself is unchanged.
     """
 
     tpe_frames: int = 3
@@ -90,6 +93,7 @@ class RESpTmpConfig:
     refit: str = "lower"
     trim: float = 0.05
     unbias: bool = True
+    clip_to_box: bool = True
     keep_aspect: bool = False
 
 
@@ -262,9 +266,17 @@ class RESpTmpTracker:
             (cx0, cy0), (cx1, cy1) = prev.centroid, found.centroid
             self._velocity = (cx1 - cx0, cy1 - cy0)
             state = TrackState.MOVING if np.hypot(*self._velocity) > 0.5 else TrackState.STOPPED
+        box = self._reported(found) if found is not None else self._box
+        if self.config.clip_to_box and found is not None:
+            # **[decision]** the object's approximations stop at its box: what step 6 keeps
+            # outside it is mostly TPE's trail (where the object was), which the refit left out
+            inbox = np.zeros((H, W), bool)
+            brs, bcs = box.pixel_slices(W, H)
+            inbox[brs, bcs] = True
+            mask, lower = mask & inbox, lower & inbox
         return Track(
             self.track_id,
-            self._reported(found) if found is not None else self._box,
+            box,
             state,
             Approximation(lower, mask),
             predicted_box=search,
