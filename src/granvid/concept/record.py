@@ -107,20 +107,7 @@ class ConceptRecorder:
             )
         image = annotated if annotated is not None else frame.image
         for e in fc.events:
-            rec: dict[str, Any] = {
-                "type": e.type,
-                "event_id": e.info["event_id"],
-                "label": e.info["label"],
-                "object_id": e.object_id,
-                "frame": e.frame,
-                "change_frame": e.info["change_frame"],
-                "timecode": tc,
-                "timestamp": e.timestamp,
-                "box": e.box,
-                "class": e.info["class"],
-                "ME": e.score,
-            }
-            self.events.write(rec)
+            self.events.write(_record(e, e.frame, tc, e.timestamp))
             if e.type == "new":
                 self.event_count += 1
                 self.event_frames.append(int(e.info["change_frame"]))
@@ -148,21 +135,7 @@ class ConceptRecorder:
     def add_end_events(self, events: list, frame_index: int, timestamp: float) -> None:
         """Write the ``end`` messages of :meth:`Conceptualizer.close`."""
         for e in events:
-            self.events.write(
-                {
-                    "type": "end",
-                    "event_id": e.info["event_id"],
-                    "label": e.info["label"],
-                    "object_id": e.object_id,
-                    "frame": frame_index,
-                    "change_frame": e.info["change_frame"],
-                    "timecode": timecode(timestamp),
-                    "timestamp": timestamp,
-                    "box": e.box,
-                    "class": None,
-                    "ME": e.score,
-                }
-            )
+            self.events.write(_record(e, frame_index, timecode(timestamp), timestamp))
 
     def summary(self) -> dict[str, Any]:
         """``events``, ``event_frames``, ``highlights``, ``reduction`` (README keys)."""
@@ -243,3 +216,20 @@ class ConceptRecorder:
             )
         )
         return out
+
+
+def _record(e: Any, frame: int, tc: str, timestamp: float) -> dict[str, Any]:
+    """One ``events.jsonl`` line."""
+    return {
+        "type": e.type,
+        "event_id": e.info["event_id"],
+        "label": e.info["label"],
+        "object_id": e.object_id,
+        "frame": frame,
+        "change_frame": e.info["change_frame"],
+        "timecode": tc,
+        "timestamp": timestamp,
+        "box": e.box,
+        "class": e.info["class"],
+        "ME": e.score,
+    }

@@ -52,7 +52,6 @@ class WatchConfig:
     speed: float = 1.0  # replay speed of a file (1 = real time)
     reconnect: int = 5
     P_max: int = 6
-    events_log: str | None = None
     concept: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -228,7 +227,7 @@ class LiveRunner:
                 self._cond.notify_all()
 
     # -- processing loop -------------------------------------------------------------------------
-    def _dispatch(self, e: Event, frame: Frame, t_cap: float, snapshot: bytes | None) -> None:
+    def _dispatch(self, e: Event, t_cap: float, snapshot: bytes | None) -> None:
         msg = event_message(e, self.run_id, time.time() - (time.monotonic() - t_cap))
         for s in self.sinks:
             try:
@@ -289,13 +288,13 @@ class LiveRunner:
                     ok, buf = cv2.imencode(".jpg", cv2.cvtColor(shown, cv2.COLOR_RGB2BGR))
                     snapshot = buf.tobytes() if ok else None
                 for e in fc.events:
-                    self._dispatch(e, frame, t_cap, snapshot if e.type == "new" else None)
+                    self._dispatch(e, t_cap, snapshot if e.type == "new" else None)
         finally:
             self.stop()
             cap.join(5.0)
             if last is not None:
                 for e in self.conceptualizer.close(last.index, last.timestamp):
-                    self._dispatch(e, last, time.monotonic(), None)
+                    self._dispatch(e, time.monotonic(), None)
             for s in self.sinks:
                 try:
                     s.close()
