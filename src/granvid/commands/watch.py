@@ -125,9 +125,4 @@ def run(args: argparse.Namespace) -> int:
         f"watch: {result['frames']} frames processed, {result['dropped']} dropped, "
         f"{result['events']} events, CPU {100 * (result['cpu_share'] or 0):.0f} %"
     )
-    return 1 if result["error"] and is_live_error(result) else 0
-
-
-def is_live_error(result: dict) -> bool:
-    """A live source that could not be brought back is a failed run."""
-    return "gave up" in (result["error"] or "")
+    return 1 if result["error"] else 0  # a stream that could not be brought back, a bad file

@@ -27,6 +27,7 @@ import numpy as np
 from numba import njit
 
 from granvid.concept.entropy import (
+    CONT_MOV,
     RND_MOV,
     SUDD_CHNG,
     change_offset,
@@ -139,8 +140,6 @@ class FrameConcept:
         return max((o.motion_entropy or 0.0 for o in self.objects), default=0.0)
 
     def counts(self) -> dict[str, int]:
-        from granvid.concept.entropy import CONT_MOV, RND_MOV
-
         out = {CONT_MOV: 0, RND_MOV: 0, SUDD_CHNG: 0}
         for o in self.objects:
             out[o.motion_class] += 1
@@ -269,17 +268,17 @@ class Conceptualizer:
         all_boxes, now_boxes, parts = [], [], []
         for gr in groups:
             cnt = g.count[gr]  # members × P
-            tot = cnt.sum(axis=0)
-            with np.errstate(invalid="ignore", divide="ignore"):
-                cen = (np.nan_to_num(g.centroid[gr]) * cnt[..., None]).sum(0) / tot[:, None]
-            cen[tot == 0] = np.nan
             bb = g.box[gr]
             all_boxes.append(np.r_[bb[:, :2].min(0), bb[:, 2:].max(0)])
             ext = np.full((g.P, 2), np.nan)
+            cen = None
             if g.tau is not None:
-                ecen, ext = _extent_centres(g.tau, all_boxes[-1], c.near)
-                if c.reference == "bbox":
-                    cen = ecen
+                cen, ext = _extent_centres(g.tau, all_boxes[-1], c.near)
+            if c.reference == "centroid" or cen is None:
+                tot = cnt.sum(axis=0)
+                with np.errstate(invalid="ignore", divide="ignore"):
+                    cen = (np.nan_to_num(g.centroid[gr]) * cnt[..., None]).sum(0) / tot[:, None]
+                cen[tot == 0] = np.nan
             cur = g.bbox[gr][cnt[:, 0] > 0, 0]
             now_boxes.append(
                 np.r_[cur[:, :2].min(0), cur[:, 2:].max(0)] if cur.size else all_boxes[-1]
@@ -473,7 +472,8 @@ def _minor_axis_quiet(d: np.ndarray, tol: float) -> np.ndarray:
     return d
 
 
-def _near(a: np.ndarray, b: np.ndarray, near: int, scale: float, axis: int) -> bool:
+@njit(cache=True)
+def _near(a, b, near, scale, axis):  # pragma: no cover - compiled
     """Boxes (``x0, y0, x1, y1``) within ``near`` px of each other; or, for two groups moving
     along the same ``axis`` (1 = x, 0 = y; −1 = none shared), aligned across it — overlapping
     by at least half the smaller extent — with a gap along it of at most ``scale`` × that
@@ -484,10 +484,10 @@ def _near(a: np.ndarray, b: np.ndarray, near: int, scale: float, axis: int) -> b
         return True
     if axis == 1:
         hy = min(a[3] - a[1], b[3] - b[1])
-        return bool(gy <= -0.5 * hy and gx <= scale * hy)
+        return gy <= -0.5 * hy and gx <= scale * hy
     if axis == 0:
         wx = min(a[2] - a[0], b[2] - b[0])
-        return bool(gx <= -0.5 * wx and gy <= scale * wx)
+        return gx <= -0.5 * wx and gy <= scale * wx
     return False
 
 
@@ -502,26 +502,12 @@ def _motion_axes(g: MotionGranules) -> np.ndarray:
     return axis
 
 
-def _common_axis(a: int, b: int) -> int:
+@njit(cache=True)
+def _common_axis(a, b):  # pragma: no cover - compiled
     """The axis two groups share (−1: none); a group without an axis takes the other's."""
     if a == -1:
         return b
-    return a if b in (a, -1) else -1
-
-
-@njit(cache=True)
-def _near_nb(a0, a1, a2, a3, b0, b1, b2, b3, ax, near, scale):  # pragma: no cover - compiled
-    gx = max(a0, b0) - min(a2, b2)
-    gy = max(a1, b1) - min(a3, b3)
-    if gx <= near and gy <= near:
-        return True
-    if ax == 1:
-        hy = min(a3 - a1, b3 - b1)
-        return gy <= -0.5 * hy and gx <= scale * hy
-    if ax == 0:
-        wx = min(a2 - a0, b2 - b0)
-        return gx <= -0.5 * wx and gy <= scale * wx
-    return False
+    return a if b == a or b == -1 else -1
 
 
 @njit(cache=True)
@@ -541,10 +527,7 @@ def _group_boxes(boxes, axes, near, scale):  # pragma: no cover - compiled
         for j in range(k):
             if not alive[j]:
                 continue
-            a = gax[j]
-            ax = axes[i] if a == -1 else (a if axes[i] == a or axes[i] == -1 else -1)
-            if _near_nb(gb[j, 0], gb[j, 1], gb[j, 2], gb[j, 3], b[0], b[1], b[2], b[3], ax, near,
-                        scale):  # fmt: skip
+            if _near(gb[j], b, near, scale, _common_axis(gax[j], axes[i])):
                 if hit == -1:
                     hit = j
                     gb[j, 0] = min(gb[j, 0], b[0])
@@ -576,10 +559,7 @@ def _group_boxes(boxes, axes, near, scale):  # pragma: no cover - compiled
             for j in range(i + 1, k):
                 if not alive[j]:
                     continue
-                a, c = gax[i], gax[j]
-                ax = c if a == -1 else (a if c == a or c == -1 else -1)
-                if _near_nb(gb[i, 0], gb[i, 1], gb[i, 2], gb[i, 3], gb[j, 0], gb[j, 1], gb[j, 2],
-                            gb[j, 3], ax, near, scale):  # fmt: skip
+                if _near(gb[i], gb[j], near, scale, _common_axis(gax[i], gax[j])):  # fmt: skip
                     alive[j] = False
                     for q in range(4):
                         gb[i, q] = min(gb[i, q], gb[j, q]) if q < 2 else max(gb[i, q], gb[j, q])

@@ -145,6 +145,8 @@ class MotionGranulator:
         self._frames: deque[np.ndarray] = deque(maxlen=P_max + 1)
         self._n_pairs = 0
         self._shape: tuple[int, int] | None = None
+        self._labels: np.ndarray | None = None  # pair buffers, allocated by the first frame
+        self._stats = np.empty((4096, 7), np.int64)  # per first-layer granule; doubled if short
 
     @property
     def ready(self) -> bool:
@@ -220,7 +222,7 @@ class MotionGranulator:
         """Both layers over a given ``P × H × W`` TV stack at threshold ``thr_t``."""
         P, H, W = tv.shape
         flat = np.ascontiguousarray(tv, np.float32).ravel()
-        buf = getattr(self, "_labels", None)
+        buf = self._labels
         if buf is not None and buf.size >= P * H * W and self._qy.size == H * W:
             labels, layer, qy, qx = buf[: P * H * W], self._layer, self._qy, self._qx
         else:  # a stack given directly, not through update()
@@ -234,11 +236,9 @@ class MotionGranulator:
                 np.zeros(0, np.int64), np.zeros((0, 4), np.int64),
                 labels.reshape(P, H, W), np.zeros(0, np.int32),
             )  # fmt: skip
+        low = np.float32(max(thr_t, self.th) if self.changed_only else thr_t)
         while True:
-            st = getattr(self, "_stats", None)
-            if st is None:
-                st = self._stats = np.empty((4096, 7), np.int64)
-            low = np.float32(max(thr_t, self.th) if self.changed_only else thr_t)
+            st = self._stats
             n = K.grow_motion_layers(
                 flat, P, H, W, np.float32(thr_t), low, labels, layer, qy, qx, st
             )

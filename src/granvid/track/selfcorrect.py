@@ -84,11 +84,12 @@ class SelfCorrecting:
     def update(self, frame: Frame | np.ndarray) -> Track:
         img = as_image(frame)
         base = self.tracker.config
-        saved = copy.deepcopy(self.tracker)
+        can_correct = self.b_max < 1 and bool(self.alternatives)  # b ≤ 1: else never flagged
+        saved = copy.deepcopy(self.tracker) if can_correct else None
         best = self.tracker.update(frame)
         b_first = best_b = self._b(img, best)
         corrected = False
-        if b_first > self.b_max and self.alternatives:
+        if can_correct and b_first > self.b_max:
             self.corrections += 1
             best_tracker = self.tracker
             for alt in self.alternatives:
