@@ -72,13 +72,13 @@ _DX = np.array([0, 0, -1, 1, -1, 1, -1, 1], np.int64)
 def grow_color_crisp(img, H, W, thr, conn8, labels, qy_, qx_, seeds):  # pragma: no cover
     """Non-overlapping spatio-color granules (Eq. 3.1, ``overlap=False``).
 
-    ``img`` is ``(H·W) × C`` float32; ``labels`` (H·W int32) must be filled with −1. Seeds are
-    taken in raster order among pixels in no granule; a granule grows through 4/8-connected
-    pixels in no granule whose L∞ colour distance to the seed is < ``thr``.
+    ``img`` is ``(H·W) × C`` uint8 or float32; ``labels`` (H·W int32) must be filled with −1.
+    Seeds are taken in raster order among pixels in no granule; a granule grows through
+    4/8-connected pixels in no granule whose L∞ colour distance to the seed is < ``thr``.
     """
     C = img.shape[1]
     nk = 8 if conn8 else 4
-    sv = np.empty(C, img.dtype)
+    sv = np.empty(C, np.float32)
     n = 0
     for s in range(H * W):
         if labels[s] >= 0:
@@ -292,6 +292,136 @@ def mean_labels(labels, vals, n):  # pragma: no cover - compiled
                 for c in range(C):
                     out[f, g, c] = s[f, g, c] / cnt[g]
     return out
+
+
+@njit(cache=True)
+def mean_labels_tpe(labels, n, x, y, a, b, c):  # pragma: no cover - compiled
+    """Per-granule means of two 3-channel images ``x``, ``y`` (``N × 3``, any real dtype) and
+    of the three-point background ``μ = (a + 4b + c)/6`` (Eq. 2.6; ``a``, ``b``, ``c``
+    ``N × 3`` float32) under flat ``labels`` (all ≥ 0) in one pass; ``3 × n × 3`` float64.
+    Sums run in registers along a granule's pixel runs and go to memory only when the label
+    changes (a granule's pixels are mostly consecutive in raster order)."""
+    N = labels.size
+    four = np.float32(4.0)
+    cnt = np.zeros(n, np.int64)
+    s = np.zeros((n, 9), np.float64)
+    out = np.zeros((3, n, 3), np.float64)
+    if N == 0:
+        return out
+    g0 = labels[0]
+    r = 0
+    s0 = s1 = s2 = s3 = s4 = s5 = s6 = s7 = s8 = 0.0
+    for i in range(N + 1):
+        g = labels[i] if i < N else -1
+        if g != g0:
+            cnt[g0] += r
+            s[g0, 0] += s0
+            s[g0, 1] += s1
+            s[g0, 2] += s2
+            s[g0, 3] += s3
+            s[g0, 4] += s4
+            s[g0, 5] += s5
+            s[g0, 6] += s6
+            s[g0, 7] += s7
+            s[g0, 8] += s8
+            s0 = s1 = s2 = s3 = s4 = s5 = s6 = s7 = s8 = 0.0
+            r = 0
+            g0 = g
+            if i == N:
+                break
+        r += 1
+        s0 += x[i, 0]
+        s1 += x[i, 1]
+        s2 += x[i, 2]
+        s3 += y[i, 0]
+        s4 += y[i, 1]
+        s5 += y[i, 2]
+        s6 += a[i, 0] + four * b[i, 0] + c[i, 0]
+        s7 += a[i, 1] + four * b[i, 1] + c[i, 1]
+        s8 += a[i, 2] + four * b[i, 2] + c[i, 2]
+    for g in range(n):
+        if cnt[g]:
+            for f in range(3):
+                d = cnt[g] * (6.0 if f == 2 else 1.0)
+                for k in range(3):
+                    out[f, g, k] = s[g, 3 * f + k] / d
+    return out
+
+
+@njit(cache=True)
+def color_granule_counts(img, mask, step, table):  # pragma: no cover - compiled
+    """The colour granules (Eq. 3.5 bins: ``⌊v/step⌋`` per channel) of the pixels of
+    ``img`` (``N × 3`` uint8) where ``mask`` (``N`` bool) is set: their codes (sorted) and
+    pixel counts. ``table`` (``nb³`` int64 zeros, ``nb = 255 // step + 1``) is scratch and is
+    left zeroed."""
+    nb = 255 // step + 1
+    m = 0
+    for i in range(mask.size):
+        if mask[i]:
+            m += 1
+    codes = np.empty(m, np.int64)
+    u = 0
+    for i in range(mask.size):
+        if mask[i]:
+            code = ((img[i, 0] // step) * nb + img[i, 1] // step) * nb + img[i, 2] // step
+            if table[code] == 0:
+                codes[u] = code
+                u += 1
+            table[code] += 1
+    keys = np.sort(codes[:u])
+    counts = np.empty(u, np.int64)
+    for j in range(u):
+        counts[j] = table[keys[j]]
+        table[keys[j]] = 0
+    return keys, counts
+
+
+@njit(cache=True)
+def color_granules_cover(img, r0, r1, c0, c1, step, keys, counts, table):  # pragma: no cover
+    """Pixel weight of the colour granules ``keys`` (with ``counts``) that also occur in the
+    window ``[r0, r1) × [c0, c1)`` of ``img`` (``H × W × 3`` uint8): the intersection of
+    Eq. 4.13. ``table`` as in :func:`color_granule_counts`, left zeroed."""
+    nb = 255 // step + 1
+    for y in range(r0, r1):
+        for x in range(c0, c1):
+            code = ((img[y, x, 0] // step) * nb + img[y, x, 1] // step) * nb + img[y, x, 2] // step
+            table[code] = 1
+    w = 0
+    for j in range(keys.size):
+        if table[keys[j]]:
+            w += counts[j]
+    for y in range(r0, r1):
+        for x in range(c0, c1):
+            code = ((img[y, x, 0] // step) * nb + img[y, x, 1] // step) * nb + img[y, x, 2] // step
+            table[code] = 0
+    return w
+
+
+@njit(cache=True)
+def lower_upper_inputs(labels, low_g, upp_g, low, upp):  # pragma: no cover - compiled
+    """Per-pixel ``low = low_g[label]``, ``upp = upp_g[label]`` (uint8 0/1) from granule flags;
+    returns whether any pixel is in ``low``."""
+    anyl = False
+    for i in range(labels.size):
+        g = labels[i]
+        lo = low_g[g]
+        low[i] = lo
+        upp[i] = upp_g[g]
+        anyl = anyl or lo
+    return anyl
+
+
+@njit(cache=True)
+def regions_meeting(lab, low, n, out):  # pragma: no cover - compiled
+    """``out`` = pixels of the connected regions (``lab``, ``n`` labels, 0 = none) that hold a
+    ``low`` pixel — the "granules of U that meet I" of Eq. 4.6."""
+    keep = np.zeros(n, np.bool_)
+    for i in range(lab.size):
+        if low[i]:
+            keep[lab[i]] = True
+    keep[0] = False
+    for i in range(lab.size):
+        out[i] = keep[lab[i]]
 
 
 @njit(cache=True)

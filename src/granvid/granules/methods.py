@@ -186,7 +186,10 @@ class SpatioColor:
 
     def __call__(self, image: np.ndarray) -> Granulation:
         img = np.asarray(image)
-        vals = _as_values(img)
+        if not self.overlap and img.dtype == np.uint8 and img.ndim == 3 and img.size:
+            vals = np.ascontiguousarray(img).reshape(-1, img.shape[2])  # 8-bit: no float copy
+        else:
+            vals = _as_values(img)
         H, W = img.shape[:2]
         self._buffers(H, W)
         labels = np.full(H * W, -1, np.int32)

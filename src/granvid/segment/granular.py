@@ -64,18 +64,21 @@ def _changed(x, a, b, c, E, sigma_min, out):  # pragma: no cover - compiled
 @njit(cache=True)
 def _update(x, a, b, c, frozen, eta, q_lo, q_hi):  # pragma: no cover - compiled
     """One stochastic-approximation step ``x ← x + η·(q − [v < x])`` of the three tracked
-    quantiles on flat per-channel arrays; elements with ``frozen`` set keep their values.
-    Branch-free so it vectorizes."""
+    quantiles (``x``, ``a``, ``b``, ``c`` are ``N × C``); pixels with ``frozen`` set keep their
+    values."""
     half = np.float32(0.5)
-    for j in range(x.size):
-        v = x[j]
-        cj = c[j] + eta * (q_lo - np.float32(v < c[j]))
-        bj = b[j] + eta * (half - np.float32(v < b[j]))
-        aj = a[j] + eta * (q_hi - np.float32(v < a[j]))
-        keep = frozen[j]
-        c[j] = c[j] if keep else min(cj, bj)
-        b[j] = b[j] if keep else bj
-        a[j] = a[j] if keep else max(aj, bj)
+    N, C = x.shape
+    for i in range(N):
+        if frozen[i]:
+            continue
+        for k in range(C):
+            v = x[i, k]
+            ck = c[i, k] + eta * (q_lo - np.float32(v < c[i, k]))
+            bk = b[i, k] + eta * (half - np.float32(v < b[i, k]))
+            ak = a[i, k] + eta * (q_hi - np.float32(v < a[i, k]))
+            c[i, k] = min(ck, bk)
+            b[i, k] = bk
+            a[i, k] = max(ak, bk)
 
 
 class ThreePointModel:
@@ -130,17 +133,18 @@ class ThreePointModel:
         self._init(x)
         assert self._a is not None
         warm = self.updates < self.warmup
-        C = x.shape[1]
         frozen = (
-            np.zeros(x.size, np.bool_)
+            np.zeros(x.shape[0], np.bool_)
             if warm
-            else np.repeat(np.asarray(foreground, np.bool_).ravel(), C)
+            else np.ascontiguousarray(foreground, np.bool_).ravel()
         )
+        if frozen.size != x.shape[0]:
+            raise ParameterError(f"foreground has {frozen.size} pixels, frame {x.shape[0]}")
         _update(
-            x.ravel(),
-            self._a.ravel(),
-            self._b.ravel(),
-            self._c.ravel(),
+            x,
+            self._a,
+            self._b,
+            self._c,
             frozen,
             np.float32(self.warmup_eta if warm else self.eta),
             np.float32(self.q_lo),
@@ -154,6 +158,12 @@ class ThreePointModel:
         if self._a is None:
             return None
         return (self._a + 4 * self._b + self._c) / 6
+
+    @property
+    def bands(self) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+        """The tracked points ``(a, b, c)`` (each N × C float32: the model's own arrays, read
+        them, do not write them), or None before the first frame."""
+        return None if self._a is None else (self._a, self._b, self._c)
 
 
 class GranularSegmenter:

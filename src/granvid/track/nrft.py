@@ -58,15 +58,18 @@ Per frame (Algorithm 3):
 from __future__ import annotations
 
 import math
+import statistics
 from collections import deque
 from dataclasses import dataclass, field
 
 import cv2
 import numpy as np
+from numba import njit
 from scipy.optimize import linear_sum_assignment
 
 from granvid.errors import ParameterError
 from granvid.granules import SpatioColor
+from granvid.granules import _kernels as K
 from granvid.segment.temporal import as_image
 from granvid.types import Approximation, Box, Frame, Track, TrackState, iou_matrix
 
@@ -124,6 +127,50 @@ def intuitionistic_entropy(ro: float, npr: float) -> float:
     return (_ent(ro) + math.exp(_ent(npr))) / (E + 1.0)
 
 
+@njit(cache=True)
+def _granule_shift(cs, ThV, ThA, acceleration):  # pragma: no cover - compiled
+    """Eq. 4.8–4.12 for the corner history ``cs`` (``k × 4 × 2``, ``k ≥ 2``): per corner the
+    velocity granule ``ℵ_V`` (shifts within ``ThV`` of the latest, L∞), the acceleration
+    granule ``ℵ_A`` likewise with ``ThA``; returns the predicted shift ``mean(ℵ_V)`` (+
+    ``mean(ℵ_A)`` when ``acceleration`` and ``k ≥ 3``), ``4 × 2``, and ``min |ℵ_V|`` over the
+    corners."""
+    k = cs.shape[0]
+    shift = np.zeros((4, 2))
+    nv_min = k
+    for q in range(4):
+        lx = cs[k - 1, q, 0] - cs[k - 2, q, 0]
+        ly = cs[k - 1, q, 1] - cs[k - 2, q, 1]
+        n = 0
+        sx = 0.0
+        sy = 0.0
+        for i in range(1, k):
+            vx = cs[i, q, 0] - cs[i - 1, q, 0]
+            vy = cs[i, q, 1] - cs[i - 1, q, 1]
+            if max(abs(vx - lx), abs(vy - ly)) <= ThV:
+                n += 1
+                sx += vx
+                sy += vy
+        shift[q, 0] = sx / n
+        shift[q, 1] = sy / n
+        nv_min = min(nv_min, n)
+        if acceleration and k >= 3:
+            ax_l = lx - (cs[k - 2, q, 0] - cs[k - 3, q, 0])
+            ay_l = ly - (cs[k - 2, q, 1] - cs[k - 3, q, 1])
+            m = 0
+            sx = 0.0
+            sy = 0.0
+            for i in range(2, k):
+                ax = (cs[i, q, 0] - cs[i - 1, q, 0]) - (cs[i - 1, q, 0] - cs[i - 2, q, 0])
+                ay = (cs[i, q, 1] - cs[i - 1, q, 1]) - (cs[i - 1, q, 1] - cs[i - 2, q, 1])
+                if max(abs(ax - ax_l), abs(ay - ay_l)) <= ThA:
+                    m += 1
+                    sx += ax
+                    sy += ay
+            shift[q, 0] += sx / m
+            shift[q, 1] += sy / m
+    return shift, nv_min
+
+
 @dataclass
 class _Track:
     id: int
@@ -131,6 +178,7 @@ class _Track:
     mask: np.ndarray | None
     corners: deque = field(default_factory=deque)
     models: deque = field(default_factory=deque)
+    areas: deque = field(default_factory=deque)  # pixel counts of ``models``
     colors: tuple[np.ndarray, np.ndarray] | None = None  # model's colour granules, counts
     hits: int = 1
     missing: int = 0
@@ -153,6 +201,8 @@ class NRFTTracker:
 
         self._bg = ThreePointModel()
         self._frames: deque[np.ndarray] = deque(maxlen=c.P_max + 1)
+        self._step = max(1, int(c.thr_c))  # colour-granule bins (Eq. 3.5) and their scratch
+        self._table = np.zeros((255 // self._step + 1) ** 3, np.int64)
         self.T1, self.T2, self.P = c.T1, c.T2, c.P
         self._tracks: list[_Track] = []
         self._next_id = 1
@@ -166,18 +216,24 @@ class NRFTTracker:
         gran = self._granulator(img)
         P = min(self.P, len(self._frames) - 1)
         frames = list(self._frames)[::-1][: P + 1]  # f_t, f_{t-1}, …
-        need = P + 1 if self.config.past != "background" else self.config.object_maps + 1
-        means = gran.means(*frames[: min(need, P + 1)])
+        bands = self._bg.bands if self.config.background else None
+        if bands is not None and P >= 1 and gran.indptr is None and img.shape[2] == 3:
+            # the hot path: f_t, f_{t−1} and the background in one compiled pass
+            flat = [np.ascontiguousarray(f).reshape(H * W, 3) for f in frames[:2]]
+            m0, m1, bmean = K.mean_labels_tpe(gran.labels.ravel(), gran.n, *flat, *bands)
+            means = [m0, m1]
+        else:
+            means = gran.means(*frames[: min(self.config.object_maps + 1, P + 1)])
+            bmean = None if bands is None else gran.means(self._bg.mu.reshape(H, W, -1))[0]
+        if self.config.past != "background" and len(means) < P + 1:
+            means.extend(gran.means(*frames[len(means) : P + 1]))
         cur = means[0]
         dP = np.zeros(gran.n, bool)
         if self.config.past != "background":
             for p in range(1, P + 1):
                 dP |= np.abs(cur - means[p]).max(axis=1) > self.T2
-        if self.config.background:
-            mu = self._bg.mu
-            if mu is not None:
-                (bmean,) = gran.means(mu.reshape(H, W, -1))
-                dP |= np.abs(cur - bmean).max(axis=1) > self.T2
+        if bmean is not None:
+            dP |= np.abs(cur - bmean).max(axis=1) > self.T2
         low = np.zeros((H, W), bool)
         upp = np.zeros((H, W), bool)
         # the P filter outputs; those beyond the object map are computed when asked for
@@ -231,18 +287,14 @@ class NRFTTracker:
         while len(means) <= c:
             means.extend(gran.means(frames[len(means)]))
         H, W = gran.shape
-        labels = gran.labels.ravel()
         dc = np.abs(means[c - 1] - means[c]).max(axis=1) > T1
-        Ic = (dP & dc)[labels]
-        Uc = (dP | dc)[labels]
-        up_c = np.zeros(H * W, bool)
-        if Ic.any():
-            n, lab = cv2.connectedComponents(Uc.reshape(H, W).astype(np.uint8), connectivity=8)
-            keep = np.zeros(n, bool)
-            keep[lab.ravel()[Ic]] = True
-            keep[0] = False
-            up_c = keep[lab.ravel()]
-        self._fm_cache[c] = (Ic.reshape(H, W), up_c.reshape(H, W))
+        Ic = np.empty((H, W), np.bool_)
+        Uc = np.empty((H, W), np.uint8)
+        up_c = np.zeros((H, W), np.bool_)
+        if K.lower_upper_inputs(gran.labels.ravel(), dP & dc, dP | dc, Ic.ravel(), Uc.ravel()):
+            n, lab = cv2.connectedComponents(Uc, connectivity=8)
+            K.regions_meeting(lab.ravel(), Ic.ravel(), n, up_c.ravel())
+        self._fm_cache[c] = (Ic, up_c)
         return self._fm_cache[c]
 
     @property
@@ -256,19 +308,11 @@ class NRFTTracker:
     # -- step 4: velocity and acceleration granules ---------------------------------------------
     def _motion(self, t: _Track, *, acceleration: bool = True) -> tuple[np.ndarray, int]:
         """Predicted corner shift (4 × 2) and ``|ℵ_V|`` (min over corners)."""
-        c = self.config
-        cs = np.array(t.corners)  # k × 4 × 2
-        if cs.shape[0] < 2:
+        if len(t.corners) < 2:
             return np.zeros((4, 2)), 1
-        V = np.diff(cs, axis=0)  # (k-1) × 4 × 2
-        nv = np.abs(V - V[-1]).max(axis=2) <= c.ThV  # (k-1) × 4: the velocity granules
-        sizes = nv.sum(axis=0)
-        shift = (V * nv[..., None]).sum(axis=0) / sizes[:, None]  # ℵ_V includes the last shift
-        if acceleration and V.shape[0] >= 2:
-            A = np.diff(V, axis=0)
-            na = np.abs(A - A[-1]).max(axis=2) <= c.ThA
-            shift = shift + (A * na[..., None]).sum(axis=0) / na.sum(axis=0)[:, None]
-        return shift, int(sizes.min())
+        cs = np.array(t.corners, np.float64)  # k × 4 × 2
+        shift, nv = _granule_shift(cs, self.config.ThV, self.config.ThA, acceleration)
+        return shift, int(nv)
 
     def _predict(self, t: _Track, W: int, H: int) -> Box:
         """Eq. 4.12 per corner; **[decision]** the four corner moves are averaged into one
@@ -282,18 +326,9 @@ class NRFTTracker:
 
     # -- step 5: roughness of the location estimate --------------------------------------------
     def _colorgran(self, img: np.ndarray, mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Colour granules (Eq. 3.5, bins of ``thr_c`` per channel) of the masked pixels, with
-        their pixel counts."""
-        return self._colorgran_px(img[mask])
-
-    def _colorgran_px(self, px: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """The colour granules (one bin per ``thr_c`` step and channel) present among ``px``,
-        as sorted codes, and their pixel counts."""
-        if px.size == 0:
-            return np.zeros(0, np.int64), np.zeros(0, np.int64)
-        q = (px // np.uint8(max(1, int(self.config.thr_c)))).astype(np.int64)
-        code = (q[:, 0] * 256 + q[:, 1]) * 256 + q[:, 2]  # one integer per colour granule
-        return np.unique(code, return_counts=True)
+        """Colour granules (Eq. 3.5, bins of ``thr_c`` per channel) of the masked pixels, as
+        sorted codes, with their pixel counts."""
+        return K.color_granule_counts(img.reshape(-1, 3), mask.ravel(), self._step, self._table)
 
     def _roughness(self, img: np.ndarray, t: _Track, pred: Box) -> float:
         """Eq. 4.13, ``RÕ = 1 − |colorgran(L̃) ∩ colorgran(O_m)| / |colorgran(O_m)|``, with
@@ -304,9 +339,10 @@ class NRFTTracker:
             return 0.0
         keys, counts = t.colors
         rs, cs = pred.pixel_slices(W, H)
-        here, _ = self._colorgran_px(img[rs, cs].reshape(-1, img.shape[2]))
-        covered = np.isin(keys, here, assume_unique=True)
-        return 1.0 - int(counts[covered].sum()) / int(counts.sum())
+        w = K.color_granules_cover(
+            img, rs.start, rs.stop, cs.start, cs.stop, self._step, keys, counts, self._table
+        )
+        return 1.0 - w / int(counts.sum())
 
     # -- step 6: intuitionistic entropy -----------------------------------------------------------
     def _ei(
@@ -366,7 +402,10 @@ class NRFTTracker:
             if k > 1
             else upp.astype(np.uint8)
         )
-        n, lab, stats, _ = cv2.connectedComponentsWithStats(grouped, connectivity=8)
+        # (BBDT named: OpenCV's default choice with statistics is twice as slow here)
+        n, lab, stats, _ = cv2.connectedComponentsWithStatsWithAlgorithm(
+            grouped, 8, cv2.CV_32S, cv2.CCL_BBDT
+        )
         lab = np.where(upp, lab, 0)
         dets = [k for k in range(1, n) if stats[k, cv2.CC_STAT_AREA] >= self.config.min_area]
         dboxes = np.array(
@@ -444,10 +483,12 @@ class NRFTTracker:
         t.box, t.mask = box, mask
         t.corners.append(box.corners)
         t.models.append(mask)
+        t.areas.append(int(np.count_nonzero(mask)))
         while len(t.corners) > self.P + 1:
             t.corners.popleft()
         while len(t.models) > self.P:
             t.models.popleft()
+            t.areas.popleft()
         t.colors = self._colorgran(img, mask)
 
     def _assign(self, img: np.ndarray, t: _Track, region: np.ndarray) -> None:
@@ -461,7 +502,7 @@ class NRFTTracker:
         t.diag = {"roughness": ro}
         area = int(region.sum())
         # reference size: the median of the last P models (one bad frame does not redefine it)
-        model_area = int(np.median([m.sum() for m in t.models])) if t.models else area
+        model_area = int(statistics.median(t.areas)) if t.areas else area
         partial = area < self.config.partial * model_area
         grown = area > model_area / self.config.partial
         t.hits += 1
@@ -572,6 +613,7 @@ class NRFTTracker:
         self._next_id += 1
         t.corners.append(box.corners)
         t.models.append(region)
+        t.areas.append(int(np.count_nonzero(region)))
         t.colors = self._colorgran(self._frames[-1], region)
         self._tracks.append(t)
 
