@@ -13,6 +13,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from scipy.optimize import linear_sum_assignment
 
 from granvid.io import open_source
 from granvid.io.groundtruth import read_mot
@@ -20,7 +21,7 @@ from granvid.metrics.mot import MOTAccumulator
 from granvid.synth import make_scene
 from granvid.track.baselines import MOG2NorfairTracker
 from granvid.track.nrft import NRFTTracker
-from granvid.types import Frame
+from granvid.types import Frame, iou_matrix
 
 DATA = Path(__file__).resolve().parents[1] / ".." / "shared" / "data"
 SCENES = ("occlusion", "overlap", "appear", "stop-go", "sudden-change", "random-motion", "multi")
@@ -32,7 +33,10 @@ def _row(name: str, m: dict, ms: float) -> str:
     return f"| {name} | {vals} | {ms:.1f} |"
 
 
-def _run(make, frames, gt_at) -> tuple[dict, float]:
+def _run(make, frames, gt_at, det_quality: list | None = None) -> tuple[dict, float]:
+    """Run a tracker; with ``det_quality`` (a list) also append, per frame, the ground-truth
+    boxes, the tracker's detections (its object map's regions) and how many of them match a
+    ground-truth box one to one at IoU ≥ 0.5."""
     tr = make()
     acc = MOTAccumulator()
     t0 = time.perf_counter()
@@ -42,6 +46,14 @@ def _run(make, frames, gt_at) -> tuple[dict, float]:
         acc.update(
             oi, ob, [t.id for t in ts], np.array([t.box.as_array() for t in ts]).reshape(-1, 4)
         )
+        if det_quality is not None:
+            d = tr.detections
+            tp = 0
+            if len(d) and len(ob):
+                iou = iou_matrix(ob, d)
+                r, c = linear_sum_assignment(-iou)
+                tp = int((iou[r, c] >= 0.5).sum())
+            det_quality.append((len(ob), len(d), tp))
     return acc.summary(), 1000 * (time.perf_counter() - t0) / len(frames)
 
 
@@ -131,9 +143,17 @@ def main() -> None:
         src = open_source(root, height=240)
         gt = read_mot(root / "gt" / "gt.txt", zero_based=True).scaled(*src.scale)
         frames = list(src)
+        quality = {}
         for name, make in (("nrft", NRFTTracker), ("mog2-norfair", MOG2NorfairTracker)):
-            m, ms = _run(make, frames, lambda i: gt.at(i + 1))
+            q: list = []
+            m, ms = _run(make, frames, lambda i: gt.at(i + 1), q)
             print(_row(f"TUD-Campus / {name}", m, ms))
+            n_gt, n_det, tp = np.array(q).sum(axis=0)
+            quality[name] = (tp / n_gt, tp / max(n_det, 1), n_det / len(frames))
+        print("\nTUD-Campus detections (the object map's regions, IoU >= 0.5 one to one):")
+        print("| tracker | recall | precision | regions/frame |\n|---|---:|---:|---:|")
+        for name, (r, p, k) in quality.items():
+            print(f"| {name} | {r:.3f} | {p:.3f} | {k:.1f} |")
         import cv2
 
         from granvid.io.writers import annotate

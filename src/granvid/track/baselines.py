@@ -46,6 +46,8 @@ class MOG2NorfairTracker:
         )
         self.min_area = min_area
         self._kernel = np.ones((3, 3), np.uint8)
+        #: boxes (k × 4, x y w h) of the foreground regions of the last frame (Norfair's input)
+        self.detections = np.zeros((0, 4))
 
     def update(self, frame: Frame | np.ndarray) -> list[Track]:
         from norfair import Detection
@@ -60,6 +62,7 @@ class MOG2NorfairTracker:
             if stats[k, cv2.CC_STAT_AREA] >= self.min_area:
                 x, y, w, h = (float(v) for v in stats[k, :4])
                 dets.append(Detection(points=cents[k][None, :].astype(float), data=(x, y, w, h)))
+        self.detections = np.array([d.data for d in dets], float).reshape(-1, 4)
         out = []
         for t in self._tracker.update(detections=dets):
             det = t.last_detection

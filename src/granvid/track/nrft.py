@@ -7,8 +7,9 @@ and total occlusion.
 ≤ 4 px corner error, seed 2 splits), ``stop-go`` 0.78 / 0.89, ``sudden-change`` 0.69 / 0.78,
 ``appear`` 0.73 / 0.80, ``random-motion`` 0.60 / 0.81, ``overlap`` 0.90 / 0.95 (no switch),
 ``multi`` 0.15 / 0.41 (uniform cars are found in pieces, neighbouring lanes merge); TUD-Campus:
-no track confirmed (``docs/results/ch4.md``). A frame costs 7–10 ms at 320×240 (≈ 6×
-MOG2).
+no track confirmed — on real video the object map's regions are groups of people and the
+trails of large granules, not persons (``docs/results/ch4.md``). A frame costs 4–6 ms at
+320×240 (≈ 2.9× MOG2 in ``granvid bench track``).
 
 Per frame (Algorithm 3):
 
@@ -208,6 +209,8 @@ class NRFTTracker:
         self._next_id = 1
         self.log: list[dict] = []
         self.frame_index = -1
+        #: boxes (k × 4, x y w h) of the object map's regions in the last frame (step 4's input)
+        self.detections = np.zeros((0, 4))
 
     # -- steps 1-3 --------------------------------------------------------------------------------
     def _filter(self, img: np.ndarray) -> tuple[np.ndarray, np.ndarray, dict]:
@@ -411,6 +414,7 @@ class NRFTTracker:
         dboxes = np.array(
             [[stats[k, 0], stats[k, 1], stats[k, 2], stats[k, 3]] for k in dets], float
         ).reshape(-1, 4)
+        self.detections = dboxes
         preds = [self._predict(t, W, H) for t in self._tracks]
         for t, p in zip(self._tracks, preds):
             t.predicted = p
