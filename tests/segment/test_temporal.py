@@ -121,3 +121,24 @@ def test_granular_beats_knn_on_cdnet_highway():
     f = {k: a.summary()["F"] for k, a in accs.items()}
     assert f["granular"] > f["knn"] > f["mog2"]
     assert f["granular"] > 0.88
+
+
+def test_three_point_model_window_and_restart():
+    from granvid.segment.granular import ThreePointModel
+
+    rng = np.random.default_rng(0)
+    bg = rng.integers(0, 256, (30, 40, 3)).astype(np.uint8)
+    m = ThreePointModel(warmup=0)
+    x = bg.reshape(-1, 3)
+    m.update(x, np.zeros(1200, bool))
+    img = bg.copy()
+    img[10:20, 5:15] = 255 - img[10:20, 5:15]  # an object
+    full = m.changed(img.reshape(-1, 3)).reshape(30, 40)
+    win = m.changed_window(img, slice(8, 22), slice(0, 20))
+    assert np.array_equal(win, full[8:22, 0:20])  # the window test equals the full one
+    assert full[12:18, 7:13].all() and not full[:8].any()
+    # restart: the object's place takes its current values as the background
+    where = np.zeros((30, 40), bool)
+    where[10:20, 5:15] = True
+    m.restart(img.reshape(-1, 3), where.ravel())
+    assert not m.changed(img.reshape(-1, 3)).any()

@@ -9,9 +9,9 @@ from granvid.types import Box, Frame, TrackState
 from tests.conftest import data_path
 
 
-def _run_single(seed):
+def _run_single(seed, config=None):
     s = make_scene("single", frames=150, seed=seed)
-    tr = RESpTmpTracker()
+    tr = RESpTmpTracker(config)
     ious, prf = [], []
     for t in range(150):
         rgb, _, inst = s.render(t)
@@ -30,13 +30,24 @@ def _run_single(seed):
 
 @pytest.mark.parametrize("seed", [0, 1])
 def test_follows_the_synthetic_walker(seed):
-    # Measured level (docs/results/ch2.md): mean IoU 0.62-0.63 (min 0.56), recall ≈ 0.83,
-    # F ≈ 0.76; the book's Table 2.1 level (IoU ≥ 0.7 every frame, P/R/F ≥ 0.85) is not reached
-    # on textured scenes.
+    # Measured level (docs/results/ch2.md): mean IoU 0.63 (min 0.51-0.55), pixel P 0.99,
+    # R 0.80-0.83, F 0.89-0.90: the book's Table 2.1 level for P and F; IoU ≥ 0.7 on every
+    # frame and R ≥ 0.85 are not reached (the head is lost to the gray threshold).
     ious, (p, r, f) = _run_single(seed)
     assert ious.min() > 0.5  # never loses the walker
-    assert ious.mean() > 0.58
-    assert r > 0.75 and f > 0.72
+    assert ious.mean() > 0.6
+    assert p > 0.95 and r > 0.78 and f > 0.86
+
+
+def test_background_test_removes_the_trail():
+    # step 3 with the long-horizon background: TPE's trail (where the walker was a frame ago)
+    # is no longer object, so the reconstruction's precision rises from the literal step's
+    from granvid.track.re_sptmp import RESpTmpConfig
+
+    literal = RESpTmpConfig(temporal="tpe", search_from="trimmed", step_min=2.0)
+    _, (p_tpe, _, _) = _run_single(0, literal)
+    _, (p_bg, _, _) = _run_single(0)
+    assert p_tpe < 0.8 < 0.95 < p_bg
 
 
 @pytest.mark.slow
@@ -71,6 +82,15 @@ def test_bad_input():
     tr.init(img, (5, 5, 10, 10))
     with pytest.raises(ParameterError, match="size changed"):
         tr.update(np.zeros((41, 50, 3), np.uint8))
+    from granvid.track.re_sptmp import RESpTmpConfig
+
+    for bad, msg in (
+        ({"temporal": "x"}, "temporal"),
+        ({"search_from": "x"}, "search_from"),
+        ({"bg_freeze": 0.5}, "bg_freeze"),
+    ):
+        with pytest.raises(ParameterError, match=msg):
+            RESpTmpTracker(RESpTmpConfig(**bad))
 
 
 def test_lost_when_nothing_is_found():

@@ -152,6 +152,28 @@ class ThreePointModel:
         )
         self.updates += 1
 
+    def changed_window(self, image: np.ndarray, rows: slice, cols: slice) -> np.ndarray:
+        """:meth:`changed` for the window ``image[rows, cols]`` only (``image`` H × W × C, the
+        model's frame size); an ``h × w`` bool mask."""
+        H, W, C = image.shape
+        if self._a is None:
+            self._init(np.ascontiguousarray(image).reshape(-1, C))
+        win = [np.ascontiguousarray(v.reshape(H, W, C)[rows, cols]) for v in self.bands]
+        x = np.ascontiguousarray(image[rows, cols])
+        h, w = x.shape[:2]
+        out = np.empty(h * w, np.bool_)
+        flat = [v.reshape(h * w, C) for v in (x, *win)]
+        _changed(*flat, np.float32(self.E), np.float32(self.sigma_min), out)
+        return out.reshape(h, w)
+
+    def restart(self, x: np.ndarray, where: np.ndarray) -> None:
+        """Start the three points afresh from ``x`` (N × C) at the pixels ``where`` (N bool):
+        for places whose background was never seen (an object stood there from the start)."""
+        self._init(x)
+        w = np.asarray(where, np.bool_).ravel()
+        for arr in (self._a, self._b, self._c):
+            arr[w] = x[w]
+
     @property
     def mu(self) -> np.ndarray | None:
         """Background estimate ``μ`` (N × C float32)."""

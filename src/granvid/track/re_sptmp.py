@@ -9,11 +9,20 @@ target; :meth:`RESpTmpTracker.update` then follows SPEC §2.3 step by step on ev
    (``> T*`` or ``≤ T*``) is the one the target's pixels fall on in the first box
    (**[decision]**);
 3. temporal segmentation: three-point estimation over the previous ``n = 3`` frames
-   (:class:`~granvid.segment.temporal.TPESegmenter`);
+   (:class:`~granvid.segment.temporal.TPESegmenter`); **[decision]** (``temporal=
+   "tpe+background"``, default) a pixel is temporal foreground only when it also leaves the
+   long-horizon three-point background (:class:`~granvid.segment.granular.ThreePointModel`,
+   ch. 2's TPE over the whole stream, not updated around the target): three frames flag both
+   where the target is and where it was a frame or two ago, and only the first differs from
+   the background. Where the background was never seen — the first box, until the target
+   leaves it — the model restarts from the first value seen outside the target's box, and
+   until then the three-frame TPE decides alone. ``temporal="tpe"`` is the book's step;
 4. the search box moves and grows in the direction of motion: with the box centre's
-   displacement ``(dx, dy)`` over the last frame and step ``s = max(|dx|, |dy|, s_min)``
-   (**[decision]** ``s_min = 2``), if ``dx > 0`` the right edge moves by ``+1.25 s`` and the left
-   by ``−0.75 s``, else right ``+0.75 s`` and left ``−1.25 s``; the same for y;
+   displacement ``(dx, dy)`` over the last frame and step ``s = max(|dx|, |dy|, s_min)``, if
+   ``dx > 0`` the right edge moves by ``+1.25 s`` and the left by ``−0.75 s``, else right
+   ``+0.75 s`` and left ``−1.25 s``; the same for y. **[decision]** The box grown is the last
+   reported one (``search_from="reported"``, see ``unbias``), with ``s_min = 0``;
+   ``search_from="trimmed"`` grows the trimmed box with ``s_min = 2`` (the previous default);
 5. inside the box the pixels in **both** segmentations give the RGB mean and the maximum absolute
    deviation per channel;
 6. every pixel of the box in **either** segmentation lying within that deviation of the mean on
@@ -40,6 +49,7 @@ import cv2
 import numpy as np
 
 from granvid.errors import ParameterError
+from granvid.segment.granular import ThreePointModel
 from granvid.segment.spatial import RESegmenter
 from granvid.segment.temporal import TPESegmenter, as_image
 from granvid.types import Approximation, Box, Frame, Track, TrackState
@@ -68,14 +78,21 @@ class RESpTmpConfig:
     extent); on OTB *Crossing* 0.05 lifts the mean IoU from 0.16 to 0.56 by ignoring a car that
     passes behind the pedestrian, at the price of a shrinking bias (boxes ≈ 0.84 of the true
     area). ``unbias``: **[decision]** the reported box is the trimmed one grown about its centre
-    by ``1/(1 − 2·trim)`` (the span of those quantiles on an evenly filled extent), while the
-    tracker keeps searching from the trimmed box — growing that one feeds back and floods
-    (Crossing 0.56 → 0.33); reporting it unbiased gives Crossing 0.569 and the synthetic
-    walker 0.62–0.63 (from 0.55). ``keep_aspect``: report boxes with the first box's aspect
+    by ``1/(1 − 2·trim)`` (the span of those quantiles on an evenly filled extent); the tracker
+    keeps the trimmed box as its state. With the literal TPE, reporting it unbiased gives
+    Crossing 0.569 (from 0.56) and the synthetic walker 0.62–0.63 (from 0.55). ``keep_aspect``: report boxes with the first box's aspect
     ratio (same area); Crossing 0.609 but the synthetic walker 0.53, so off by default.
     ``clip_to_box``: the Track's lower/upper approximations are cut to the reported box (the
     reconstruction outside it is TPE's trail): pixel F on the synthetic walker 0.70–0.72 →
     0.76–0.77 (precision 0.61–0.67 → 0.71–0.76); the tracking itself is unchanged.
+    ``temporal`` (step 3) and ``search_from`` (step 4), with ``bg_freeze`` the size, relative
+    to the target's box, of the region the background model does not learn: with
+    ``"tpe+background"`` the trail is gone, so the search box can start from the reported
+    (full-size) box without flooding. Crossing 0.569 → 0.607, pixel precision on the synthetic
+    walker 0.71–0.76 → 0.99 (F 0.76–0.77 → 0.86–0.90); ``temporal="tpe"`` with
+    ``search_from="trimmed"`` and ``step_min=2`` gives the previous behaviour (searching from
+    the reported box with the literal TPE and ``step_min=2`` floods: Crossing 0.33), and
+    ``"tpe+background"`` with the trimmed search box cuts the head and legs (0.585).
     """
 
     tpe_frames: int = 3
@@ -85,7 +102,7 @@ class RESpTmpConfig:
     base: float = 10.0
     grow_lead: float = 1.25
     grow_trail: float = 0.75
-    step_min: float = 2.0
+    step_min: float = 0.0
     max_lost: int = 10
     dev_margin: float = 0.0
     spatial_scope: str = "local"
@@ -95,6 +112,9 @@ class RESpTmpConfig:
     unbias: bool = True
     clip_to_box: bool = True
     keep_aspect: bool = False
+    temporal: str = "tpe+background"
+    search_from: str = "reported"
+    bg_freeze: float = 1.2
 
 
 class RESpTmpTracker:
@@ -109,6 +129,14 @@ class RESpTmpTracker:
             )
         if c.refit not in ("lower", "upper"):
             raise ParameterError(f"refit must be 'lower' or 'upper', got {c.refit!r}")
+        if c.temporal not in ("tpe", "tpe+background"):
+            raise ParameterError(f"temporal must be 'tpe' or 'tpe+background', got {c.temporal!r}")
+        if c.search_from not in ("reported", "trimmed"):
+            raise ParameterError(
+                f"search_from must be 'reported' or 'trimmed', got {c.search_from!r}"
+            )
+        if not c.bg_freeze >= 1:
+            raise ParameterError(f"bg_freeze must be >= 1, got {c.bg_freeze}")
         self.track_id = track_id
         self._box: Box | None = None
         self.threshold: int | None = None
@@ -184,6 +212,11 @@ class RESpTmpTracker:
         self._temporal = TPESegmenter(c.tpe_frames, E=c.E, sigma_min=c.sigma_min)
         for _ in range(c.tpe_frames):  # prime the history with the first frame (see above)
             self._temporal.apply(img)
+        self._bg: ThreePointModel | None = None
+        if c.temporal == "tpe+background":
+            self._bg = ThreePointModel(warmup=0)
+            self._bg.update(self._pixels(img), np.zeros(H * W, bool))
+            self._unseen = self._frozen(inside, W, H)  # background never seen there yet
         self._polarity = "bright"
         self.threshold = None
         spatial = self._spatial(g, self._context(inside, W, H))
@@ -209,12 +242,50 @@ class RESpTmpTracker:
             diagnostics={"threshold": self.threshold},
         )
 
+    @staticmethod
+    def _pixels(img: np.ndarray) -> np.ndarray:
+        return np.ascontiguousarray(img).reshape(-1, img.shape[2])
+
+    def _frozen(self, box: Box, W: int, H: int) -> np.ndarray:
+        """The region the background model does not learn: ``box`` grown ``bg_freeze``×."""
+        k = self.config.bg_freeze
+        cx, cy = box.centroid
+        rs, cs = Box(cx - k * box.w / 2, cy - k * box.h / 2, k * box.w, k * box.h).pixel_slices(
+            W, H
+        )
+        out = np.zeros((H, W), bool)
+        out[rs, cs] = True
+        return out
+
+    def _temporal_mask(self, img: np.ndarray, search: Box) -> np.ndarray:
+        """Step 3 (see the module docstring): TPE, and with ``"tpe+background"`` also off the
+        long-horizon background where that has been seen (tested inside ``search``, the only
+        place steps 5–7 look at)."""
+        tpe = self._temporal.apply(img)
+        if self._bg is None:
+            return tpe
+        assert self._box is not None
+        H, W = tpe.shape
+        x = self._pixels(img)
+        rs, cs = search.pixel_slices(W, H)
+        out = np.zeros((H, W), bool)
+        off = self._bg.changed_window(img, rs, cs)
+        out[rs, cs] = tpe[rs, cs] & (off | self._unseen[rs, cs])
+        frozen = self._frozen(self._box, W, H)
+        fresh = self._unseen & ~frozen  # the target has left: its first background view
+        if fresh.any():
+            self._bg.restart(x, fresh.ravel())
+            self._unseen &= frozen
+        self._bg.update(x, frozen.ravel())
+        return out
+
     def _search_box(self, W: int, H: int) -> Box:
         assert self._box is not None
         c = self.config
         dx, dy = self._velocity
         s = max(abs(dx), abs(dy), c.step_min)
-        x0, y0, x1, y1 = self._box.as_xyxy()
+        start = self._reported(self._box) if c.search_from == "reported" else self._box
+        x0, y0, x1, y1 = start.as_xyxy()
         if dx > 0:
             x1, x0 = x1 + c.grow_lead * s, x0 - c.grow_trail * s
         else:
@@ -240,7 +311,7 @@ class RESpTmpTracker:
         g = to_gray(img)  # step 1
         search = self._search_box(W, H)  # step 4 (the region steps 2, 5-7 work in)
         spatial = self._spatial(g, self._context(search, W, H))  # step 2
-        temporal = self._temporal.apply(img)  # step 3
+        temporal = self._temporal_mask(img, search)  # step 3
         rs, cs = search.pixel_slices(W, H)
         sub = img[rs, cs].astype(np.float32)
         sp, tp = spatial[rs, cs], temporal[rs, cs]
