@@ -20,7 +20,7 @@ from granvid.io.groundtruth import read_mot
 from granvid.metrics.mot import MOTAccumulator
 from granvid.synth import make_scene
 from granvid.track.baselines import MOG2NorfairTracker
-from granvid.track.nrft import NRFTTracker
+from granvid.track.nrft import NRFTConfig, NRFTTracker
 from granvid.types import Frame, iou_matrix
 
 DATA = Path(__file__).resolve().parents[1] / ".." / "shared" / "data"
@@ -130,21 +130,28 @@ def main() -> None:
     for sc in SCENES:
         s = make_scene(sc, frames=150, seed=1)
         frames = [Frame(t, t / 15, s.render(t)[0]) for t in range(150)]
-
-        def gt_at(i: int, s=s):
-            recs = [r for r in s.records[i] if r["kind"] != "distractor"]
-            return [r["id"] for r in recs], np.array([r["amodal"] for r in recs]).reshape(-1, 4)
-
         for name, make in (("nrft", NRFTTracker), ("mog2-norfair", MOG2NorfairTracker)):
-            m, ms = _run(make, frames, gt_at)
+            m, ms = _run(make, frames, _synthetic_gt(s))
             print(_row(f"{sc} / {name}", m, ms))
+    trackers = {
+        "nrft": NRFTTracker,
+        "nrft (crowd)": lambda: NRFTTracker(NRFTConfig.crowd()),
+        "mog2-norfair": MOG2NorfairTracker,
+    }
+    print("\n| the crowd setting on the synthetic scenes | MOTA | IDF1 |\n|---|---:|---:|")
+    for sc in SCENES:
+        s = make_scene(sc, frames=150, seed=1)
+        frames = [Frame(t, t / 15, s.render(t)[0]) for t in range(150)]
+        m, _ = _run(trackers["nrft (crowd)"], frames, _synthetic_gt(s))
+        print(f"| {sc} | {m['MOTA']:.3f} | {m['IDF1']:.3f} |")
     root = DATA / "mot" / "TUD-Campus"
     if root.is_dir():
         src = open_source(root, height=240)
         gt = read_mot(root / "gt" / "gt.txt", zero_based=True).scaled(*src.scale)
         frames = list(src)
         quality = {}
-        for name, make in (("nrft", NRFTTracker), ("mog2-norfair", MOG2NorfairTracker)):
+        print("\n" + head + "\n|---|" + "---:|" * (len(KEYS) + 1))
+        for name, make in trackers.items():
             q: list = []
             m, ms = _run(make, frames, lambda i: gt.at(i + 1), q)
             print(_row(f"TUD-Campus / {name}", m, ms))
@@ -154,38 +161,79 @@ def main() -> None:
         print("| tracker | recall | precision | regions/frame |\n|---|---:|---:|---:|")
         for name, (r, p, k) in quality.items():
             print(f"| {name} | {r:.3f} | {p:.3f} | {k:.1f} |")
-        import cv2
+        tud_strip(frames, gt, trackers)
+    cdnet_check(trackers)
 
-        from granvid.io.writers import annotate
 
-        base = MOG2NorfairTracker()
-        strip = []
+def _synthetic_gt(s):
+    def gt_at(i: int):
+        recs = [r for r in s.records[i] if r["kind"] != "distractor"]
+        return [r["id"] for r in recs], np.array([r["amodal"] for r in recs]).reshape(-1, 4)
+
+    return gt_at
+
+
+def tud_strip(frames, gt, trackers) -> None:
+    """Frames 20, 40, 60: ground truth, NRFT (crowd setting) and mog2-norfair, one row each."""
+    import cv2
+
+    from granvid.io.writers import annotate
+    from granvid.types import Box, Track
+
+    names = ("nrft (crowd)", "mog2-norfair")
+    live = {n: trackers[n]() for n in names}
+    cols = []
+    for f in frames:
+        out = {n: tr.update(f) for n, tr in live.items()}
+        if f.index in (20, 40, 60):
+            ids, boxes = gt.at(f.index + 1)
+            gts = [Track(int(i), Box(*b)) for i, b in zip(ids, boxes)]
+            rows = [
+                annotate(f.image, gts, frame_index=f.index, label="ground truth", color_by="id")
+            ]
+            rows += [annotate(f.image, out[n], label=n, color_by="id") for n in names]
+            cols.append(np.vstack(rows))
+    cv2.imwrite("docs/results/ch4_tud_strip.png", cv2.cvtColor(np.hstack(cols), cv2.COLOR_RGB2BGR))
+
+
+def cdnet_check(trackers) -> None:
+    """Does the crowd setting carry over to other real video? CDnet highway (cars), frames
+    470–900 at 240 px: boxes of the ground-truth mask's components (≥ 50 px, no identities),
+    so detection measures only — recall, precision and MODA = 1 − (FN + FP)/GT at IoU 0.5."""
+    import cv2
+
+    from granvid.io.groundtruth import CDnetGroundTruth
+
+    root = DATA / "cdnet_highway_dev"
+    if not root.is_dir():
+        return
+    frames = list(open_source(root / "input", height=240))
+    cd = CDnetGroundTruth(root)
+    a, b = cd.temporal_roi
+    size = frames[0].image.shape[1::-1]
+    print("\n| CDnet highway 470–900 | recall | precision | MODA |\n|---|---:|---:|---:|")
+    for name, make in trackers.items():
+        tr = make()
+        tp = fp = fn = 0
         for f in frames:
-            ts = base.update(f)
-            if f.index in (20, 40, 60):
-                ids, boxes = gt.at(f.index + 1)
-                from granvid.types import Track
-
-                gts = [
-                    Track(int(i), __import__("granvid.types", fromlist=["Box"]).Box(*b))
-                    for i, b in zip(ids, boxes)
-                ]
-                strip.append(
-                    np.vstack(
-                        [
-                            annotate(
-                                f.image,
-                                gts,
-                                frame_index=f.index,
-                                label="ground truth",
-                                color_by="id",
-                            ),
-                            annotate(f.image, ts, label="mog2-norfair", color_by="id"),
-                        ]
-                    )
-                )
-        cv2.imwrite(
-            "docs/results/ch4_tud_strip.png", cv2.cvtColor(np.hstack(strip), cv2.COLOR_RGB2BGR)
+            ts = tr.update(f)
+            if not a <= f.index + 1 <= b:
+                continue
+            m = cv2.resize(
+                (cd.labels(f.index + 1) == 255).astype(np.uint8), size, cv2.INTER_NEAREST
+            )
+            n, _, st, _ = cv2.connectedComponentsWithStats(m, connectivity=8)
+            g = st[1:, :4][st[1:, cv2.CC_STAT_AREA] >= 50].astype(float)
+            d = np.array([t.box.as_array() for t in ts]).reshape(-1, 4)
+            k = 0
+            if len(g) and len(d):
+                iou = iou_matrix(g, d)
+                r, c = linear_sum_assignment(-iou)
+                k = int((iou[r, c] >= 0.5).sum())
+            tp, fp, fn = tp + k, fp + len(d) - k, fn + len(g) - k
+        print(
+            f"| {name} | {tp / (tp + fn):.3f} | {tp / max(tp + fp, 1):.3f} | "
+            f"{1 - (fp + fn) / (tp + fn):.3f} |"
         )
 
 

@@ -308,6 +308,41 @@ def test_track_unsupervised_with_mot_ground_truth(tmp_path, capsys, method):
         str(out),
     )
     assert rc == 2 and "unsupervised" in err
+    if method == "nrft":  # config fields from the command line, recorded in the summary
+        rc, _, err = run(
+            capsys,
+            "track",
+            str(tmp_path / "occ"),
+            "--method",
+            "nrft",
+            "--preset",
+            "crowd",
+            "--param",
+            "join=9",
+            "-o",
+            str(tmp_path / "p"),
+        )
+        assert rc == 0, err
+        cfg = json.loads((tmp_path / "p" / "summary.json").read_text())["config"]
+        assert cfg["join"] == 9 and cfg["object_map"] == "lower" and cfg["thr"] == 15.0
+        for bad, needle in ((["--param", "nope=1"], "KEY one of"), (["--param", "P=x"], "int")):
+            rc, _, err = run(
+                capsys, "track", str(tmp_path / "occ"), "--method", "nrft", *bad, "-o", str(out)
+            )
+            assert rc == 2 and needle in err
+    else:
+        rc, _, err = run(
+            capsys,
+            "track",
+            str(tmp_path / "occ"),
+            "--method",
+            method,
+            "--param",
+            "P=3",
+            "-o",
+            str(out),
+        )
+        assert rc == 2 and "--param applies" in err
 
 
 def test_track_too_few_frames_and_broken_stream(tmp_path, capsys):

@@ -78,6 +78,61 @@ def test_no_motion_no_tracks_and_bad_input():
         NRFTConfig(P=0)
     with pytest.raises(ParameterError):
         NRFTConfig(complement="maybe")
+    with pytest.raises(ParameterError, match="object_map"):
+        NRFTConfig(object_map="middle")
+    with pytest.raises(ParameterError, match="corners"):
+        NRFTConfig(corners=5)
+
+
+def test_consistent_corners_count():
+    # two corners move steadily by 2 px/frame, the other two jitter by ±6 px: |ℵ_V| reached by
+    # all four corners is the jittering corners' (3 of 5 shifts match the latest), by two
+    # corners the steady ones' (all 5)
+    from collections import deque
+
+    from granvid.track.nrft import _Track
+
+    steady = np.arange(6)[:, None] * 2.0
+    jitter = np.array([0, 6, 0, 6, 0, 6], float)[:, None]
+    hist = []
+    for k in range(6):
+        hist.append(
+            np.array(
+                [
+                    [steady[k, 0], 10],  # top-left: steady
+                    [20 + steady[k, 0], 10],  # top-right: steady
+                    [jitter[k, 0], 40],  # bottom-left: jitters
+                    [20 + steady[k, 0] + jitter[k, 0], 40],  # bottom-right: jitters
+                ]
+            )
+        )
+    t = _Track(1, None, None)
+    t.corners = deque(hist)
+    four = NRFTTracker(NRFTConfig())._motion(t, acceleration=False)[1]
+    two = NRFTTracker(NRFTConfig(corners=2))._motion(t, acceleration=False)[1]
+    assert four == 3 and two == 5
+
+
+@pytest.mark.slow
+def test_crowd_setting_confirms_pedestrians_on_tud_campus():
+    # the measured level (docs/results/ch4.md): the book's defaults confirm no track on
+    # TUD-Campus; NRFTConfig.crowd() tracks some pedestrians (MOTA 0.058, IDF1 0.220)
+    from granvid.io import open_source
+    from granvid.io.groundtruth import read_mot
+    from granvid.metrics.mot import MOTAccumulator
+    from tests.conftest import data_path
+
+    root = data_path("mot", "TUD-Campus")
+    src = open_source(root, height=240)
+    gt = read_mot(root / "gt" / "gt.txt", zero_based=True).scaled(*src.scale)
+    tr = NRFTTracker(NRFTConfig.crowd())
+    acc = MOTAccumulator()
+    for f in src:
+        ts = tr.update(f)
+        ids, boxes = gt.at(f.index + 1)
+        acc.update(ids, boxes, [k.id for k in ts], np.array([k.box.as_array() for k in ts]))
+    m = acc.summary()
+    assert m["IDF1"] > 0.178 and m["MOTA"] > -0.852  # the mog2-norfair baseline's
 
 
 def test_crossing_walkers_keep_their_ids():

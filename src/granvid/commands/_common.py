@@ -49,6 +49,33 @@ def parse_frames(text: str | None) -> tuple[int, int | None]:
     return start, stop
 
 
+def parse_params(config_cls: type, items: Iterable[str] | None) -> dict:
+    """``--param KEY=VALUE`` items → keyword arguments for the config dataclass
+    ``config_cls``, each value converted to the type of the field's default."""
+    import dataclasses
+
+    fields = {f.name: f for f in dataclasses.fields(config_cls)}
+    out: dict = {}
+    for item in items or ():
+        key, sep, text = item.partition("=")
+        key = key.strip()
+        if not sep or key not in fields:
+            names = ", ".join(sorted(fields))
+            raise ParameterError(f"--param must be KEY=VALUE with KEY one of {names}; got {item!r}")
+        kind = type(fields[key].default)
+        try:
+            if kind is bool:
+                if text.lower() not in ("true", "false", "1", "0", "yes", "no"):
+                    raise ValueError
+                value = text.lower() in ("true", "1", "yes")
+            else:
+                value = kind(text)
+        except ValueError:
+            raise ParameterError(f"--param {key} needs a {kind.__name__}, got {text!r}") from None
+        out[key] = value
+    return out
+
+
 def add_source_args(p: argparse.ArgumentParser) -> None:
     """SOURCE plus the frame-selection flags every reading verb shares."""
     p.add_argument("source", help="video file, frame folder, camera index or rtsp:// URL")

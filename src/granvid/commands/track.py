@@ -12,6 +12,7 @@ Tracks go to ``tracks.txt`` (MOTChallenge, 1-based frames and pixels) or ``track
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import time
 from pathlib import Path
 
@@ -41,6 +42,18 @@ def configure(p: argparse.ArgumentParser) -> None:
         help="track file format (tracks.txt or tracks.jsonl)",
     )
     p.add_argument(
+        "--param",
+        action="append",
+        metavar="KEY=VALUE",
+        help="set one field of the tracker's config (RESpTmpConfig or NRFTConfig); repeatable",
+    )
+    p.add_argument(
+        "--preset",
+        choices=("book", "crowd"),
+        default="book",
+        help="nrft: the book's defaults, or the setting for pedestrian crowds (NRFTConfig.crowd)",
+    )
+    p.add_argument(
         "--self-correct",
         type=float,
         metavar="B_MAX",
@@ -63,7 +76,7 @@ def _parse_box(text: str):
 
 def run(args: argparse.Namespace) -> int:
 
-    from granvid.commands._common import base_summary, parse_frames, progress
+    from granvid.commands._common import base_summary, parse_frames, parse_params, progress
     from granvid.errors import ParameterError
     from granvid.io import open_source
     from granvid.io.writers import (
@@ -84,6 +97,10 @@ def run(args: argparse.Namespace) -> int:
         raise ParameterError("re-sptmp needs exactly one of --init-box or --init-gt")
     if not single and (args.init_box or args.init_gt):
         raise ParameterError(f"{args.method} is unsupervised: it takes no --init-box/--init-gt")
+    if args.method == "mog2-norfair" and args.param:
+        raise ParameterError("--param applies to --method re-sptmp or nrft")
+    if args.preset != "book" and args.method != "nrft":
+        raise ParameterError("--preset applies to --method nrft only")
     start, stop = parse_frames(args.frames)
     src = open_source(args.source, start=start, stop=stop, step=args.step, height=args.height)
     sx, sy = src.scale
@@ -101,13 +118,18 @@ def run(args: argparse.Namespace) -> int:
             init = Box(*first[start])
         else:
             init = _parse_box(args.init_box).scale(sx, sy)
-        tracker = RESpTmpTracker()
+        from granvid.track.re_sptmp import RESpTmpConfig
+
+        tracker = RESpTmpTracker(RESpTmpConfig(**parse_params(RESpTmpConfig, args.param)))
         if args.self_correct is not None:
             tracker = SelfCorrecting(tracker, b_max=args.self_correct)
     elif args.method == "nrft":
-        from granvid.track.nrft import NRFTTracker
+        from granvid.track.nrft import NRFTConfig, NRFTTracker
 
-        tracker = NRFTTracker()
+        params = parse_params(NRFTConfig, args.param)
+        tracker = NRFTTracker(
+            NRFTConfig.crowd(**params) if args.preset == "crowd" else NRFTConfig(**params)
+        )
     else:
         from granvid.track.baselines import MOG2NorfairTracker
 
@@ -173,6 +195,9 @@ def run(args: argparse.Namespace) -> int:
             video.close()
         summary = base_summary("track", args.source, n, seconds, t0, src.size, files, interrupted)
         summary["tracks"] = len(ids)
+        config = getattr(getattr(tracker, "tracker", tracker), "config", None)
+        if dataclasses.is_dataclass(config):
+            summary["config"] = dataclasses.asdict(config)
         if evaluator is not None and n:
             summary.update(evaluator.summary(out))
         write_summary(out, summary)

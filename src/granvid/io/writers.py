@@ -364,6 +364,7 @@ SUMMARY_KEYS: dict[str, str] = {
     "size": "[width, height] of the processed frames",
     "objects": "number of objects (synthetic ground truth)",
     "tracks": "number of distinct track ids produced",
+    "config": "the tracker's configuration, every field (granvid track)",
     "events": "number of events",
     "event_frames": "frames (0-based) with events",
     "highlights": "number of highlight frames",

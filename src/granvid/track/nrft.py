@@ -8,8 +8,9 @@ and total occlusion.
 ``appear`` 0.73 / 0.80, ``random-motion`` 0.60 / 0.81, ``overlap`` 0.90 / 0.95 (no switch),
 ``multi`` 0.15 / 0.41 (uniform cars are found in pieces, neighbouring lanes merge); TUD-Campus:
 no track confirmed — on real video the object map's regions are groups of people and the
-trails of large granules, not persons (``docs/results/ch4.md``). A frame costs 4–6 ms at
-320×240 (≈ 2.9× MOG2 in ``granvid bench track``).
+trails of large granules, not persons; :meth:`NRFTConfig.crowd` (chosen on TUD-Campus) reaches
+MOTA 0.058 / IDF1 0.220 there but breaks the synthetic scenes (``docs/results/ch4.md``). A
+frame costs 4–6 ms at 320×240 (≈ 2.9× MOG2 in ``granvid bench track``).
 
 Per frame (Algorithm 3):
 
@@ -30,7 +31,10 @@ Per frame (Algorithm 3):
    that contain ``I_c`` pixels. All ``P`` maps are kept (:attr:`NRFTTracker.filter_maps`);
    **[decision]** the current frame's object map is the union of the first ``object_maps``
    (default 1: the change ``t−1 → t`` confirmed by ``δ_P``) — the union of all ``P`` maps
-   would also hold where the object was during the last ``P`` frames.
+   would also hold where the object was during the last ``P`` frames. Objects are split from
+   the upper maps (``object_map="upper"``, default: a uniformly coloured body changes only at
+   its edges, which are ``I_c``) or from the lower ones (``"lower"``: on crowded real video the
+   upper maps join everyone through large changed granules).
 3. **Filter SNR** (Eq. 4.7) ``20·log10(|low| / (|upp| − |low|))`` and Algorithm 2: too few lower
    pixels → ``T1 *= 0.8``; boundary share above ``max_noise`` → ``T2 *= 1.25``; otherwise an SNR
    below ``snr_min`` → ``P += 2`` (up to ``P_max``). Logged per frame (:attr:`NRFTTracker.log`).
@@ -39,8 +43,10 @@ Per frame (Algorithm 3):
    ``V = corner_c − corner_{c−1}``, ``A = V_c − V_{c−1}``; the velocity granule ``ℵ_V`` holds the
    shifts within ``ThV`` of the latest one (``ℵ_A`` likewise with ``ThA``); each corner is
    predicted to move by ``mean(ℵ_V) + mean(ℵ_A)``. A new region becomes a track once it has been
-   followed for ``P`` frames with ``|ℵ_V| > P/2`` (consistent mover); ``|ℵ_V| = 1`` marks a
-   random (noise) mover, which is dropped.
+   followed for ``P`` frames with ``|ℵ_V| > P/2`` (consistent mover) on ``corners`` of its four
+   corners (**[decision]** default 4, every corner; a walking person's feet corners jitter by
+   their stride, so 2 suits pedestrians); ``|ℵ_V| = 1`` marks a random (noise) mover, which
+   is dropped.
 5. **Roughness of the location estimate** (Eq. 4.13)
    ``RÕ = 1 − |colorgran(L̃) ∩ colorgran(O_m)| / |colorgran(O_m)|`` over the colour granules
    (Eq. 3.5) of the predicted region ``L̃`` and of the object model ``O_m``.
@@ -81,7 +87,9 @@ E = math.e
 
 @dataclass(frozen=True)
 class NRFTConfig:
-    """The book's parameters (ch. 4) and the decisions documented in the module docstring."""
+    """The book's parameters (ch. 4) and the decisions documented in the module docstring.
+
+    :meth:`crowd` is the setting measured on TUD-Campus (see ``docs/results/ch4.md``)."""
 
     thr: float = 30.0
     T1: float = 15.0
@@ -105,27 +113,45 @@ class NRFTConfig:
     past: str = "background"
     overlap: bool = False
     complement: str = "recompute"
+    object_map: str = "upper"
+    corners: int = 4
+
+    @classmethod
+    def crowd(cls, **overrides) -> NRFTConfig:
+        """Pedestrians on real video: finer granules (Thr 15), objects from the lower maps,
+        ``ThV`` 4 px and two consistent corners. Chosen on TUD-Campus itself — there MOTA
+        0.058 / IDF1 0.220 against the defaults' 0 / 0 — and not better than the defaults on
+        CDnet highway's cars (MODA −0.19 vs 0.06), so not the default."""
+        return cls(**{"thr": 15.0, "object_map": "lower", "ThV": 4.0, "corners": 2, **overrides})
 
     def __post_init__(self) -> None:
         if self.P < 1 or self.P_max < self.P:
             raise ParameterError(f"need 1 <= P <= P_max, got P={self.P}, P_max={self.P_max}")
         if self.thr <= 0 or self.T1 <= 0 or self.T2 <= 0:
             raise ParameterError("thr, T1 and T2 must be > 0")
+        if self.object_map not in ("upper", "lower"):
+            raise ParameterError(f"object_map must be 'upper' or 'lower', got {self.object_map!r}")
+        if not 1 <= self.corners <= 4:
+            raise ParameterError(f"corners must be 1..4, got {self.corners}")
         if self.complement not in ("recompute", "one-minus"):
             raise ParameterError(
                 f"complement must be 'recompute' or 'one-minus', got {self.complement!r}"
             )
 
 
-def _ent(x: float) -> float:
-    """``−e·x·ln x`` (0 at 0 and 1, maximum 1 at 1/e)."""
-    return 0.0 if x <= 0.0 or x >= 1.0 else -E * x * math.log(x)
+def _ent(x):
+    """``−e·x·ln x`` (0 at 0 and 1, maximum 1 at 1/e), elementwise."""
+    x = np.asarray(x, np.float64)
+    inside = (x > 0.0) & (x < 1.0)
+    safe = np.where(inside, x, 0.5)
+    return np.where(inside, -E * safe * np.log(safe), 0.0)
 
 
-def intuitionistic_entropy(ro: float, npr: float) -> float:
+def intuitionistic_entropy(ro, npr):
     """``EI = (NRE + e^NPE)/(e + 1)`` with ``NRE = −e·RO·ln RO`` and ``NPE = −e·NPR·ln NPR``
-    (SPEC §4.6); ``EI ∈ [1/(e+1), 1]``."""
-    return (_ent(ro) + math.exp(_ent(npr))) / (E + 1.0)
+    (SPEC §4.6); ``EI ∈ [1/(e+1), 1]``. Scalars give a float, arrays an array."""
+    ei = (_ent(ro) + np.exp(_ent(npr))) / (E + 1.0)
+    return float(ei) if ei.ndim == 0 else ei
 
 
 @njit(cache=True)
@@ -133,11 +159,11 @@ def _granule_shift(cs, ThV, ThA, acceleration):  # pragma: no cover - compiled
     """Eq. 4.8–4.12 for the corner history ``cs`` (``k × 4 × 2``, ``k ≥ 2``): per corner the
     velocity granule ``ℵ_V`` (shifts within ``ThV`` of the latest, L∞), the acceleration
     granule ``ℵ_A`` likewise with ``ThA``; returns the predicted shift ``mean(ℵ_V)`` (+
-    ``mean(ℵ_A)`` when ``acceleration`` and ``k ≥ 3``), ``4 × 2``, and ``min |ℵ_V|`` over the
-    corners."""
+    ``mean(ℵ_A)`` when ``acceleration`` and ``k ≥ 3``), ``4 × 2``, and the four ``|ℵ_V|``
+    sorted ascending."""
     k = cs.shape[0]
     shift = np.zeros((4, 2))
-    nv_min = k
+    counts = np.zeros(4, np.int64)
     for q in range(4):
         lx = cs[k - 1, q, 0] - cs[k - 2, q, 0]
         ly = cs[k - 1, q, 1] - cs[k - 2, q, 1]
@@ -153,7 +179,7 @@ def _granule_shift(cs, ThV, ThA, acceleration):  # pragma: no cover - compiled
                 sy += vy
         shift[q, 0] = sx / n
         shift[q, 1] = sy / n
-        nv_min = min(nv_min, n)
+        counts[q] = n
         if acceleration and k >= 3:
             ax_l = lx - (cs[k - 2, q, 0] - cs[k - 3, q, 0])
             ay_l = ly - (cs[k - 2, q, 1] - cs[k - 3, q, 1])
@@ -169,7 +195,8 @@ def _granule_shift(cs, ThV, ThA, acceleration):  # pragma: no cover - compiled
                     sy += ay
             shift[q, 0] += sx / m
             shift[q, 1] += sy / m
-    return shift, nv_min
+    counts.sort()
+    return shift, counts
 
 
 @dataclass
@@ -310,12 +337,13 @@ class NRFTTracker:
 
     # -- step 4: velocity and acceleration granules ---------------------------------------------
     def _motion(self, t: _Track, *, acceleration: bool = True) -> tuple[np.ndarray, int]:
-        """Predicted corner shift (4 × 2) and ``|ℵ_V|`` (min over corners)."""
+        """Predicted corner shift (4 × 2) and the ``|ℵ_V|`` that ``corners`` of the four corners
+        reach (all four by default: the smallest corner's)."""
         if len(t.corners) < 2:
             return np.zeros((4, 2)), 1
         cs = np.array(t.corners, np.float64)  # k × 4 × 2
-        shift, nv = _granule_shift(cs, self.config.ThV, self.config.ThA, acceleration)
-        return shift, int(nv)
+        shift, counts = _granule_shift(cs, self.config.ThV, self.config.ThA, acceleration)
+        return shift, int(counts[4 - self.config.corners])
 
     def _predict(self, t: _Track, W: int, H: int) -> Box:
         """Eq. 4.12 per corner; **[decision]** the four corner moves are averaged into one
@@ -349,30 +377,36 @@ class NRFTTracker:
 
     # -- step 6: intuitionistic entropy -----------------------------------------------------------
     def _ei(
-        self, t: _Track, pix: np.ndarray, W: int, pred: Box, shift: np.ndarray, nm: int
-    ) -> tuple[float, float]:
-        """``EI_O`` and ``EI_B`` of a granule (flat pixel indices ``pix``) for track ``t``;
-        ``nm`` is the model's pixel count."""
-        inside = int(t.mask.ravel()[pix].sum()) if t.mask is not None else 0
+        self,
+        t: _Track,
+        ri: np.ndarray,
+        inv: np.ndarray,
+        size: np.ndarray,
+        W: int,
+        pred: Box,
+        shift: np.ndarray,
+        nm: int,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """``EI_O`` and ``EI_B`` for track ``t`` of every granule of a region at once: ``ri`` its
+        flat pixel indices, ``inv`` each pixel's granule (0..G−1), ``size`` the granules'
+        pixel counts in the region; ``nm`` is the model's pixel count."""
+        G = size.size
+        inside = np.bincount(inv, t.mask.ravel()[ri], G) if t.mask is not None else np.zeros(G)
         ro = 1.0 - (max(nm, 1) - inside) / max(nm, 1)  # RO = 1 − ‖O_m − ℵ‖/‖O_m‖
-        npo = sum(int(m.ravel()[pix].sum()) * 2 > pix.size for m in t.models) / max(
-            len(t.models), 1
-        )
-        ys, xs = np.divmod(pix, W)
+        npo = np.zeros(G)
+        for m in t.models:  # P': the models holding most of the granule
+            npo += np.bincount(inv, m.ravel()[ri], G) * 2 > size
+        npo /= max(len(t.models), 1)
+        ys, xs = np.divmod(ri, W)
         d = shift.mean(axis=0)
         xs2, ys2 = xs + d[0], ys + d[1]
-        frac = (
-            float(np.mean((xs2 >= pred.x) & (xs2 < pred.x1) & (ys2 >= pred.y) & (ys2 < pred.y1)))
-            if xs.size
-            else 0.0
-        )
+        hit = (xs2 >= pred.x) & (xs2 < pred.x1) & (ys2 >= pred.y) & (ys2 < pred.y1)
+        frac = np.bincount(inv, hit, G) / size  # |l̃ ∩ L̃| / |l̃|
         npr = npo * frac
         ei_o = intuitionistic_entropy(ro, npr)
         if self.config.complement == "one-minus":
             return ei_o, 1.0 - ei_o
-        ro_b = 1.0 - ro
-        npr_b = (1.0 - npo) * (1.0 - frac)
-        return ei_o, intuitionistic_entropy(ro_b, npr_b)
+        return ei_o, intuitionistic_entropy(1.0 - ro, (1.0 - npo) * (1.0 - frac))
 
     # -- the per-frame algorithm ------------------------------------------------------------------
     def update(self, frame: Frame | np.ndarray) -> list[Track]:
@@ -400,16 +434,17 @@ class NRFTTracker:
         # split the object map into objects: **[decision]** regions closer than ``join`` pixels
         # are one object (a car's wheels, windows and body granules change separately)
         k = self.config.join
+        omap = upp if self.config.object_map == "upper" else low
         grouped = (
-            cv2.dilate(upp.astype(np.uint8), np.ones((k, k), np.uint8))
+            cv2.dilate(omap.astype(np.uint8), np.ones((k, k), np.uint8))
             if k > 1
-            else upp.astype(np.uint8)
+            else omap.astype(np.uint8)
         )
         # (BBDT named: OpenCV's default choice with statistics is twice as slow here)
         n, lab, stats, _ = cv2.connectedComponentsWithStatsWithAlgorithm(
             grouped, 8, cv2.CV_32S, cv2.CCL_BBDT
         )
-        lab = np.where(upp, lab, 0)
+        lab = np.where(omap, lab, 0)
         dets = [k for k in range(1, n) if stats[k, cv2.CC_STAT_AREA] >= self.config.min_area]
         dboxes = np.array(
             [[stats[k, 0], stats[k, 1], stats[k, 2], stats[k, 3]] for k in dets], float
@@ -555,25 +590,22 @@ class NRFTTracker:
         positive (else to the background)."""
         H, W = region.shape
         ri = np.flatnonzero(region)
-        lab = self._gran.labels.ravel()[ri]
-        order = np.argsort(lab, kind="stable")
-        ri, lab = ri[order], lab[order]
-        cuts = np.flatnonzero(np.diff(lab)) + 1
         out = [np.zeros(H * W, bool) for _ in ts]
-        shifts = [self._motion(t)[0] for t in ts]
-        sizes = [int(t.mask.sum()) if t.mask is not None else 0 for t in ts]
-        for pix in np.split(ri, cuts):
-            if pix.size == 0:
-                continue
-            best, best_score = -1, -np.inf
-            for k, t in enumerate(ts):
-                pred = t.predicted or t.box
-                ei_o, ei_b = self._ei(t, pix, W, pred, shifts[k], sizes[k])
-                score = ei_b - ei_o
-                if score > 0 and score > best_score:
-                    best, best_score = k, score
-            if best >= 0:
-                out[best][pix] = True
+        if ri.size == 0:
+            return [o.reshape(H, W) for o in out]
+        _, inv, size = np.unique(
+            self._gran.labels.ravel()[ri], return_inverse=True, return_counts=True
+        )
+        scores = np.empty((len(ts), size.size))
+        for k, t in enumerate(ts):
+            nm = int(t.mask.sum()) if t.mask is not None else 0
+            ei_o, ei_b = self._ei(t, ri, inv, size, W, t.predicted or t.box, self._motion(t)[0], nm)
+            scores[k] = ei_b - ei_o
+        best = np.argmax(scores, axis=0)  # the first of equal scores, as a loop would keep
+        best[scores[best, np.arange(size.size)] <= 0] = -1
+        owner = best[inv]
+        for k in range(len(ts)):
+            out[k][ri[owner == k]] = True
         return [o.reshape(H, W) for o in out]
 
     def _coast(self, t: _Track, *, seen: bool = False) -> None:

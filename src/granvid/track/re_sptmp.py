@@ -80,8 +80,9 @@ class RESpTmpConfig:
     area). ``unbias``: **[decision]** the reported box is the trimmed one grown about its centre
     by ``1/(1 − 2·trim)`` (the span of those quantiles on an evenly filled extent); the tracker
     keeps the trimmed box as its state. With the literal TPE, reporting it unbiased gives
-    Crossing 0.569 (from 0.56) and the synthetic walker 0.62–0.63 (from 0.55). ``keep_aspect``: report boxes with the first box's aspect
-    ratio (same area); Crossing 0.609 but the synthetic walker 0.53, so off by default.
+    Crossing 0.569 (from 0.56) and the synthetic walker 0.62–0.63 (from 0.55).
+    ``keep_aspect``: report boxes with the first box's aspect ratio (same area); Crossing 0.609
+    but the synthetic walker 0.53, so off by default.
     ``clip_to_box``: the Track's lower/upper approximations are cut to the reported box (the
     reconstruction outside it is TPE's trail): pixel F on the synthetic walker 0.70–0.72 →
     0.76–0.77 (precision 0.61–0.67 → 0.71–0.76); the tracking itself is unchanged.
