@@ -277,71 +277,31 @@ def test_track_unsupervised_with_mot_ground_truth(tmp_path, capsys, method):
     make_scene("occlusion", frames=90, seed=1).write(tmp_path / "occ")
     gt = tmp_path / "occ" / "gt" / "gt.txt"
     out = tmp_path / method
-    rc, _, err = run(
-        capsys,
-        "track",
-        str(tmp_path / "occ"),
-        "--method",
-        method,
-        "--gt",
-        str(gt),
-        "-o",
-        str(out),
-        "--format",
-        "mot",
-    )
+
+    def track(*extra, to=out):
+        return run(
+            capsys, "track", str(tmp_path / "occ"), "--method", method, *extra, "-o", str(to)
+        )
+
+    rc, _, err = track("--gt", str(gt), "--format", "mot")
     assert rc == 0, err
     s = json.loads((out / "summary.json").read_text())
     assert {"MOTA", "IDF1", "IDSW", "HOTA", "tracks", "fps"} <= set(s)
     assert s["tracks"] >= 1 and s["MOTA"] > 0.3
     m = json.loads((out / "mot.json").read_text())
     assert m["GT"] > 0
-    rc, _, err = run(
-        capsys,
-        "track",
-        str(tmp_path / "occ"),
-        "--method",
-        method,
-        "--init-box",
-        "1,2,3,4",
-        "-o",
-        str(out),
-    )
+    rc, _, err = track("--init-box", "1,2,3,4")
     assert rc == 2 and "unsupervised" in err
     if method == "nrft":  # config fields from the command line, recorded in the summary
-        rc, _, err = run(
-            capsys,
-            "track",
-            str(tmp_path / "occ"),
-            "--method",
-            "nrft",
-            "--preset",
-            "crowd",
-            "--param",
-            "join=9",
-            "-o",
-            str(tmp_path / "p"),
-        )
+        rc, _, err = track("--preset", "crowd", "--param", "join=9", to=tmp_path / "p")
         assert rc == 0, err
         cfg = json.loads((tmp_path / "p" / "summary.json").read_text())["config"]
         assert cfg["join"] == 9 and cfg["object_map"] == "lower" and cfg["thr"] == 15.0
         for bad, needle in ((["--param", "nope=1"], "KEY one of"), (["--param", "P=x"], "int")):
-            rc, _, err = run(
-                capsys, "track", str(tmp_path / "occ"), "--method", "nrft", *bad, "-o", str(out)
-            )
+            rc, _, err = track(*bad)
             assert rc == 2 and needle in err
     else:
-        rc, _, err = run(
-            capsys,
-            "track",
-            str(tmp_path / "occ"),
-            "--method",
-            method,
-            "--param",
-            "P=3",
-            "-o",
-            str(out),
-        )
+        rc, _, err = track("--param", "P=3")
         assert rc == 2 and "--param applies" in err
 
 
