@@ -94,3 +94,16 @@ def test_aleph_i_prefers_the_moving_region():
         assert a_good < aleph_i_index(frames, shifted)
     with pytest.raises(ParameterError):
         aleph_i_index(frames[-1:], good)
+
+
+def test_8bit_fast_paths_equal_the_general_definitions():
+    # f: brute-force nearest model colour; b: the same colours shifted off whole numbers take
+    # the general (np.histogram, k-d tree) path, and a common shift changes neither index
+    rng = np.random.default_rng(3)
+    for hi in (4, 40, 256):
+        m = rng.integers(0, hi, (300, 3)).astype(np.uint8)
+        r = rng.integers(0, hi, (250, 3)).astype(np.uint8)
+        brute = np.sqrt(((r[:, None, :].astype(float) - m[None].astype(float)) ** 2).sum(2))
+        assert f_index(m, r) == pytest.approx(brute.min(axis=1).mean(), abs=1e-12)
+        assert f_index(m, r) == pytest.approx(f_index(m + 0.25, r + 0.25), abs=1e-9)
+        assert b_index(m, r) == pytest.approx(b_index(m + 0.25, r + 0.25), abs=1e-12)

@@ -91,12 +91,52 @@ def k_index(model_px: np.ndarray, roi_px: np.ndarray, *, bin_width: float = 8.0)
     return float((m.shape[0] + np.count_nonzero(explained)) / (m.shape[0] + r.shape[0]))
 
 
+def _is_8bit(x: np.ndarray) -> bool:
+    """Whole numbers in 0..255 (8-bit pixels, whatever the dtype)."""
+    return x.dtype == np.uint8 or bool(
+        x.size and x.min() >= 0 and x.max() <= 255 and np.all(x == np.round(x))
+    )
+
+
+def _codes(x: np.ndarray) -> np.ndarray:
+    """One integer per 8-bit colour (rows of ≤ 3 channels); their order is the rows' order."""
+    code = np.zeros(x.shape[0], np.int64)
+    for c in range(x.shape[1]):
+        code = code * 256 + x[:, c].astype(np.int64)
+    return code
+
+
+def _colours(code: np.ndarray, C: int) -> np.ndarray:
+    """The rows (floats) of :func:`_codes`."""
+    rows = np.empty((code.size, C))
+    for c in range(C - 1, -1, -1):
+        code, rows[:, c] = np.divmod(code, 256)
+    return rows
+
+
 def f_index(model_px: np.ndarray, roi_px: np.ndarray) -> float:
     """Mean distance from each region colour to its nearest model colour (lower is better)."""
     m, r = _pair(model_px, roi_px)
-    tree = cKDTree(np.unique(m, axis=0))
-    d, _ = tree.query(r, k=1)
+    C = m.shape[1]
+    if C > 3 or not (_is_8bit(m) and _is_8bit(r)):
+        d, _ = cKDTree(np.unique(m, axis=0)).query(r, k=1)
+        return float(np.mean(d))
+    # 8-bit colours: a region colour the model holds is at distance 0; the others are looked up
+    # once per distinct colour
+    model = np.sort(_codes(m))
+    model = model[np.concatenate(([True], model[1:] != model[:-1]))]  # distinct, sorted
+    code = _codes(r)
+    d = np.zeros(r.shape[0])
+    miss = model[np.minimum(np.searchsorted(model, code), model.size - 1)] != code
+    if miss.any():
+        todo, inv = np.unique(code[miss], return_inverse=True)
+        d[miss] = cKDTree(_colours(model, C)).query(_colours(todo, C), k=1)[0][inv.ravel()]
     return float(np.mean(d))
+
+
+def _below(x: np.ndarray) -> np.ndarray:
+    """``below[k] = #(x < k)``, ``k = 0..256``, of whole numbers ``x`` in 0..255."""
+    return np.concatenate(([0], np.cumsum(np.bincount(x.astype(np.int64), minlength=256))))
 
 
 def b_index(model_px: np.ndarray, roi_px: np.ndarray, *, n_bins: int = 16) -> float:
@@ -104,12 +144,19 @@ def b_index(model_px: np.ndarray, roi_px: np.ndarray, *, n_bins: int = 16) -> fl
     m, r = _pair(model_px, roi_px)
     if n_bins < 2:
         raise ParameterError(f"n_bins must be >= 2, got {n_bins}")
+    eight = _is_8bit(m) and _is_8bit(r)
     coeffs = []
+    quantiles = np.quantile(m, np.linspace(0, 1, n_bins + 1), axis=0)
     for c in range(m.shape[1]):
-        edges = np.unique(np.quantile(m[:, c], np.linspace(0, 1, n_bins + 1)))
+        edges = np.unique(quantiles[:, c])
         if edges.size < 2:  # a constant channel: one bin holding the model's value
             p = np.array([1.0])
             q = np.array([np.mean(r[:, c] == edges[0])])
+        elif eight:  # np.histogram's counts from the 256 value counts: #(x < e) = #(x < ⌈e⌉)
+            k = np.clip(np.ceil(edges), 0, 256).astype(np.int64)
+            k[0], k[-1] = 0, 256
+            p = np.diff(_below(m[:, c])[k]) / m.shape[0]
+            q = np.diff(_below(r[:, c])[k]) / r.shape[0]
         else:
             edges[0], edges[-1] = -np.inf, np.inf
             p = np.histogram(m[:, c], edges)[0] / m.shape[0]
