@@ -141,8 +141,11 @@ def test_crossing_walkers_keep_their_ids():
     s = make_scene("overlap", frames=150, seed=1)
     tr = NRFTTracker()
     acc = MOTAccumulator()
+    entropy = []
     for t in range(150):
         tracks = tr.update(Frame(t, t / 15, s.render(t)[0]))
+        assert all("snr" in k.diagnostics for k in tracks)
+        entropy += [k.diagnostics for k in tracks if "ei_o" in k.diagnostics]
         recs = s.records[t]
         acc.update(
             [r["id"] for r in recs],
@@ -152,3 +155,6 @@ def test_crossing_walkers_keep_their_ids():
         )
     m = acc.summary()
     assert m["IDSW"] == 0 and m["IDF1"] > 0.9 and m["MOTA"] > 0.85
+    # step 6 ran while the walkers overlapped, and its values are reported per track
+    assert entropy and all(1 / (math.e + 1) - 1e-9 <= d["ei_o"] <= 1 for d in entropy)
+    assert all(0 <= d["ei_object"] <= d["ei_granules"] for d in entropy)

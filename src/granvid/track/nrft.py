@@ -507,7 +507,8 @@ class NRFTTracker:
         self._tracks = [t for t in self._tracks if self._alive(t)]
         info["tracks"] = sum(t.confirmed for t in self._tracks)
         self.log.append(info)
-        return [self._public(t, low) for t in self._tracks if t.confirmed]
+        snr = info["snr"] if math.isfinite(info["snr"]) else None
+        return [self._public(t, low, snr) for t in self._tracks if t.confirmed]
 
     def _remember(self, t: _Track, mask: np.ndarray, img: np.ndarray) -> None:
         box = Box.from_mask(mask)
@@ -575,9 +576,11 @@ class NRFTTracker:
 
     def _resolve(self, ts: list[_Track], region: np.ndarray) -> None:
         """Overlap: split the region's granules between the claiming tracks (step 6)."""
+        for t in ts:
+            t.diag = {}
         masks = self._entropy_mask(ts, region)
         for t, m in zip(ts, masks):
-            t.diag = {"overlap": True, "pixels": int(m.sum())}
+            t.diag.update({"overlap": True, "pixels": int(m.sum())})
             # **[decision]** while objects overlap, each keeps its predicted box (its size and
             # velocity from before the overlap) and only its visible granules are reported; the
             # models are not relearnt from a merged region, so identities survive the crossing
@@ -601,11 +604,15 @@ class NRFTTracker:
             nm = int(t.mask.sum()) if t.mask is not None else 0
             ei_o, ei_b = self._ei(t, ri, inv, size, W, t.predicted or t.box, self._motion(t)[0], nm)
             scores[k] = ei_b - ei_o
+            t.diag["ei_o"], t.diag["ei_b"] = float(ei_o.mean()), float(ei_b.mean())
         best = np.argmax(scores, axis=0)  # the first of equal scores, as a loop would keep
         best[scores[best, np.arange(size.size)] <= 0] = -1
         owner = best[inv]
-        for k in range(len(ts)):
+        for k, t in enumerate(ts):
             out[k][ri[owner == k]] = True
+            # the entropy step's outcome: granules resolved, and how many joined this object
+            t.diag["ei_granules"] = int(size.size)
+            t.diag["ei_object"] = int(np.count_nonzero(best == k))
         return [o.reshape(H, W) for o in out]
 
     def _coast(self, t: _Track, *, seen: bool = False) -> None:
@@ -677,7 +684,11 @@ class NRFTTracker:
         inside = t.box.clip(W, H).area / max(t.box.area, 1e-9)
         return t.missing == 0 or inside > 0.5  # a coasting track that leaves the frame ends
 
-    def _public(self, t: _Track, low: np.ndarray) -> Track:
+    def _public(self, t: _Track, low: np.ndarray, snr: float | None) -> Track:
+        """The Track given out; its diagnostics: the frame's filter SNR (Eq. 4.7), the location
+        roughness RÕ (Eq. 4.13) and, when step 6 ran, the mean ``EI_O``/``EI_B`` over the
+        region's granules and how many of them joined the object."""
         v = t.visible
         ap = Approximation(v & low, v) if v is not None and v.any() else None
-        return Track(t.id, t.box, t.state, ap, predicted_box=t.predicted, diagnostics=dict(t.diag))
+        diag = {"snr": snr, **t.diag}
+        return Track(t.id, t.box, t.state, ap, predicted_box=t.predicted, diagnostics=diag)
