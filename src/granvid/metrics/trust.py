@@ -129,8 +129,8 @@ def f_index(model_px: np.ndarray, roi_px: np.ndarray) -> float:
     d = np.zeros(r.shape[0])
     miss = model[np.minimum(np.searchsorted(model, code), model.size - 1)] != code
     if miss.any():
-        todo, inv = np.unique(code[miss], return_inverse=True)
-        d[miss] = cKDTree(_colours(model, C)).query(_colours(todo, C), k=1)[0][inv.ravel()]
+        lacking, inv = np.unique(code[miss], return_inverse=True)
+        d[miss] = cKDTree(_colours(model, C)).query(_colours(lacking, C), k=1)[0][inv.ravel()]
     return float(np.mean(d))
 
 
