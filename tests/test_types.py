@@ -68,3 +68,11 @@ def test_frame_validation_and_gray():
     with pytest.raises(ParameterError):
         Frame(0, 0.0, img, depth=np.zeros((3, 3)))
     assert to_gray(np.full((2, 2, 3), 200, np.uint8))[0, 0] == pytest.approx(200.0, rel=1e-6)
+
+
+def test_box_grown_about_its_centre():
+    from granvid.types import Box
+
+    b = Box(10, 20, 4, 8).grown(1.5)
+    assert (b.x, b.y, b.w, b.h) == (9.0, 18.0, 6.0, 12.0)
+    assert b.centroid == Box(10, 20, 4, 8).centroid

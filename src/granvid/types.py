@@ -157,6 +157,11 @@ class Box:
         sy = sx if sy is None else sy
         return Box(self.x * sx, self.y * sy, self.w * sx, self.h * sy)
 
+    def grown(self, k: float) -> Box:
+        """The box scaled by ``k`` about its centre."""
+        cx, cy = self.centroid
+        return Box(cx - k * self.w / 2, cy - k * self.h / 2, k * self.w, k * self.h)
+
     def pixel_slices(self, width: int, height: int) -> tuple[slice, slice]:
         """Row and column slices of the pixels whose centres lie inside the clipped box."""
         c = self.clip(width, height)

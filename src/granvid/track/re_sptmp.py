@@ -249,11 +249,7 @@ class RESpTmpTracker:
 
     def _frozen(self, box: Box, W: int, H: int) -> np.ndarray:
         """The region the background model does not learn: ``box`` grown ``bg_freeze``×."""
-        k = self.config.bg_freeze
-        cx, cy = box.centroid
-        rs, cs = Box(cx - k * box.w / 2, cy - k * box.h / 2, k * box.w, k * box.h).pixel_slices(
-            W, H
-        )
+        rs, cs = box.grown(self.config.bg_freeze).pixel_slices(W, H)
         out = np.zeros((H, W), bool)
         out[rs, cs] = True
         return out
@@ -358,13 +354,12 @@ class RESpTmpTracker:
     def _reported(self, box: Box) -> Box:
         """The box given out: with ``unbias`` the trimmed box grown about its centre by
         ``1 / (1 − 2·trim)`` — the ``trim``…``1 − trim`` quantiles of an evenly filled extent
-        span ``1 − 2·trim`` of it. The tracker itself keeps the trimmed box (growing the box it
-        searches from would feed back: a larger box takes in more background next frame)."""
+        span ``1 − 2·trim`` of it. The tracker itself keeps the trimmed box as its state (step 4
+        grows this reported one with ``search_from="reported"``)."""
         t = self.config.trim
         cx, cy = box.centroid
         if self.config.unbias and t > 0:
-            k = 1.0 / (1.0 - 2.0 * t)
-            box = Box(cx - k * box.w / 2, cy - k * box.h / 2, k * box.w, k * box.h)
+            box = box.grown(1.0 / (1.0 - 2.0 * t))
         if self.config.keep_aspect:
             area = box.w * box.h
             w = float(np.sqrt(area * self._aspect))
