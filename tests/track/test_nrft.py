@@ -74,6 +74,11 @@ def test_no_motion_no_tracks_and_bad_input():
         tr.update(np.zeros((41, 50, 3), np.uint8))
     with pytest.raises(ParameterError):
         tr.update(np.zeros((40, 50), np.uint8))
+    with pytest.raises(ParameterError, match="RGB"):
+        tr.update(np.zeros((40, 50, 4), np.uint8))
+    # float frames are taken as 8-bit values
+    fl = NRFTTracker()
+    assert all(fl.update(np.full((40, 50, 3), 90.0)) == [] for _ in range(3))
     with pytest.raises(ParameterError):
         NRFTConfig(P=0)
     with pytest.raises(ParameterError):

@@ -412,8 +412,10 @@ class NRFTTracker:
     def update(self, frame: Frame | np.ndarray) -> list[Track]:
         """Process one frame; returns the confirmed tracks (moving, stopped or occluded)."""
         img = as_image(frame)
-        if img.ndim != 3:
-            raise ParameterError("NRFT needs RGB frames (H×W×3)")
+        if img.ndim != 3 or img.shape[2] != 3:
+            raise ParameterError(f"NRFT needs RGB frames (H×W×3), got shape {img.shape}")
+        if img.dtype != np.uint8:  # 8-bit colour granules (Eq. 3.5) and masks
+            img = np.clip(np.rint(img), 0, 255).astype(np.uint8)
         H, W = img.shape[:2]
         if self._frames and self._frames[-1].shape != img.shape:
             raise ParameterError(
