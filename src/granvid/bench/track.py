@@ -57,4 +57,39 @@ def bench_track(n: int = 90) -> list[Row]:
             rows.append(
                 Row("track", "mog2-norfair", "320x240", 0, float("nan"), mog, f"not run: {exc}")
             )
+        rows += _real_rows()
     return rows
+
+
+def _real_rows() -> list[Row]:
+    """NRFT on real crowded video when ``../shared/data`` is there: TUD-Campus at 240 px
+    height (≈ 2000 granules per frame against ≈ 100 in the synthetic scene)."""
+    from granvid.bench.granules import DATA
+    from granvid.io import open_source
+    from granvid.track.nrft import NRFTTracker
+
+    root = DATA / "mot" / "TUD-Campus"
+    if not root.is_dir():
+        return []
+    with open_source(root, height=240) as src:
+        imgs = [f.image for f in src]
+    mog = mog2_ms(imgs)
+
+    def nrft() -> None:
+        tr = NRFTTracker()
+        for im in imgs:
+            tr.update(im)
+
+    nrft()
+    size = f"{imgs[0].shape[1]}x{imgs[0].shape[0]}"
+    return [
+        Row(
+            "track",
+            "nrft",
+            size,
+            len(imgs),
+            time_ms(nrft, repeat=2, per=len(imgs)),
+            mog,
+            "TUD-Campus (real)",
+        )
+    ]

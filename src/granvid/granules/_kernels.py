@@ -377,23 +377,20 @@ def color_granule_counts(img, mask, step, table):  # pragma: no cover - compiled
 
 
 @njit(cache=True)
-def color_granules_cover(img, r0, r1, c0, c1, step, keys, counts, table):  # pragma: no cover
+def color_granules_cover(img, r0, r1, c0, c1, step, keys, counts, seen, stamp):  # pragma: no cover
     """Pixel weight of the colour granules ``keys`` (with ``counts``) that also occur in the
     window ``[r0, r1) × [c0, c1)`` of ``img`` (``H × W × 3`` uint8): the intersection of
-    Eq. 4.13. ``table`` as in :func:`color_granule_counts`, left zeroed."""
+    Eq. 4.13. ``seen`` (``nb³`` int64, ``nb = 255 // step + 1``) is scratch marked with
+    ``stamp``, which must differ from every earlier call's (no clearing pass)."""
     nb = 255 // step + 1
     for y in range(r0, r1):
         for x in range(c0, c1):
             code = ((img[y, x, 0] // step) * nb + img[y, x, 1] // step) * nb + img[y, x, 2] // step
-            table[code] = 1
+            seen[code] = stamp
     w = 0
     for j in range(keys.size):
-        if table[keys[j]]:
+        if seen[keys[j]] == stamp:
             w += counts[j]
-    for y in range(r0, r1):
-        for x in range(c0, c1):
-            code = ((img[y, x, 0] // step) * nb + img[y, x, 1] // step) * nb + img[y, x, 2] // step
-            table[code] = 0
     return w
 
 

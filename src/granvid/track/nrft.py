@@ -231,6 +231,8 @@ class NRFTTracker:
         self._frames: deque[np.ndarray] = deque(maxlen=c.P_max + 1)
         self._step = max(1, int(c.thr_c))  # colour-granule bins (Eq. 3.5) and their scratch
         self._table = np.zeros((255 // self._step + 1) ** 3, np.int64)
+        self._seen = np.zeros_like(self._table)  # cover test marks, by call number
+        self._calls = 0
         self.T1, self.T2, self.P = c.T1, c.T2, c.P
         self._tracks: list[_Track] = []
         self._next_id = 1
@@ -370,8 +372,18 @@ class NRFTTracker:
             return 0.0
         keys, counts = t.colors
         rs, cs = pred.pixel_slices(W, H)
+        self._calls += 1
         w = K.color_granules_cover(
-            img, rs.start, rs.stop, cs.start, cs.stop, self._step, keys, counts, self._table
+            img,
+            rs.start,
+            rs.stop,
+            cs.start,
+            cs.stop,
+            self._step,
+            keys,
+            counts,
+            self._seen,
+            self._calls,
         )
         return 1.0 - w / int(counts.sum())
 
