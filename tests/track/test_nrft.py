@@ -163,3 +163,49 @@ def test_crossing_walkers_keep_their_ids():
     # step 6 ran while the walkers overlapped, and its values are reported per track
     assert entropy and all(1 / (math.e + 1) - 1e-9 <= d["ei_o"] <= 1 for d in entropy)
     assert all(0 <= d["ei_object"] <= d["ei_granules"] for d in entropy)
+
+
+def _ids_on(scene, seeds, kinds):
+    """For each seed: {ground-truth id: first frame it is visible (> 0.3)} and, per id, the
+    frames and track ids of the confirmed tracks on it (IoU ≥ 0.3); ``kinds`` selects."""
+    from granvid.types import iou_matrix
+
+    out = []
+    for seed in seeds:
+        s = make_scene(scene, frames=150, seed=seed)
+        tr = NRFTTracker()
+        first, hits = {}, {}
+        for t in range(150):
+            ts = tr.update(Frame(t, t / 15, s.render(t)[0]))
+            for r in s.records[t]:
+                if r["kind"] not in kinds:
+                    continue
+                if r["visibility"] > 0.3:
+                    first.setdefault(r["id"], t)
+                if ts:
+                    io = iou_matrix(np.array([r["visible"]]), [k.box.as_array() for k in ts])[0]
+                    hits.setdefault(r["id"], []).extend(
+                        (t, k.id) for k, v in zip(ts, io) if v >= 0.3
+                    )
+        out.append((first, hits, tr.P))
+    return out
+
+
+@pytest.mark.slow
+def test_jittering_distractors_produce_no_tracks():
+    # |ℵ_V| = 1 marks a noise mover: no confirmed track ever sits on a distractor
+    for first, hits, _ in _ids_on("random-motion", (0, 1, 2, 3), ("distractor",)):
+        assert first and not any(hits.values())
+
+
+@pytest.mark.slow
+def test_late_objects_get_new_ids():
+    # measured (docs/results/ch4.md): the car entering at frame 41 is labelled within 1 frame;
+    # the walker entering from the border at frame 77 within 3-10 frames (more than P on 3 of
+    # the 4 seeds)
+    for first, hits, P in _ids_on("appear", (0, 1, 2, 3), ("person", "car")):
+        ids = {i: {k for _, k in hits.get(i, [])} for i in first}
+        assert all(ids.values())  # every object is tracked
+        assert ids[2].isdisjoint(ids[1]) and ids[3].isdisjoint(ids[1] | ids[2])  # new ids
+        lag = {i: min(t for t, _ in hits[i]) - first[i] for i in (2, 3)}
+        assert lag[2] <= P and lag[3] <= 10

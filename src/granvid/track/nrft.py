@@ -5,8 +5,9 @@ and total occlusion.
 (150 frames, seed 1, amodal ground truth, IoU 0.5): MOTA / IDF1 = ``occlusion`` 0.92 / 0.96
 (the walker is reported ``occluded`` while hidden and keeps its id; seeds 1, 3, 4 keep it with
 ≤ 4 px corner error, seed 2 splits), ``stop-go`` 0.78 / 0.89, ``sudden-change`` 0.69 / 0.78,
-``appear`` 0.73 / 0.80, ``random-motion`` 0.60 / 0.81, ``overlap`` 0.90 / 0.95 (no switch),
-``multi`` 0.15 / 0.41 (uniform cars are found in pieces, neighbouring lanes merge); TUD-Campus:
+``appear`` 0.73 / 0.80, ``random-motion`` 0.71 / 0.86 (no track on a jittering distractor,
+seeds 0–3), ``overlap`` 0.90 / 0.95 (no switch), ``multi`` 0.18 / 0.45 (uniform cars are found
+in pieces, neighbouring lanes merge); TUD-Campus:
 no track confirmed — on real video the object map's regions are groups of people and the
 trails of large granules, not persons; :meth:`NRFTConfig.crowd` (chosen on TUD-Campus) reaches
 MOTA 0.058 / IDF1 0.220 there but breaks the synthetic scenes (``docs/results/ch4.md``). A
@@ -45,8 +46,11 @@ Per frame (Algorithm 3):
    predicted to move by ``mean(ℵ_V) + mean(ℵ_A)``. A new region becomes a track once it has been
    followed for ``P`` frames with ``|ℵ_V| > P/2`` (consistent mover) on ``corners`` of its four
    corners (**[decision]** default 4, every corner; a walking person's feet corners jitter by
-   their stride, so 2 suits pedestrians); ``|ℵ_V| = 1`` marks a random (noise) mover, which
-   is dropped.
+   their stride, so 2 suits pedestrians); ``|ℵ_V| = 1`` marks a random (noise) mover:
+   **[decision]** a region that showed such a noise shift — ``|ℵ_V| = 1`` on all four corners
+   — within its last ``noise_window · P`` frames is not confirmed (a jittering distractor's
+   shifts agree by chance now and then, a mover's whole box never stops agreeing), and one
+   followed for ``2P`` frames without confirmation is dropped.
 5. **Roughness of the location estimate** (Eq. 4.13)
    ``RÕ = 1 − |colorgran(L̃) ∩ colorgran(O_m)| / |colorgran(O_m)|`` over the colour granules
    (Eq. 3.5) of the predicted region ``L̃`` and of the object model ``O_m``.
@@ -115,14 +119,17 @@ class NRFTConfig:
     complement: str = "recompute"
     object_map: str = "upper"
     corners: int = 4
+    noise_window: float = 1.0
 
     @classmethod
     def crowd(cls, **overrides) -> NRFTConfig:
         """Pedestrians on real video: finer granules (Thr 15), objects from the lower maps,
-        ``ThV`` 4 px and two consistent corners. Chosen on TUD-Campus itself — there MOTA
+        ``ThV`` 4 px, two consistent corners and no noise window (a walker's box jitters like
+        a noise mover's). Chosen on TUD-Campus itself — there MOTA
         0.058 / IDF1 0.220 against the defaults' 0 / 0 — and not better than the defaults on
         CDnet highway's cars (MODA −0.19 vs 0.06), so not the default."""
-        return cls(**{"thr": 15.0, "object_map": "lower", "ThV": 4.0, "corners": 2, **overrides})
+        base = {"thr": 15.0, "object_map": "lower", "ThV": 4.0, "corners": 2, "noise_window": 0.0}
+        return cls(**{**base, **overrides})
 
     def __post_init__(self) -> None:
         if self.P < 1 or self.P_max < self.P:
@@ -133,6 +140,8 @@ class NRFTConfig:
             raise ParameterError(f"object_map must be 'upper' or 'lower', got {self.object_map!r}")
         if not 1 <= self.corners <= 4:
             raise ParameterError(f"corners must be 1..4, got {self.corners}")
+        if not self.noise_window >= 0:
+            raise ParameterError(f"noise_window must be >= 0, got {self.noise_window}")
         if self.complement not in ("recompute", "one-minus"):
             raise ParameterError(
                 f"complement must be 'recompute' or 'one-minus', got {self.complement!r}"
@@ -215,6 +224,7 @@ class _Track:
     predicted: Box | None = None
     visible: np.ndarray | None = None
     odd: int = 0
+    last_noise: int = -(10**9)  # ``hits`` at the last noise shift (|ℵ_V| = 1)
     diag: dict = field(default_factory=dict)
 
 
@@ -341,11 +351,16 @@ class NRFTTracker:
     def _motion(self, t: _Track, *, acceleration: bool = True) -> tuple[np.ndarray, int]:
         """Predicted corner shift (4 × 2) and the ``|ℵ_V|`` that ``corners`` of the four corners
         reach (all four by default: the smallest corner's)."""
+        shift, counts = self._granules(t, acceleration)
+        return shift, int(counts[4 - self.config.corners])
+
+    def _granules(self, t: _Track, acceleration: bool) -> tuple[np.ndarray, np.ndarray]:
+        """Predicted corner shift (4 × 2) and the four corners' ``|ℵ_V|``, ascending."""
         if len(t.corners) < 2:
-            return np.zeros((4, 2)), 1
+            return np.zeros((4, 2)), np.ones(4, np.int64)
         cs = np.array(t.corners, np.float64)  # k × 4 × 2
         shift, counts = _granule_shift(cs, self.config.ThV, self.config.ThA, acceleration)
-        return shift, int(counts[4 - self.config.corners])
+        return shift, np.sort(counts)
 
     def _predict(self, t: _Track, W: int, H: int) -> Box:
         """Eq. 4.12 per corner; **[decision]** the four corner moves are averaged into one
@@ -676,12 +691,19 @@ class NRFTTracker:
 
     def _confirm(self, t: _Track) -> None:
         """A region becomes a track after ``P`` frames when ``|ℵ_V| > P/2`` (consistent
-        shifts) and **[decision]** the consistent shift is a displacement — its mean is at least
-        ``ThV/2`` px/frame — so a jittering distractor, whose shifts may agree by chance but
-        average to nothing, stays noise."""
-        if t.confirmed or t.hits < self.P:
+        shifts), no noise shift (``|ℵ_V| = 1`` on every corner: the box's latest move agrees
+        with none of its earlier ones) was seen in its last ``noise_window · P`` frames, and
+        **[decision]** the consistent shift is a displacement — its mean is at least ``ThV/2``
+        px/frame — so a jittering distractor, whose shifts may agree by chance but average to
+        nothing, stays noise."""
+        if t.confirmed:
             return
-        shift, nv = self._motion(t, acceleration=False)
+        shift, counts = self._granules(t, acceleration=False)
+        nv = int(counts[4 - self.config.corners])
+        if counts[3] == 1 and len(t.corners) >= 3:  # |ℵ_V| = 1 on every corner: a noise shift
+            t.last_noise = t.hits
+        if t.hits < self.P or t.hits - t.last_noise < self.config.noise_window * self.P:
+            return
         if nv > self.P / 2 and np.abs(shift.mean(axis=0)).max() >= self.config.ThV / 2:
             t.confirmed = True
 
