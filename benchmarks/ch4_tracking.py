@@ -33,6 +33,15 @@ def _row(name: str, m: dict, ms: float) -> str:
     return f"| {name} | {vals} | {ms:.1f} |"
 
 
+def _matched(gt: np.ndarray, det: np.ndarray) -> int:
+    """Boxes of ``det`` matched one to one (maximum total IoU) to ``gt`` at IoU ≥ 0.5."""
+    if not len(gt) or not len(det):
+        return 0
+    iou = iou_matrix(gt, det)
+    r, c = linear_sum_assignment(-iou)
+    return int((iou[r, c] >= 0.5).sum())
+
+
 def _run(make, frames, gt_at, det_quality: list | None = None) -> tuple[dict, float]:
     """Run a tracker; with ``det_quality`` (a list) also append, per frame, the ground-truth
     boxes, the tracker's detections (its object map's regions) and how many of them match a
@@ -47,13 +56,7 @@ def _run(make, frames, gt_at, det_quality: list | None = None) -> tuple[dict, fl
             oi, ob, [t.id for t in ts], np.array([t.box.as_array() for t in ts]).reshape(-1, 4)
         )
         if det_quality is not None:
-            d = tr.detections
-            tp = 0
-            if len(d) and len(ob):
-                iou = iou_matrix(ob, d)
-                r, c = linear_sum_assignment(-iou)
-                tp = int((iou[r, c] >= 0.5).sum())
-            det_quality.append((len(ob), len(d), tp))
+            det_quality.append((len(ob), len(tr.detections), _matched(ob, tr.detections)))
     return acc.summary(), 1000 * (time.perf_counter() - t0) / len(frames)
 
 
@@ -200,8 +203,6 @@ def cdnet_check(trackers) -> None:
     """Does the crowd setting carry over to other real video? CDnet highway (cars), frames
     470–900 at 240 px: boxes of the ground-truth mask's components (≥ 50 px, no identities),
     so detection measures only — recall, precision and MODA = 1 − (FN + FP)/GT at IoU 0.5."""
-    import cv2
-
     from granvid.io.groundtruth import CDnetGroundTruth
 
     root = DATA / "cdnet_highway_dev"
@@ -219,17 +220,9 @@ def cdnet_check(trackers) -> None:
             ts = tr.update(f)
             if not a <= f.index + 1 <= b:
                 continue
-            m = cv2.resize(
-                (cd.labels(f.index + 1) == 255).astype(np.uint8), size, cv2.INTER_NEAREST
-            )
-            n, _, st, _ = cv2.connectedComponentsWithStats(m, connectivity=8)
-            g = st[1:, :4][st[1:, cv2.CC_STAT_AREA] >= 50].astype(float)
+            g = cd.boxes(f.index + 1, size=size)
             d = np.array([t.box.as_array() for t in ts]).reshape(-1, 4)
-            k = 0
-            if len(g) and len(d):
-                iou = iou_matrix(g, d)
-                r, c = linear_sum_assignment(-iou)
-                k = int((iou[r, c] >= 0.5).sum())
+            k = _matched(g, d)
             tp, fp, fn = tp + k, fp + len(d) - k, fn + len(g) - k
         print(
             f"| {name} | {tp / (tp + fn):.3f} | {tp / max(tp + fp, 1):.3f} | "

@@ -177,11 +177,7 @@ def multi_object() -> None:
         frames = list(src)
 
         def gt_boxes(i: int) -> np.ndarray:
-            m = cd.labels(i + 1) == 255
-            m = cv2.resize(m.astype(np.uint8), frames[0].image.shape[1::-1], cv2.INTER_NEAREST)
-            n, _, stats, _ = cv2.connectedComponentsWithStats(m, connectivity=8)
-            keep = stats[1:, cv2.CC_STAT_AREA] >= 50
-            return stats[1:, :4][keep].astype(float)
+            return cd.boxes(i + 1, size=frames[0].image.shape[1::-1])
 
         a, b = cd.temporal_roi
         roi = [f for f in frames if a <= f.index + 1 <= b]

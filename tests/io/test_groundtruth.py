@@ -129,3 +129,19 @@ def test_synth_readers_agree(scene_dir):
     assert len(cd) == gt.frame_count and cd.temporal_roi == (1, gt.frame_count)
     inst = gt.instance_mask(5)
     np.testing.assert_array_equal(cd.labels(6) == 255, inst > 0)
+
+
+def test_cdnet_boxes_are_the_mask_components(tmp_path):
+    import cv2
+
+    (tmp_path / "groundtruth").mkdir()
+    m = np.zeros((40, 60), np.uint8)
+    m[5:15, 10:30] = 255  # 200 px
+    m[30:33, 50:53] = 255  # 9 px: below min_area
+    m[20:30, 40:45] = 50  # shadow: not a moving object
+    cv2.imwrite(str(tmp_path / "groundtruth" / "gt000001.png"), m)
+    cd = CDnetGroundTruth(tmp_path)
+    np.testing.assert_array_equal(cd.boxes(1), [[10, 5, 20, 10]])
+    assert len(cd.boxes(1, min_area=5)) == 2
+    # half size, nearest neighbour (destination row i samples source row 2i)
+    np.testing.assert_array_equal(cd.boxes(1, size=(30, 20), min_area=5), [[5, 3, 10, 5]])

@@ -325,6 +325,20 @@ class CDnetGroundTruth:
             raise SourceError(f"{p}: cannot read mask")
         return img
 
+    def boxes(
+        self, frame: int, *, size: tuple[int, int] | None = None, min_area: int = 50
+    ) -> np.ndarray:
+        """Boxes (``k × 4``, ``x y w h``) of the moving-object mask's (label 255) 8-connected
+        components of at least ``min_area`` pixels, in a frame resized to ``size``
+        (``(width, height)``, nearest neighbour) when given. CDnet has no identities, so these
+        serve detection measures."""
+        m = (self.labels(frame) == 255).astype(np.uint8)
+        if size is not None and tuple(size) != m.shape[::-1]:
+            m = cv2.resize(m, tuple(size), interpolation=cv2.INTER_NEAREST)
+        _, _, stats, _ = cv2.connectedComponentsWithStats(m, connectivity=8)
+        keep = stats[1:, cv2.CC_STAT_AREA] >= min_area
+        return stats[1:, :4][keep].astype(np.float64)
+
 
 # ------------------------------------------------------------------------------------------------
 @dataclass
