@@ -136,7 +136,9 @@ class VideoSource(abc.ABC):
                     ) from None
                 depth = d if d.ndim == 2 else d[..., 0]
                 if depth.shape[:2] != rgb.shape[:2]:
-                    depth = cv2.resize(depth, (rgb.shape[1], rgb.shape[0]), cv2.INTER_NEAREST)
+                    depth = cv2.resize(
+                        depth, (rgb.shape[1], rgb.shape[0]), interpolation=cv2.INTER_NEAREST
+                    )
                 if self.size != self.native_size:
                     depth = cv2.resize(depth, self.size, interpolation=cv2.INTER_NEAREST)
             yield Frame(index=index, timestamp=ts, image=self._resize(rgb), depth=depth)
