@@ -92,7 +92,7 @@ def k_index(model_px: np.ndarray, roi_px: np.ndarray, *, bin_width: float = 8.0)
 
 
 def _is_8bit(x: np.ndarray) -> bool:
-    """Whole numbers in 0..255 (8-bit pixels, whatever the dtype)."""
+    """Whole numbers in 0..255 (8-bit pixels, whatever the dtype; uint8 needs no scan)."""
     return x.dtype == np.uint8 or bool(
         x.size and x.min() >= 0 and x.max() <= 255 and np.all(x == np.round(x))
     )
@@ -116,9 +116,10 @@ def _colours(code: np.ndarray, C: int) -> np.ndarray:
 
 def f_index(model_px: np.ndarray, roi_px: np.ndarray) -> float:
     """Mean distance from each region colour to its nearest model colour (lower is better)."""
+    eight = _is_8bit(np.asarray(model_px)) and _is_8bit(np.asarray(roi_px))  # before floats
     m, r = _pair(model_px, roi_px)
     C = m.shape[1]
-    if C > 3 or not (_is_8bit(m) and _is_8bit(r)):
+    if C > 3 or not eight:
         d, _ = cKDTree(np.unique(m, axis=0)).query(r, k=1)
         return float(np.mean(d))
     # 8-bit colours: a region colour the model holds is at distance 0; the others are looked up
@@ -141,10 +142,10 @@ def _below(x: np.ndarray) -> np.ndarray:
 
 def b_index(model_px: np.ndarray, roi_px: np.ndarray, *, n_bins: int = 16) -> float:
     """Bhattacharyya distance over equal-frequency bins of the model (lower is better)."""
+    eight = _is_8bit(np.asarray(model_px)) and _is_8bit(np.asarray(roi_px))  # before floats
     m, r = _pair(model_px, roi_px)
     if n_bins < 2:
         raise ParameterError(f"n_bins must be >= 2, got {n_bins}")
-    eight = _is_8bit(m) and _is_8bit(r)
     coeffs = []
     quantiles = np.quantile(m, np.linspace(0, 1, n_bins + 1), axis=0)
     for c in range(m.shape[1]):

@@ -217,7 +217,7 @@ class RESpTmpTracker:
         if c.temporal == "tpe+background":
             self._bg = ThreePointModel(warmup=0)
             self._bg.update(self._pixels(img), np.zeros(H * W, bool))
-            self._unseen = self._frozen(inside, W, H)  # background never seen there yet
+            self._unseen: np.ndarray | None = self._frozen(inside, W, H)  # not seen there yet
         self._polarity = "bright"
         self.threshold = None
         spatial = self._spatial(g, self._context(inside, W, H))
@@ -267,12 +267,17 @@ class RESpTmpTracker:
         rs, cs = search.pixel_slices(W, H)
         out = np.zeros((H, W), bool)
         off = self._bg.changed_window(img, rs, cs)
-        out[rs, cs] = tpe[rs, cs] & (off | self._unseen[rs, cs])
         frozen = self._frozen(self._box, W, H)
-        fresh = self._unseen & ~frozen  # the target has left: its first background view
-        if fresh.any():
-            self._bg.restart(x, fresh.ravel())
-            self._unseen &= frozen
+        if self._unseen is None:
+            out[rs, cs] = tpe[rs, cs] & off
+        else:
+            out[rs, cs] = tpe[rs, cs] & (off | self._unseen[rs, cs])
+            fresh = self._unseen & ~frozen  # the target has left: its first background view
+            if fresh.any():
+                self._bg.restart(x, fresh.ravel())
+                self._unseen &= frozen
+                if not self._unseen.any():
+                    self._unseen = None  # the whole background has been seen
         self._bg.update(x, frozen.ravel())
         return out
 
