@@ -76,3 +76,15 @@ def test_box_grown_about_its_centre():
     b = Box(10, 20, 4, 8).grown(1.5)
     assert (b.x, b.y, b.w, b.h) == (9.0, 18.0, 6.0, 12.0)
     assert b.centroid == Box(10, 20, 4, 8).centroid
+
+
+def test_to_gray_compiled_path_equals_the_array_expression():
+    from granvid.types import to_gray
+
+    rng = np.random.default_rng(5)
+    img = rng.integers(0, 256, (37, 53, 3), dtype=np.uint8)
+    f = img.astype(np.float32)
+    expect = f[..., 0] * 0.3 + f[..., 1] * 0.59 + f[..., 2] * 0.11
+    np.testing.assert_array_equal(to_gray(img), expect)  # bit-identical
+    np.testing.assert_array_equal(to_gray(img[5:20, 3:40]), expect[5:20, 3:40])  # strided view
+    np.testing.assert_array_equal(to_gray(f), expect)

@@ -76,9 +76,18 @@ class Frame:
 
 
 def to_gray(image: np.ndarray) -> np.ndarray:
-    """RGB → gray with the book's weights ``Y = 0.3R + 0.59G + 0.11B`` (ch. 2), as float32."""
+    """RGB → gray with the book's weights ``Y = 0.3R + 0.59G + 0.11B`` (ch. 2), as float32.
+
+    8-bit RGB frames (the per-frame case) go through one compiled pass with the same float32
+    operations in the same order, so the values are identical to the array expression."""
     if image.ndim == 2:
         return image.astype(np.float32, copy=False)
+    if image.dtype == np.uint8 and image.ndim == 3 and image.shape[2] == 3:
+        from granvid._compiled import gray_u8
+
+        out = np.empty(image.shape[:2], np.float32)
+        gray_u8(image, out)
+        return out
     img = image.astype(np.float32, copy=False)
     return img[..., 0] * 0.3 + img[..., 1] * 0.59 + img[..., 2] * 0.11
 
@@ -161,6 +170,10 @@ class Box:
         """The box scaled by ``k`` about its centre."""
         cx, cy = self.centroid
         return Box(cx - k * self.w / 2, cy - k * self.h / 2, k * self.w, k * self.h)
+
+    def padded(self, m: float) -> Box:
+        """The box with ``m`` pixels added on every side."""
+        return Box(self.x - m, self.y - m, self.w + 2 * m, self.h + 2 * m)
 
     def pixel_slices(self, width: int, height: int) -> tuple[slice, slice]:
         """Row and column slices of the pixels whose centres lie inside the clipped box."""

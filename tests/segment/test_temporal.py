@@ -142,3 +142,15 @@ def test_three_point_model_window_and_restart():
     where[10:20, 5:15] = True
     m.restart(img.reshape(-1, 3), where.ravel())
     assert not m.changed(img.reshape(-1, 3)).any()
+
+
+def test_tpe_window_equals_the_full_frame_test():
+    rng = np.random.default_rng(3)
+    frames = rng.integers(0, 256, (8, 30, 40), dtype=np.uint8)
+    full, win = TPESegmenter(4), TPESegmenter(4)
+    rows, cols = slice(5, 21), slice(7, 33)
+    for f in frames:
+        m = full.apply(f)
+        w = win.apply_window(f, rows, cols)
+        assert w.shape == (16, 26)
+        np.testing.assert_array_equal(w, m[rows, cols])

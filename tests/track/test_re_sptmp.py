@@ -1,3 +1,5 @@
+import json
+
 import numpy as np
 import pytest
 
@@ -30,11 +32,11 @@ def _run_single(seed, config=None):
 
 @pytest.mark.parametrize("seed", [0, 1])
 def test_follows_the_synthetic_walker(seed):
-    # Measured level (docs/results/ch2.md): mean IoU 0.63 (min 0.51-0.55), pixel P 0.99,
-    # R 0.80-0.83, F 0.89-0.90: the book's Table 2.1 level for P and F; IoU ≥ 0.7 on every
+    # Measured level (docs/results/ch2.md): mean IoU 0.63-0.64 (min 0.59-0.60), pixel P 0.99,
+    # R 0.81-0.83, F 0.89-0.90: the book's Table 2.1 level for P and F; IoU ≥ 0.7 on every
     # frame and R ≥ 0.85 are not reached (the head is lost to the gray threshold).
     ious, (p, r, f) = _run_single(seed)
-    assert ious.min() > 0.5  # never loses the walker
+    assert ious.min() > 0.55  # never loses the walker
     assert ious.mean() > 0.6
     assert p > 0.95 and r > 0.78 and f > 0.86
 
@@ -65,7 +67,49 @@ def test_never_loses_the_target_on_crossing():
         boxes.append(t.box.as_array() + [1, 1, 0, 0])
     r = otb_ope(np.array(boxes), gt1)
     assert r.overlaps.min() > 0  # IoU > 0 on every frame
-    assert r.mean_iou > 0.5 and r.precision_20 > 0.9
+    assert r.precision_20 > 0.9
+    # issue 4's goal: at least STRUCK's mean IoU on the sequence (measured 0.687 vs 0.677)
+    struck = json.loads(data_path("otb", "results", "OPE", "STRUCK", "Crossing.json").read_text())
+    assert r.mean_iou >= otb_ope(np.array(struck[0]["res"], float), gt1).mean_iou
+
+
+def _passing_behind(config):
+    """A dark textured target walking left while a dark textured car (60×24) drives right
+    behind it, overlapping its upper half: IoU per frame and how many car pixels the track's
+    lower approximation took."""
+    rng = np.random.default_rng(1)
+    bg = np.clip(rng.normal(150, 4, (120, 200, 3)), 0, 255).astype(np.uint8)
+    target = np.clip(rng.normal(50, 12, (36, 14, 3)), 0, 255).astype(np.uint8)
+    car = np.clip(rng.normal(45, 12, (24, 60, 3)), 0, 255).astype(np.uint8)
+    tr = RESpTmpTracker(config)
+    ious, car_pixels = [], 0
+    for t in range(40):
+        im = bg.copy()
+        cx = -60 + 6 * t
+        cols = np.arange(cx, cx + 60)
+        ok = (cols >= 0) & (cols < 200)
+        im[40:64, cols[ok]] = car[:, ok]
+        tx = int(round(100 - 1.5 * t))
+        im[50:86, tx : tx + 14] = target
+        gt = Box(tx, 50, 14, 36)
+        tk = tr.init(Frame(t, t / 15, im), gt) if t == 0 else tr.update(Frame(t, t / 15, im))
+        ious.append(tk.box.iou(gt))
+        on_car = np.zeros(im.shape[:2], bool)
+        on_car[40:64, cols[ok]] = True
+        on_car[50:86, tx : tx + 14] = False
+        car_pixels += int((tk.approx.lower & on_car).sum())
+    return np.array(ious), car_pixels
+
+
+def test_motion_test_keeps_a_passing_object_out():
+    # step 5's flow test (motion="flow"): the car moving the other way behind the target is
+    # not object; without it (the book's step) the car's pixels pass every other test
+    from granvid.track.re_sptmp import RESpTmpConfig
+
+    iou_flow, car_flow = _passing_behind(RESpTmpConfig())
+    iou_none, car_none = _passing_behind(RESpTmpConfig(motion="none"))
+    assert iou_flow.mean() > 0.75 and iou_none.mean() < 0.5  # measured 0.80 and 0.43
+    assert car_flow < 0.1 * car_none  # measured 661 vs 11837 pixels over 40 frames
 
 
 def test_bad_input():
@@ -88,6 +132,10 @@ def test_bad_input():
         ({"temporal": "x"}, "temporal"),
         ({"search_from": "x"}, "search_from"),
         ({"bg_freeze": 0.5}, "bg_freeze"),
+        ({"unseen": "x"}, "unseen"),
+        ({"motion": "x"}, "motion"),
+        ({"flow_tol": 0}, "flow_tol"),
+        ({"flow_margin": -1}, "flow_margin"),
     ):
         with pytest.raises(ParameterError, match=msg):
             RESpTmpTracker(RESpTmpConfig(**bad))

@@ -151,16 +151,22 @@ class Granulation:
         scalar = np.asarray(values).shape == self.shape
         return out[:, 0] if scalar else out
 
-    def minmax(self, gray: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def minmax(
+        self, gray: np.ndarray, rows: slice = slice(None), cols: slice = slice(None)
+    ) -> tuple[np.ndarray, np.ndarray]:
         """Per-granule min and max of a scalar image (crisp granulations; the hot path of the
-        rough-entropy threshold)."""
+        rough-entropy threshold). With a window ``[rows, cols]`` (label-image granulations
+        only) only its pixels are read: exact for the granules inside it, ``inf``/``-inf`` for
+        those outside, partial for those crossing its edge."""
         if self.indptr is not None:
             st = self.stats(gray)
             return st.min[:, 0], st.max[:, 0]
-        g = np.ascontiguousarray(gray, dtype=np.float32).ravel()
-        if g.size != self.labels.size:
-            raise ParameterError(f"image of {g.size} pixels for a granulation of {self.shape}")
-        return K.minmax_labels(self.labels.ravel(), g, self.n)
+        if np.shape(gray) != self.labels.shape:
+            raise ParameterError(
+                f"image of shape {np.shape(gray)} for a granulation of {self.shape}"
+            )
+        g = np.ascontiguousarray(gray[rows, cols], dtype=np.float32).ravel()
+        return K.minmax_labels(np.ascontiguousarray(self.labels[rows, cols]).ravel(), g, self.n)
 
     def approximate(self, x: np.ndarray, *, beta: float = 1.0) -> tuple[Approximation, np.ndarray]:
         """Rough approximation of a pixel set ``x`` (boolean, image shape) by these granules.

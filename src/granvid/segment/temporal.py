@@ -54,9 +54,11 @@ class TPESegmenter:
         self.mu: np.ndarray | None = None
         self.sigma: np.ndarray | None = None
 
-    def model(self) -> tuple[np.ndarray, np.ndarray]:
-        """``(μ, σ)`` of the frames held (σ floored)."""
-        stack = np.stack(self._hist)
+    def model(
+        self, rows: slice = slice(None), cols: slice = slice(None)
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """``(μ, σ)`` of the frames held (σ floored), in the window ``[rows, cols]``."""
+        stack = np.stack([h[rows, cols] for h in self._hist])
         a, c = stack.max(axis=0), stack.min(axis=0)
         b = (
             np.median(stack, axis=0) if len(self._hist) > 3 else (stack.sum(axis=0) - a - c)
@@ -66,16 +68,34 @@ class TPESegmenter:
         return mu, sigma
 
     def apply(self, frame: Frame | np.ndarray) -> np.ndarray:
+        g = self._push(frame)
+        if g is None:
+            return np.zeros(self._hist[-1].shape, bool)
+        self.mu, self.sigma = self.model()
+        mask = np.abs(g - self.mu) > self.E * self.sigma
+        self._hist.append(g)
+        return mask
+
+    def apply_window(self, frame: Frame | np.ndarray, rows: slice, cols: slice) -> np.ndarray:
+        """:meth:`apply` tested in the window ``[rows, cols]`` only (the whole frame still enters
+        the history); an ``h × w`` mask. ``mu`` and ``sigma`` are left as they were."""
+        g = self._push(frame)
+        if g is None:
+            return np.zeros(self._hist[-1][rows, cols].shape, bool)
+        mu, sigma = self.model(rows, cols)
+        mask = np.abs(g[rows, cols] - mu) > self.E * sigma
+        self._hist.append(g)
+        return mask
+
+    def _push(self, frame: Frame | np.ndarray) -> np.ndarray | None:
+        """Gray of ``frame``; None (and the frame stored) while fewer than ``n`` are held."""
         g = to_gray(as_image(frame))
         if self._hist and self._hist[-1].shape != g.shape:
             raise ParameterError(f"frame size changed from {self._hist[-1].shape} to {g.shape}")
         if len(self._hist) < self.n:
             self._hist.append(g)
-            return np.zeros(g.shape, bool)
-        self.mu, self.sigma = self.model()
-        mask = np.abs(g - self.mu) > self.E * self.sigma
-        self._hist.append(g)
-        return mask
+            return None
+        return g
 
 
 class LDDSegmenter:

@@ -15,16 +15,22 @@ target; :meth:`RESpTmpTracker.update` then follows SPEC §2.3 step by step on ev
    ch. 2's TPE over the whole stream, not updated around the target): three frames flag both
    where the target is and where it was a frame or two ago, and only the first differs from
    the background. Where the background was never seen — the first box, until the target
-   leaves it — the model restarts from the first value seen outside the target's box, and
-   until then the three-frame TPE decides alone. ``temporal="tpe"`` is the book's step;
+   leaves it — the model starts from the first frame inpainted there (``unseen="inpaint"``,
+   OpenCV's Telea inpainting from the surrounding background; ``unseen="tpe"``: the
+   three-frame TPE decides alone there) and restarts from the first value seen outside the
+   target's box. ``temporal="tpe"`` is the book's step;
 4. the search box moves and grows in the direction of motion: with the box centre's
    displacement ``(dx, dy)`` over the last frame and step ``s = max(|dx|, |dy|, s_min)``, if
    ``dx > 0`` the right edge moves by ``+1.25 s`` and the left by ``−0.75 s``, else right
    ``+0.75 s`` and left ``−1.25 s``; the same for y. **[decision]** The box grown is the last
-   reported one (``search_from="reported"``, see ``unbias``), with ``s_min = 0``;
-   ``search_from="trimmed"`` grows the trimmed box with ``s_min = 2`` (the previous default);
+   reported one (``search_from="reported"``, see ``unbias``), with ``s_min = 3``;
+   ``search_from="trimmed"`` grows the trimmed box with ``s_min = 2`` (the earlier default);
 5. inside the box the pixels in **both** segmentations give the RGB mean and the maximum absolute
-   deviation per channel;
+   deviation per channel; **[decision]** (``motion="flow"``, default) only pixels that move
+   with the target count in steps 5–7 — their optical flow within ``flow_tol`` px/frame of the
+   target's (see :meth:`RESpTmpTracker._flow_agree`) —, so another object passing behind it
+   (a car, as dark as the pedestrian's jacket) is not object however its colour and motion
+   mask read; ``motion="none"`` is the book's step;
 6. every pixel of the box in **either** segmentation lying within that deviation of the mean on
    all three channels is object;
 7. the box is refit to the object pixels: **[decision]** to the certain ones (the lower
@@ -55,6 +61,37 @@ from granvid.segment.temporal import TPESegmenter, as_image
 from granvid.types import Approximation, Box, Frame, Track, TrackState
 
 __all__ = ["RESpTmpConfig", "RESpTmpTracker"]
+
+
+def _count_quantiles(counts: np.ndarray, qs: tuple[float, ...]) -> list[float]:
+    """``np.quantile`` (linear method) of the coordinates ``0 … len(counts) − 1``, coordinate
+    ``i`` taken ``counts[i]`` times — a mask's row or column quantiles without listing its
+    pixels."""
+    ends = np.cumsum(counts)
+    out = []
+    for q in qs:
+        h = (ends[-1] - 1) * q
+        k = int(np.floor(h))
+        lo, hi = np.searchsorted(ends, [k, min(k + 1, ends[-1] - 1)], side="right")
+        out.append(float(lo + (h - k) * (hi - lo)))
+    return out
+
+
+def _median_rows(a: np.ndarray) -> np.ndarray:
+    """``np.median(a, axis=0)`` of an ``n × k`` array by one partition (n ≥ 1)."""
+    n = a.shape[0]
+    k = n // 2
+    if n % 2:
+        return np.partition(a, k, axis=0)[k]
+    p = np.partition(a, (k - 1, k), axis=0)
+    return (p[k - 1] + p[k]) / 2
+
+
+def _gray8(rgb: np.ndarray) -> np.ndarray:
+    """8-bit gray (the book's weights, :func:`~granvid.types.to_gray`) of an RGB crop."""
+    from granvid.types import to_gray
+
+    return np.clip(np.rint(to_gray(rgb)), 0, 255).astype(np.uint8)
 
 
 @dataclass(frozen=True)
@@ -94,6 +131,16 @@ class RESpTmpConfig:
     ``search_from="trimmed"`` and ``step_min=2`` gives the previous behaviour (searching from
     the reported box with the literal TPE and ``step_min=2`` floods: Crossing 0.33), and
     ``"tpe+background"`` with the trimmed search box cuts the head and legs (0.585).
+    ``unseen``: how the background hidden by the first box is modelled until it is seen
+    (``"inpaint"``, default, or ``"tpe"``; step 3): on Crossing 0.607 → 0.618, the first
+    frames' boxes no longer take in the road the first box hid. ``motion``, ``flow_tol``,
+    ``flow_margin``: the motion test of step 5 (``"flow"``, default, or ``"none"``), its
+    tolerance in px/frame and the margin around the search box the flow is computed over.
+    With ``step_min = 3`` it lifts Crossing 0.618 → 0.685: the box no longer swells over the
+    car passing behind the pedestrian (frames 28–51); the larger least step lets the search
+    box regain a part the flow test cut a frame earlier (a leg that swung). Over
+    ``flow_tol`` 2.5–4, ``flow_margin`` 16–24 and ``step_min`` 3–4 Crossing stays at
+    0.669–0.685; with ``step_min = 2`` it falls to 0.60 (docs/results/ch2.md).
     """
 
     tpe_frames: int = 3
@@ -103,7 +150,7 @@ class RESpTmpConfig:
     base: float = 10.0
     grow_lead: float = 1.25
     grow_trail: float = 0.75
-    step_min: float = 0.0
+    step_min: float = 3.0
     max_lost: int = 10
     dev_margin: float = 0.0
     spatial_scope: str = "local"
@@ -116,6 +163,10 @@ class RESpTmpConfig:
     temporal: str = "tpe+background"
     search_from: str = "reported"
     bg_freeze: float = 1.2
+    unseen: str = "inpaint"
+    motion: str = "flow"
+    flow_tol: float = 3.0
+    flow_margin: int = 20
 
 
 class RESpTmpTracker:
@@ -136,6 +187,14 @@ class RESpTmpTracker:
             raise ParameterError(
                 f"search_from must be 'reported' or 'trimmed', got {c.search_from!r}"
             )
+        if c.unseen not in ("inpaint", "tpe"):
+            raise ParameterError(f"unseen must be 'inpaint' or 'tpe', got {c.unseen!r}")
+        if c.motion not in ("flow", "none"):
+            raise ParameterError(f"motion must be 'flow' or 'none', got {c.motion!r}")
+        if not (c.flow_tol > 0 and c.flow_margin >= 0):
+            raise ParameterError(
+                f"need flow_tol > 0 and flow_margin >= 0, got {c.flow_tol}, {c.flow_margin}"
+            )
         if not c.bg_freeze >= 1:
             raise ParameterError(f"bg_freeze must be >= 1, got {c.bg_freeze}")
         self.track_id = track_id
@@ -149,21 +208,26 @@ class RESpTmpTracker:
             box.x - k * box.w, box.y - k * box.h, box.w * (1 + 2 * k), box.h * (1 + 2 * k)
         ).clip(W, H)
 
-    def _spatial(self, gray: np.ndarray, region: Box) -> np.ndarray:
-        """Object side of the RE threshold: whole frame (global) or from the granules meeting
-        ``region`` (local); windowed around the previous T* after the first frame."""
+    def _spatial(self, gray: np.ndarray, region: Box, rows: slice, cols: slice) -> np.ndarray:
+        """Object side of the RE threshold in the window ``gray[rows, cols]``: T* from the whole
+        frame (global) or from the granules meeting ``region`` (local); searched around the
+        previous T* after the first frame. Gray levels are rounded to 8 bits (the granules'
+        extremes after the min/max: rounding is monotone, so they are the same)."""
         c = self.config
-        g8 = np.clip(np.rint(gray), 0, 255).astype(np.float32)
         if c.spatial_scope == "global":
-            mask = self._re.apply(g8)
+            mask = self._re.apply(np.clip(np.rint(gray), 0, 255).astype(np.float32))
             self.threshold = self._re.threshold
-            return mask
-        lo, hi = self._qt.minmax(g8)
+            return mask[rows, cols]
         bb = self._qt.bbox
         x0, y0, x1, y1 = region.as_xyxy()
         sel = (bb[:, 2] > x0) & (bb[:, 0] < x1) & (bb[:, 3] > y0) & (bb[:, 1] < y1)
         if not sel.any():
             sel[:] = True
+        # the granules selected lie inside their joint bounding box: read only that window
+        span = bb[sel]
+        win_r = slice(int(span[:, 1].min()), int(span[:, 3].max()))
+        win_c = slice(int(span[:, 0].min()), int(span[:, 2].max()))
+        lo, hi = (np.clip(np.rint(v), 0, 255) for v in self._qt.minmax(gray, win_r, win_c))
         window = (
             None
             if self.threshold is None
@@ -178,10 +242,11 @@ class RESpTmpTracker:
             base=c.base,
             window=window,
         )
+        win = np.clip(np.rint(gray[rows, cols]), 0, 255)
         if not np.any(r.entropy > 0):  # a uniform region: no threshold separates anything
-            return np.zeros(g8.shape, bool)
+            return np.zeros(win.shape, bool)
         self.threshold = r.threshold
-        mask = g8 > r.threshold
+        mask = win > r.threshold
         return mask if self._polarity == "bright" else ~mask
 
     def _color_model(self, pix: np.ndarray) -> None:
@@ -216,24 +281,29 @@ class RESpTmpTracker:
         self._bg: ThreePointModel | None = None
         if c.temporal == "tpe+background":
             self._bg = ThreePointModel(warmup=0)
-            self._bg.update(self._pixels(img), np.zeros(H * W, bool))
             self._unseen: np.ndarray | None = self._frozen(inside, W, H)  # not seen there yet
+            first = img
+            if c.unseen == "inpaint":  # the background hidden by the box, filled from around it
+                hidden = self._unseen.astype(np.uint8)
+                first = cv2.inpaint(np.ascontiguousarray(img), hidden, 3, cv2.INPAINT_TELEA)
+            self._bg.update(self._pixels(first), np.zeros(H * W, bool))
         self._polarity = "bright"
         self.threshold = None
-        spatial = self._spatial(g, self._context(inside, W, H))
         rs, cs = inside.pixel_slices(W, H)
+        spatial = self._spatial(g, self._context(inside, W, H), rs, cs)
         if self.threshold is not None and float(np.median(g[rs, cs])) <= self.threshold:
             self._polarity = "dark"
             self._re.polarity = "dark"
             spatial = ~spatial
-        inbox = np.zeros((H, W), bool)
-        inbox[rs, cs] = True
-        sel = spatial & inbox
+        sel = np.zeros((H, W), bool)
+        sel[rs, cs] = spatial
         pix = img[sel] if sel.any() else img[rs, cs].reshape(-1, 3)
         self._color_model(pix.astype(np.float32))
         self._box = inside
         self._aspect = inside.w / max(inside.h, 1e-9)
         self._velocity = (0.0, 0.0)
+        self._motion = np.zeros(2, np.float32)  # the target's flow, px/frame (step 5)
+        self._prev_image = img.copy()
         self._lost = 0
         return Track(
             self.track_id,
@@ -254,24 +324,24 @@ class RESpTmpTracker:
         out[rs, cs] = True
         return out
 
-    def _temporal_mask(self, img: np.ndarray, search: Box) -> np.ndarray:
-        """Step 3 (see the module docstring): TPE, and with ``"tpe+background"`` also off the
-        long-horizon background where that has been seen (tested inside ``search``, the only
-        place steps 5–7 look at)."""
-        tpe = self._temporal.apply(img)
+    def _temporal_mask(self, img: np.ndarray, gray: np.ndarray, search: Box) -> np.ndarray:
+        """Step 3 (see the module docstring) inside ``search``, the only place steps 5–7 look
+        at: TPE, and with ``"tpe+background"`` also off the long-horizon background where that
+        has been seen. A mask of the search box's shape."""
+        H, W = gray.shape
+        rs, cs = search.pixel_slices(W, H)
+        tpe = self._temporal.apply_window(gray, rs, cs)
         if self._bg is None:
             return tpe
         assert self._box is not None
-        H, W = tpe.shape
         x = self._pixels(img)
-        rs, cs = search.pixel_slices(W, H)
-        out = np.zeros((H, W), bool)
         off = self._bg.changed_window(img, rs, cs)
         frozen = self._frozen(self._box, W, H)
         if self._unseen is None:
-            out[rs, cs] = tpe[rs, cs] & off
+            out = tpe & off
         else:
-            out[rs, cs] = tpe[rs, cs] & (off | self._unseen[rs, cs])
+            hidden = self._unseen[rs, cs] if self.config.unseen == "tpe" else False
+            out = tpe & (off | hidden)
             fresh = self._unseen & ~frozen  # the target has left: its first background view
             if fresh.any():
                 self._bg.restart(x, fresh.ravel())
@@ -312,11 +382,13 @@ class RESpTmpTracker:
             raise ParameterError(f"frame size changed from {self._qt.shape} to {(H, W)}")
         g = to_gray(img)  # step 1
         search = self._search_box(W, H)  # step 4 (the region steps 2, 5-7 work in)
-        spatial = self._spatial(g, self._context(search, W, H))  # step 2
-        temporal = self._temporal_mask(img, search)  # step 3
         rs, cs = search.pixel_slices(W, H)
+        sp = self._spatial(g, self._context(search, W, H), rs, cs)  # step 2
+        tp = self._temporal_mask(img, g, search)  # step 3
         sub = img[rs, cs].astype(np.float32)
-        sp, tp = spatial[rs, cs], temporal[rs, cs]
+        agree = self._flow_agree(img, search)
+        if agree is not None:
+            sp, tp = sp & agree, tp & agree
         both = sp & tp
         if both.any():  # step 5
             self._color_model(sub[both])
@@ -324,10 +396,13 @@ class RESpTmpTracker:
         obj = self._keep_near((sp | tp) & within, search)  # step 6 (+ step 7's components)
         mask = np.zeros((H, W), bool)
         mask[rs, cs] = obj
+        low = obj & both
         lower = np.zeros((H, W), bool)
-        lower[rs, cs] = obj & both
+        lower[rs, cs] = low
         prev = self._box
-        found = self._fit(lower if self.config.refit == "lower" and lower.any() else mask)
+        found = self._fit(low if self.config.refit == "lower" and low.any() else obj)
+        if found is not None:  # search-box to frame coordinates
+            found = Box(found.x + cs.start, found.y + rs.start, found.w, found.h)
         if found is None:
             self._lost += 1
             dx, dy = self._velocity
@@ -356,6 +431,43 @@ class RESpTmpTracker:
             diagnostics={"threshold": self.threshold, "object_pixels": int(mask.sum())},
         )
 
+    def _flow_agree(self, image: np.ndarray, search: Box) -> np.ndarray | None:
+        """Step 5's motion test (``motion="flow"``, see :class:`RESpTmpConfig`): which pixels of
+        ``search`` move with the target. Dense optical flow from this frame back to the
+        previous one (OpenCV's Farnebäck) over ``search`` plus ``flow_margin`` px, so a
+        uniform region moving through the box still sees its edges; the target's own motion is
+        the median flow of the pixels in the expected box (the previous box moved by its last
+        displacement) within ``flow_tol`` of the previous estimate — two mode-seeking steps,
+        so static background (flow ≈ 0) and a passing car cannot pull it far in one frame.
+        Pixels whose flow is within ``flow_tol`` px/frame of it agree. None when the test is
+        off."""
+        c = self.config
+        prev, self._prev_image = self._prev_image, image
+        if c.motion == "none":
+            return None
+        assert self._box is not None
+        H, W = image.shape[:2]
+        rs, cs = search.padded(c.flow_margin).clip(W, H).pixel_slices(W, H)
+        now, before = (_gray8(x[rs, cs]) for x in (image, prev))
+        # Farnebäck: pyramid 0.5 × 2 levels, 15 px window, 2 iterations, 5-pixel polynomials
+        back = cv2.calcOpticalFlowFarneback(now, before, None, 0.5, 2, 15, 2, 5, 1.1, 0)
+        srs, scs = search.pixel_slices(W, H)
+        y0, x0 = srs.start - rs.start, scs.start - cs.start
+        flow = -back[y0 : y0 + srs.stop - srs.start, x0 : x0 + scs.stop - scs.start]
+        dx, dy = self._velocity
+        exp = Box(
+            self._box.x + dx - search.x, self._box.y + dy - search.y, self._box.w, self._box.h
+        )
+        ers, ecs = exp.pixel_slices(flow.shape[1], flow.shape[0])
+        core = flow[ers, ecs].reshape(-1, 2)
+        v = self._motion
+        for _ in range(2):
+            near = np.hypot(*(core - v).T) <= c.flow_tol
+            if near.sum() >= 10:
+                v = _median_rows(core[near])
+        self._motion = v.astype(np.float32)
+        return np.hypot(flow[..., 0] - v[0], flow[..., 1] - v[1]) <= c.flow_tol
+
     def _reported(self, box: Box) -> Box:
         """The box given out: with ``unbias`` the trimmed box grown about its centre by
         ``1 / (1 − 2·trim)`` — the ``trim``…``1 − trim`` quantiles of an evenly filled extent
@@ -379,11 +491,11 @@ class RESpTmpTracker:
         t = self.config.trim
         if t <= 0:
             return Box.from_mask(mask)
-        ys, xs = np.nonzero(mask)
-        if ys.size == 0:
+        cols = np.count_nonzero(mask, axis=0)
+        if not cols.any():
             return None
-        x0, x1 = np.quantile(xs, [t, 1 - t])
-        y0, y1 = np.quantile(ys, [t, 1 - t])
+        x0, x1 = _count_quantiles(cols, (t, 1 - t))
+        y0, y1 = _count_quantiles(np.count_nonzero(mask, axis=1), (t, 1 - t))
         return Box.from_xyxy(np.floor(x0), np.floor(y0), np.floor(x1) + 1, np.floor(y1) + 1)
 
     def _keep_near(self, obj: np.ndarray, search: Box) -> np.ndarray:
