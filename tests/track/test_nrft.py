@@ -87,6 +87,8 @@ def test_no_motion_no_tracks_and_bad_input():
         NRFTConfig(object_map="middle")
     with pytest.raises(ParameterError, match="corners"):
         NRFTConfig(corners=5)
+    with pytest.raises(ParameterError, match="border"):
+        NRFTConfig(border="some")
 
 
 def test_consistent_corners_count():
@@ -165,7 +167,7 @@ def test_crossing_walkers_keep_their_ids():
     assert all(0 <= d["ei_object"] <= d["ei_granules"] for d in entropy)
 
 
-def _ids_on(scene, seeds, kinds):
+def _ids_on(scene, seeds, kinds, config=None):
     """For each seed: {ground-truth id: first frame it is visible (> 0.3)} and, per id, the
     frames and track ids of the confirmed tracks on it (IoU ≥ 0.3); ``kinds`` selects."""
     from granvid.types import iou_matrix
@@ -173,7 +175,7 @@ def _ids_on(scene, seeds, kinds):
     out = []
     for seed in seeds:
         s = make_scene(scene, frames=150, seed=seed)
-        tr = NRFTTracker()
+        tr = NRFTTracker(config)
         first, hits = {}, {}
         for t in range(150):
             ts = tr.update(Frame(t, t / 15, s.render(t)[0]))
@@ -201,11 +203,19 @@ def test_jittering_distractors_produce_no_tracks():
 @pytest.mark.slow
 def test_late_objects_get_new_ids():
     # measured (docs/results/ch4.md): the car entering at frame 41 is labelled within 1 frame;
-    # the walker entering from the border at frame 77 within 3-10 frames (more than P on 3 of
-    # the 4 seeds)
-    for first, hits, P in _ids_on("appear", (0, 1, 2, 3), ("person", "car")):
-        ids = {i: {k for _, k in hits.get(i, [])} for i in first}
-        assert all(ids.values())  # every object is tracked
-        assert ids[2].isdisjoint(ids[1]) and ids[3].isdisjoint(ids[1] | ids[2])  # new ids
-        lag = {i: min(t for t, _ in hits[i]) - first[i] for i in (2, 3)}
-        assert lag[2] <= P and lag[3] <= 10
+    # the walker entering from the left border at frame 77 after 6, 10, 4, 3 frames (P = 7, 4,
+    # 4, 4: within P on 3 of the 4 seeds); counting the corners the frame's edge holds too
+    # (border="all") it took 8, 10, 6, 3 (within P on 1 seed)
+    def within_p(config=None):
+        n = 0
+        for first, hits, P in _ids_on("appear", (0, 1, 2, 3), ("person", "car"), config):
+            ids = {i: {k for _, k in hits.get(i, [])} for i in first}
+            assert all(ids.values())  # every object is tracked
+            assert ids[2].isdisjoint(ids[1]) and ids[3].isdisjoint(ids[1] | ids[2])  # new ids
+            lag = {i: min(t for t, _ in hits[i]) - first[i] for i in (2, 3)}
+            assert lag[2] <= P and lag[3] <= 10
+            n += lag[3] <= P
+        return n
+
+    assert within_p() >= 3
+    assert within_p(NRFTConfig(border="all")) <= 1

@@ -4,9 +4,9 @@ and total occlusion.
 **Status: experimental** (``granvid track --method nrft``). Measured on the synthetic scenes
 (150 frames, seed 1, amodal ground truth, IoU 0.5): MOTA / IDF1 = ``occlusion`` 0.92 / 0.96
 (the walker is reported ``occluded`` while hidden and keeps its id; seeds 1, 3, 4 keep it with
-≤ 4 px corner error, seed 2 splits), ``stop-go`` 0.78 / 0.89, ``sudden-change`` 0.69 / 0.78,
-``appear`` 0.73 / 0.80, ``random-motion`` 0.71 / 0.86 (no track on a jittering distractor,
-seeds 0–3), ``overlap`` 0.90 / 0.95 (no switch), ``multi`` 0.18 / 0.45 (uniform cars are found
+≤ 4 px corner error, seed 2 splits), ``stop-go`` 0.92 / 0.96, ``sudden-change`` 0.69 / 0.78,
+``appear`` 0.73 / 0.80, ``random-motion`` 0.73 / 0.87 (no track on a jittering distractor,
+seeds 0–3), ``overlap`` 0.96 / 0.98 (no switch), ``multi`` 0.19 / 0.45 (uniform cars are found
 in pieces, neighbouring lanes merge); TUD-Campus:
 no track confirmed — on real video the object map's regions are groups of people and the
 trails of large granules, not persons; :meth:`NRFTConfig.crowd` (chosen on TUD-Campus) reaches
@@ -46,7 +46,12 @@ Per frame (Algorithm 3):
    predicted to move by ``mean(ℵ_V) + mean(ℵ_A)``. A new region becomes a track once it has been
    followed for ``P`` frames with ``|ℵ_V| > P/2`` (consistent mover) on ``corners`` of its four
    corners (**[decision]** default 4, every corner; a walking person's feet corners jitter by
-   their stride, so 2 suits pedestrians); ``|ℵ_V| = 1`` marks a random (noise) mover:
+   their stride, so 2 suits pedestrians). **[decision]** (``border="free"``, default) a
+   corner that lay on the frame's edge in that history is left out (of both counts below)
+   while at least one corner is free: an object entering the frame has the corners on the
+   entry side held by the edge, then moving once it is in, so on four corners it could not
+   show consistent shifts until ``P`` frames after it had fully entered; ``"all"`` counts
+   every corner. ``|ℵ_V| = 1`` marks a random (noise) mover:
    **[decision]** a region that showed such a noise shift — ``|ℵ_V| = 1`` on all four corners
    — within its last ``noise_window · P`` frames is not confirmed (a jittering distractor's
    shifts agree by chance now and then, a mover's whole box never stops agreeing), and one
@@ -87,6 +92,7 @@ from granvid.types import Approximation, Box, Frame, Track, TrackState, iou_matr
 __all__ = ["NRFTConfig", "NRFTTracker", "intuitionistic_entropy"]
 
 E = math.e
+_ALL_CORNERS = np.ones(4, bool)
 
 
 @dataclass(frozen=True)
@@ -119,16 +125,25 @@ class NRFTConfig:
     complement: str = "recompute"
     object_map: str = "upper"
     corners: int = 4
+    border: str = "free"
     noise_window: float = 1.0
 
     @classmethod
     def crowd(cls, **overrides) -> NRFTConfig:
         """Pedestrians on real video: finer granules (Thr 15), objects from the lower maps,
-        ``ThV`` 4 px, two consistent corners and no noise window (a walker's box jitters like
-        a noise mover's). Chosen on TUD-Campus itself — there MOTA
-        0.058 / IDF1 0.220 against the defaults' 0 / 0 — and not better than the defaults on
-        CDnet highway's cars (MODA −0.19 vs 0.06), so not the default."""
-        base = {"thr": 15.0, "object_map": "lower", "ThV": 4.0, "corners": 2, "noise_window": 0.0}
+        ``ThV`` 4 px, two consistent corners, every corner counted (``border="all"``) and no
+        noise window (a walker's box jitters like a noise mover's). Chosen on TUD-Campus
+        itself — there MOTA 0.058 / IDF1 0.220 against the defaults' 0 / 0 (with
+        ``border="free"`` 0.036 / 0.177) — and it breaks the synthetic scenes, so not the
+        default."""
+        base = {
+            "thr": 15.0,
+            "object_map": "lower",
+            "ThV": 4.0,
+            "corners": 2,
+            "border": "all",
+            "noise_window": 0.0,
+        }
         return cls(**{**base, **overrides})
 
     def __post_init__(self) -> None:
@@ -140,6 +155,8 @@ class NRFTConfig:
             raise ParameterError(f"object_map must be 'upper' or 'lower', got {self.object_map!r}")
         if not 1 <= self.corners <= 4:
             raise ParameterError(f"corners must be 1..4, got {self.corners}")
+        if self.border not in ("free", "all"):
+            raise ParameterError(f"border must be 'free' or 'all', got {self.border!r}")
         if not self.noise_window >= 0:
             raise ParameterError(f"noise_window must be >= 0, got {self.noise_window}")
         if self.complement not in ("recompute", "one-minus"):
@@ -169,7 +186,7 @@ def _granule_shift(cs, ThV, ThA, acceleration):  # pragma: no cover - compiled
     velocity granule ``ℵ_V`` (shifts within ``ThV`` of the latest, L∞), the acceleration
     granule ``ℵ_A`` likewise with ``ThA``; returns the predicted shift ``mean(ℵ_V)`` (+
     ``mean(ℵ_A)`` when ``acceleration`` and ``k ≥ 3``), ``4 × 2``, and the four ``|ℵ_V|``
-    sorted ascending."""
+    in corner order."""
     k = cs.shape[0]
     shift = np.zeros((4, 2))
     counts = np.zeros(4, np.int64)
@@ -204,7 +221,6 @@ def _granule_shift(cs, ThV, ThA, acceleration):  # pragma: no cover - compiled
                     sy += ay
             shift[q, 0] += sx / m
             shift[q, 1] += sy / m
-    counts.sort()
     return shift, counts
 
 
@@ -362,15 +378,39 @@ class NRFTTracker:
         shift, counts = _granule_shift(cs, self.config.ThV, self.config.ThA, acceleration)
         return shift, np.sort(counts)
 
+    def _free_corners(self, t: _Track) -> np.ndarray:
+        """Which of the four corners carry the object's motion: with ``border="free"`` those
+        that did not lie on the frame's edge in the track's corner history (a corner held by
+        the edge moves with the frame, not the object), unless none is free; else all four."""
+        if self.config.border != "free" or not t.corners:
+            return _ALL_CORNERS
+        H, W = self._frames[-1].shape[:2]
+        left = top = right = bottom = False
+        for c in t.corners:  # TL, TR, BR, BL: (x0, y0) first, (x1, y1) third
+            x0, y0, _, _, x1, y1, _, _ = c.ravel().tolist()
+            left, top = left or x0 <= 0.5, top or y0 <= 0.5
+            right, bottom = right or x1 >= W - 0.5, bottom or y1 >= H - 0.5
+        free = ~np.array([left or top, right or top, right or bottom, left or bottom], dtype=bool)
+        return free if free.any() else _ALL_CORNERS
+
     def _predict(self, t: _Track, W: int, H: int) -> Box:
         """Eq. 4.12 per corner; **[decision]** the four corner moves are averaged into one
         translation of the last box (a partly hidden object keeps its size), and while the track
         coasts (occluded) the acceleration term is left out (constant velocity), so repeated
-        predictions do not compound it."""
-        shift, _ = self._motion(t, acceleration=t.state != TrackState.OCCLUDED)
-        d = shift.mean(axis=0)
+        predictions do not compound it. With ``border="free"`` only the corners the frame's
+        edge did not hold are averaged (a held corner's zero shift is the frame's, not the
+        object's)."""
         b = t.box
-        return Box(b.x + d[0], b.y + d[1], b.w, b.h)
+        if len(t.corners) < 2:
+            return Box(b.x, b.y, b.w, b.h)
+        cs = np.array(t.corners, np.float64)
+        shift, _ = _granule_shift(
+            cs, self.config.ThV, self.config.ThA, t.state != TrackState.OCCLUDED
+        )
+        moves = [m for m, f in zip(shift.tolist(), self._free_corners(t).tolist()) if f]
+        dx = sum(m[0] for m in moves) / len(moves)
+        dy = sum(m[1] for m in moves) / len(moves)
+        return Box(b.x + dx, b.y + dy, b.w, b.h)
 
     # -- step 5: roughness of the location estimate --------------------------------------------
     def _colorgran(self, img: np.ndarray, mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -695,12 +735,20 @@ class NRFTTracker:
         with none of its earlier ones) was seen in its last ``noise_window · P`` frames, and
         **[decision]** the consistent shift is a displacement — its mean is at least ``ThV/2``
         px/frame — so a jittering distractor, whose shifts may agree by chance but average to
-        nothing, stays noise."""
+        nothing, stays noise. With ``border="free"`` the corners held by the frame's edge do
+        not count (module docstring, step 4)."""
         if t.confirmed:
             return
-        shift, counts = self._granules(t, acceleration=False)
-        nv = int(counts[4 - self.config.corners])
-        if counts[3] == 1 and len(t.corners) >= 3:  # |ℵ_V| = 1 on every corner: a noise shift
+        if len(t.corners) < 2:
+            shift, counts = np.zeros((4, 2)), np.ones(4, np.int64)
+        else:
+            cs = np.array(t.corners, np.float64)
+            shift, counts = _granule_shift(cs, self.config.ThV, self.config.ThA, False)
+            counts = counts[self._free_corners(t)]
+        counts = np.sort(counts)
+        need = min(self.config.corners, counts.size)
+        nv = int(counts[counts.size - need])
+        if counts[-1] == 1 and len(t.corners) >= 3:  # |ℵ_V| = 1 on every corner: a noise shift
             t.last_noise = t.hits
         if t.hits < self.P or t.hits - t.last_noise < self.config.noise_window * self.P:
             return
