@@ -510,6 +510,17 @@ def test_track_self_correct_flag(tmp_path, capsys):
         capsys, "track", src, "--method", "nrft", "--self-correct", "0.5", "-o", str(tmp_path / "b")
     )
     assert rc == 2 and "re-sptmp only" in err
+    # the book's steps as printed, recorded in the summary; presets belong to their method
+    rc, _, err = run(
+        capsys, "track", src, "--init-box", box, "--preset", "literal", "-o", str(tmp_path / "c")
+    )
+    assert rc == 0, err
+    cfg = json.loads((tmp_path / "c" / "summary.json").read_text())["config"]
+    assert cfg["motion"] == "none" and cfg["temporal"] == "tpe" and cfg["trim"] == 0.0
+    rc, _, err = run(capsys, "track", src, "--method", "nrft", "--preset", "literal", "-o", "x")
+    assert rc == 2 and "re-sptmp only" in err
+    rc, _, err = run(capsys, "track", src, "--init-box", box, "--preset", "crowd", "-o", "x")
+    assert rc == 2 and "nrft only" in err
 
 
 def test_conceptualize_writes_events_highlights_and_report(tmp_path, capsys):

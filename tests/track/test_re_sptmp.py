@@ -149,3 +149,12 @@ def test_lost_when_nothing_is_found():
     blank = np.full((40, 50, 3), 100, np.uint8)  # the object vanished
     states = [tr.update(blank).state for _ in range(12)]
     assert states[-1] == TrackState.LOST
+
+
+def test_literal_steps_flood_the_search_box():
+    # the book's steps as printed (RESpTmpConfig.literal): step 6 takes the background of the
+    # target's gray side into the object and the box swells (measured P 0.06, mean IoU 0.09)
+    from granvid.track.re_sptmp import RESpTmpConfig
+
+    ious, (p, r, _) = _run_single(0, RESpTmpConfig.literal())
+    assert p < 0.2 and r > 0.8 and ious.mean() < 0.2

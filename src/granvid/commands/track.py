@@ -49,9 +49,11 @@ def configure(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument(
         "--preset",
-        choices=("book", "crowd"),
+        choices=("book", "crowd", "literal"),
         default="book",
-        help="nrft: the book's defaults, or the setting for pedestrian crowds (NRFTConfig.crowd)",
+        help="book: the defaults (the book's method with the documented decisions); "
+        "crowd: nrft's setting for pedestrian crowds (NRFTConfig.crowd); "
+        "literal: re-sptmp's steps as printed (RESpTmpConfig.literal)",
     )
     p.add_argument(
         "--self-correct",
@@ -99,8 +101,10 @@ def run(args: argparse.Namespace) -> int:
         raise ParameterError(f"{args.method} is unsupervised: it takes no --init-box/--init-gt")
     if args.method == "mog2-norfair" and args.param:
         raise ParameterError("--param applies to --method re-sptmp or nrft")
-    if args.preset != "book" and args.method != "nrft":
-        raise ParameterError("--preset applies to --method nrft only")
+    if args.preset == "crowd" and args.method != "nrft":
+        raise ParameterError("--preset crowd applies to --method nrft only")
+    if args.preset == "literal" and not single:
+        raise ParameterError("--preset literal applies to --method re-sptmp only")
     start, stop = parse_frames(args.frames)
     src = open_source(args.source, start=start, stop=stop, step=args.step, height=args.height)
     sx, sy = src.scale
@@ -120,7 +124,10 @@ def run(args: argparse.Namespace) -> int:
             init = _parse_box(args.init_box).scale(sx, sy)
         from granvid.track.re_sptmp import RESpTmpConfig
 
-        tracker = RESpTmpTracker(RESpTmpConfig(**parse_params(RESpTmpConfig, args.param)))
+        params = parse_params(RESpTmpConfig, args.param)
+        tracker = RESpTmpTracker(
+            RESpTmpConfig.literal(**params) if args.preset == "literal" else RESpTmpConfig(**params)
+        )
         if args.self_correct is not None:
             tracker = SelfCorrecting(tracker, b_max=args.self_correct)
     elif args.method == "nrft":

@@ -168,6 +168,27 @@ class RESpTmpConfig:
     flow_tol: float = 3.0
     flow_margin: int = 20
 
+    @classmethod
+    def literal(cls, **overrides) -> RESpTmpConfig:
+        """SPEC §2.3's steps as the book prints them, none of the decisions above: one global
+        RE threshold, TPE alone, the box grown from the last refit (``s_min = 2``) and refit to
+        every object pixel, no trim, no motion test. On Crossing mean IoU 0.067, on the
+        synthetic walker 0.06–0.09 (step 6 floods the search box): for reproducing and
+        comparing the book's method, not for use."""
+        base = {
+            "spatial_scope": "global",
+            "refit": "upper",
+            "trim": 0.0,
+            "unbias": False,
+            "clip_to_box": False,
+            "temporal": "tpe",
+            "search_from": "trimmed",
+            "step_min": 2.0,
+            "motion": "none",
+            "unseen": "tpe",
+        }
+        return cls(**{**base, **overrides})
+
 
 class RESpTmpTracker:
     """Track one object from a box on the first frame (book ch. 2); see the module docstring."""
