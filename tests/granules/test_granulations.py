@@ -228,3 +228,16 @@ def test_color_granules():
     for c in range(2):
         seeds = cg.seeds[c][cg.bins[:, c]]
         assert np.all((vals[:, c] - seeds >= 0) & (vals[:, c] - seeds <= 5))
+
+
+def test_spatio_temporal_keeps_its_own_copy_of_a_reused_gray_buffer():
+    rng = np.random.default_rng(2)
+    frames = rng.uniform(0, 255, (5, 24, 32)).astype(np.float32)
+    fresh, reused = SpatioTemporal(P=2, adapt=False), SpatioTemporal(P=2, adapt=False)
+    buf = np.empty_like(frames[0])
+    for f in frames:
+        buf[...] = f
+        a, b = fresh.update(f.copy()), reused.update(buf)
+        assert (a is None) == (b is None)
+        if a is not None:
+            np.testing.assert_array_equal(a.labels, b.labels)

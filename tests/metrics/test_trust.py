@@ -107,3 +107,16 @@ def test_8bit_fast_paths_equal_the_general_definitions():
         assert f_index(m, r) == pytest.approx(brute.min(axis=1).mean(), abs=1e-12)
         assert f_index(m, r) == pytest.approx(f_index(m + 0.25, r + 0.25), abs=1e-9)
         assert b_index(m, r) == pytest.approx(b_index(m + 0.25, r + 0.25), abs=1e-12)
+
+
+def test_scorer_keeps_its_own_copy_of_a_reused_frame_buffer():
+    from granvid.metrics.trust import TrustScorer
+
+    rng = np.random.default_rng(6)
+    frames = rng.integers(0, 256, (3, 40, 50, 3), dtype=np.uint8)
+    boxes = {1: Box(5, 5, 20, 20)}
+    fresh, reused = TrustScorer(), TrustScorer()
+    buf = np.empty_like(frames[0])
+    for f in frames:
+        buf[...] = f
+        assert fresh.update(f.copy(), boxes) == reused.update(buf, boxes)

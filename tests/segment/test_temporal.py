@@ -154,3 +154,13 @@ def test_tpe_window_equals_the_full_frame_test():
         w = win.apply_window(f, rows, cols)
         assert w.shape == (16, 26)
         np.testing.assert_array_equal(w, m[rows, cols])
+
+
+def test_tpe_keeps_its_own_copy_of_a_reused_gray_buffer():
+    rng = np.random.default_rng(4)
+    frames = rng.uniform(0, 255, (7, 20, 30)).astype(np.float32)
+    fresh, reused = TPESegmenter(3), TPESegmenter(3)
+    buf = np.empty_like(frames[0])
+    for f in frames:
+        buf[...] = f
+        np.testing.assert_array_equal(fresh.apply(f.copy()), reused.apply(buf))

@@ -219,3 +219,20 @@ def test_late_objects_get_new_ids():
 
     assert within_p() >= 3
     assert within_p(NRFTConfig(border="all")) <= 1
+
+
+def test_a_reused_frame_buffer_gives_the_same_tracks():
+    # NRFT keeps its last P frames; a camera or decoder filling one buffer must not overwrite
+    # them
+    s = make_scene("overlap", frames=40, seed=1)
+    fresh, reused = NRFTTracker(), NRFTTracker()
+    buf, rows = None, 0
+    for t in range(40):
+        img = s.render(t)[0]
+        buf = img.copy() if buf is None else buf
+        buf[...] = img
+        a = fresh.update(Frame(t, t / 15, img.copy()))
+        b = reused.update(Frame(t, t / 15, buf))
+        assert [(k.id, k.box) for k in a] == [(k.id, k.box) for k in b]
+        rows += len(a)
+    assert rows  # the scene's walkers were tracked

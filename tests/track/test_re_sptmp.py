@@ -158,3 +158,21 @@ def test_literal_steps_flood_the_search_box():
 
     ious, (p, r, _) = _run_single(0, RESpTmpConfig.literal())
     assert p < 0.2 and r > 0.8 and ious.mean() < 0.2
+
+
+def test_a_reused_frame_buffer_gives_the_same_track():
+    # cameras and decoders often fill one buffer per frame: the tracker keeps its own copy of
+    # what it needs from the previous frame (the flow test compares two frames)
+    s = make_scene("single", frames=20, seed=0)
+    frames = [s.render(t)[0] for t in range(20)]
+    box = Box(*s.records[0][0]["visible"])
+    fresh, reused = RESpTmpTracker(), RESpTmpTracker()
+    buf = np.empty_like(frames[0])
+    for t, img in enumerate(frames):
+        buf[...] = img
+        if t == 0:
+            fresh.init(img.copy(), box)
+            reused.init(buf, box)
+            continue
+        a, b = fresh.update(img.copy()), reused.update(buf)
+        assert a.box == b.box

@@ -338,6 +338,8 @@ class SpatioTemporal:
         """Add a frame; returns the granulation of the newest τ stack, or ``None`` until ``P``
         previous frames are available."""
         g = _check_gray(frame)
+        if np.may_share_memory(g, frame):  # kept for P frames: the caller may reuse its buffer
+            g = g.copy()
         if self._frames and self._frames[-1].shape != g.shape:
             raise ParameterError(
                 f"frame shape {g.shape} differs from the previous {self._frames[-1].shape}"

@@ -288,5 +288,5 @@ class TrustScorer:
                         "flagged": k < self.k_min or f > self.f_max or b > self.b_max,
                     }
                 )
-        self._prev = (image, dict(boxes))
+        self._prev = (image.copy(), dict(boxes))  # the caller may reuse its frame buffer
         return rows

@@ -89,7 +89,10 @@ class TPESegmenter:
 
     def _push(self, frame: Frame | np.ndarray) -> np.ndarray | None:
         """Gray of ``frame``; None (and the frame stored) while fewer than ``n`` are held."""
-        g = to_gray(as_image(frame))
+        img = as_image(frame)
+        g = to_gray(img)
+        if np.may_share_memory(g, img):  # a float gray frame is kept as given: copy it
+            g = g.copy()
         if self._hist and self._hist[-1].shape != g.shape:
             raise ParameterError(f"frame size changed from {self._hist[-1].shape} to {g.shape}")
         if len(self._hist) < self.n:

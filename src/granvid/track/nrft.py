@@ -483,6 +483,8 @@ class NRFTTracker:
             raise ParameterError(f"NRFT needs RGB frames (H×W×3), got shape {img.shape}")
         if img.dtype != np.uint8:  # 8-bit colour granules (Eq. 3.5) and masks
             img = np.clip(np.rint(img), 0, 255).astype(np.uint8)
+        else:  # the last P frames are kept: a copy, the caller may reuse its frame buffer
+            img = img.copy()
         H, W = img.shape[:2]
         if self._frames and self._frames[-1].shape != img.shape:
             raise ParameterError(

@@ -463,13 +463,13 @@ class RESpTmpTracker:
         Pixels whose flow is within ``flow_tol`` px/frame of it agree. None when the test is
         off."""
         c = self.config
-        prev, self._prev_image = self._prev_image, image
         if c.motion == "none":
             return None
         assert self._box is not None
         H, W = image.shape[:2]
         rs, cs = search.padded(c.flow_margin).clip(W, H).pixel_slices(W, H)
-        now, before = (_gray8(x[rs, cs]) for x in (image, prev))
+        now, before = _gray8(image[rs, cs]), _gray8(self._prev_image[rs, cs])
+        np.copyto(self._prev_image, image)  # a copy: the caller may reuse its frame buffer
         # Farnebäck: pyramid 0.5 × 2 levels, 15 px window, 2 iterations, 5-pixel polynomials
         back = cv2.calcOpticalFlowFarneback(now, before, None, 0.5, 2, 15, 2, 5, 1.1, 0)
         srs, scs = search.pixel_slices(W, H)
