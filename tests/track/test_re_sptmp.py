@@ -32,13 +32,22 @@ def _run_single(seed, config=None):
 
 @pytest.mark.parametrize("seed", [0, 1])
 def test_follows_the_synthetic_walker(seed):
-    # Measured level (docs/results/ch2.md): mean IoU 0.63-0.64 (min 0.59-0.60), pixel P 0.99,
-    # R 0.81-0.83, F 0.89-0.90: the book's Table 2.1 level for P and F; IoU ≥ 0.7 on every
-    # frame and R ≥ 0.85 are not reached (the head is lost to the gray threshold).
+    # issue 4's goal, the book's Table 2.1 level: IoU >= 0.7 on every frame and pixel P, R, F
+    # >= 0.85 (measured, seeds 0 / 1: min IoU 0.78 / 0.75, P 0.99, R 0.91 / 0.88, F 0.95 /
+    # 0.93; seed 2 min IoU 0.70, R 0.83; seeds 3-6 in docs/results/ch2.md fall short)
     ious, (p, r, f) = _run_single(seed)
-    assert ious.min() > 0.55  # never loses the walker
-    assert ious.mean() > 0.6
-    assert p > 0.95 and r > 0.78 and f > 0.86
+    assert ious.min() >= 0.7
+    assert min(p, r, f) >= 0.85
+
+
+def test_the_head_needs_the_other_gray_side():
+    # without the moving parts of the other side of the threshold (parts="none") the
+    # skin-coloured head is never object: the box's top sits below it (measured min IoU 0.59,
+    # R 0.83 on seed 0)
+    from granvid.track.re_sptmp import RESpTmpConfig
+
+    ious, (_, r, _) = _run_single(0, RESpTmpConfig(parts="none"))
+    assert ious.min() < 0.65 and r < 0.85
 
 
 def test_background_test_removes_the_trail():
@@ -136,6 +145,7 @@ def test_bad_input():
         ({"motion": "x"}, "motion"),
         ({"flow_tol": 0}, "flow_tol"),
         ({"flow_margin": -1}, "flow_margin"),
+        ({"parts": "x"}, "parts"),
     ):
         with pytest.raises(ParameterError, match=msg):
             RESpTmpTracker(RESpTmpConfig(**bad))

@@ -8,7 +8,9 @@ from granvid.types import Box, Frame
 
 
 def _frames(n=40):
-    s = make_scene("single", frames=n, seed=2)
+    # the first n frames of the 150-frame scene: a walker RE-SpTmp can follow (a scene made
+    # n frames long crosses the frame in n frames, faster than step 4's search box grows)
+    s = make_scene("single", frames=150, seed=0)
     first = next(r for r in s.records[0] if r["id"] == 1)["visible"]
     return [Frame(t, t / 15, s.render(t)[0]) for t in range(n)], Box(*first)
 
@@ -33,7 +35,7 @@ def test_flagged_frames_keep_the_lowest_b():
     frames, box = _frames(20)
     wrapped = SelfCorrecting(RESpTmpTracker(), b_max=0.0)  # every frame is re-tracked
     tracks = _run(wrapped, frames, box)[1:]
-    assert wrapped.corrections == len(tracks)
+    assert wrapped.corrections == sum(t.diagnostics["b_first"] > 0 for t in tracks) > 0
     for t in tracks:
         d = t.diagnostics
         assert d["b"] <= d["b_first"]

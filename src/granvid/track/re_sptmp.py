@@ -36,7 +36,13 @@ target; :meth:`RESpTmpTracker.update` then follows SPEC §2.3 step by step on ev
 7. the box is refit to the object pixels: **[decision]** to the certain ones (the lower
    approximation, see :class:`RESpTmpConfig`), within the connected components of the object
    mask that meet the previous box moved by the last displacement, so far-off specks of the same
-   colour do not stretch it.
+   colour do not stretch it. **[decision]** (``parts="temporal"``, default) the moving pixels
+   of the *other* side of the gray threshold — temporal foreground that moves with the target
+   but is not in the spatial segment, within those components: the skin-coloured head of a
+   dark-clad walker — join the object's upper approximation, the box given out and the next
+   search box; the tracker's own state (its velocity, the expected box and the motion test's
+   reference) stays on the certain pixels, so a passing object that slipped into them cannot
+   drag the track. ``parts="none"`` keeps only the book's single-side object.
 
 The TPE history is primed with ``n`` copies of the first frame (**[decision]**), so motion is
 seen from the second frame on instead of after ``n`` frames (a fast target would leave the
@@ -141,6 +147,9 @@ class RESpTmpConfig:
     box regain a part the flow test cut a frame earlier (a leg that swung). Over
     ``flow_tol`` 2.5–4, ``flow_margin`` 16–24 and ``step_min`` 3–4 Crossing stays at
     0.669–0.685; with ``step_min = 2`` it falls to 0.60 (docs/results/ch2.md).
+    ``parts`` (step 7): ``"temporal"`` (default) or ``"none"``; on the synthetic walker seeds
+    0 / 1 / 2 the minimum IoU 0.59 / 0.60 / 0.53 → 0.78 / 0.75 / 0.70 and pixel recall 0.83 /
+    0.81 / 0.76 → 0.91 / 0.88 / 0.83; Crossing 0.685 → 0.692.
     """
 
     tpe_frames: int = 3
@@ -167,6 +176,7 @@ class RESpTmpConfig:
     motion: str = "flow"
     flow_tol: float = 3.0
     flow_margin: int = 20
+    parts: str = "temporal"
 
     @classmethod
     def literal(cls, **overrides) -> RESpTmpConfig:
@@ -186,6 +196,7 @@ class RESpTmpConfig:
             "step_min": 2.0,
             "motion": "none",
             "unseen": "tpe",
+            "parts": "none",
         }
         return cls(**{**base, **overrides})
 
@@ -210,6 +221,8 @@ class RESpTmpTracker:
             )
         if c.unseen not in ("inpaint", "tpe"):
             raise ParameterError(f"unseen must be 'inpaint' or 'tpe', got {c.unseen!r}")
+        if c.parts not in ("temporal", "none"):
+            raise ParameterError(f"parts must be 'temporal' or 'none', got {c.parts!r}")
         if c.motion not in ("flow", "none"):
             raise ParameterError(f"motion must be 'flow' or 'none', got {c.motion!r}")
         if not (c.flow_tol > 0 and c.flow_margin >= 0):
@@ -326,6 +339,7 @@ class RESpTmpTracker:
         self._motion = np.zeros(2, np.float32)  # the target's flow, px/frame (step 5)
         self._prev_image = img.copy()
         self._lost = 0
+        self._shown: Box | None = None
         return Track(
             self.track_id,
             inside,
@@ -378,6 +392,8 @@ class RESpTmpTracker:
         dx, dy = self._velocity
         s = max(abs(dx), abs(dy), c.step_min)
         start = self._reported(self._box) if c.search_from == "reported" else self._box
+        if self._shown is not None and c.search_from == "reported":
+            start = self._shown  # the box given out, with the parts of the other gray side
         x0, y0, x1, y1 = start.as_xyxy()
         if dx > 0:
             x1, x0 = x1 + c.grow_lead * s, x0 - c.grow_trail * s
@@ -415,15 +431,24 @@ class RESpTmpTracker:
             self._color_model(sub[both])
         within = np.all(np.abs(sub - self._mean) <= self._dev + self.config.dev_margin, axis=2)
         obj = self._keep_near((sp | tp) & within, search)  # step 6 (+ step 7's components)
+        low = obj & both
+        part = None  # moving parts of the other gray side (the head of a dark-clad walker)
+        if self.config.parts == "temporal":
+            part = self._keep_near(tp & ~sp, search)
+            obj = obj | part
         mask = np.zeros((H, W), bool)
         mask[rs, cs] = obj
-        low = obj & both
         lower = np.zeros((H, W), bool)
         lower[rs, cs] = low
         prev = self._box
         found = self._fit(low if self.config.refit == "lower" and low.any() else obj)
+        shown = found
+        if found is not None and part is not None and part.any():
+            shown = self._fit(low | part)
         if found is not None:  # search-box to frame coordinates
             found = Box(found.x + cs.start, found.y + rs.start, found.w, found.h)
+            assert shown is not None
+            shown = Box(shown.x + cs.start, shown.y + rs.start, shown.w, shown.h)
         if found is None:
             self._lost += 1
             dx, dy = self._velocity
@@ -435,7 +460,8 @@ class RESpTmpTracker:
             (cx0, cy0), (cx1, cy1) = prev.centroid, found.centroid
             self._velocity = (cx1 - cx0, cy1 - cy0)
             state = TrackState.MOVING if np.hypot(*self._velocity) > 0.5 else TrackState.STOPPED
-        box = self._reported(found) if found is not None else self._box
+        box = self._reported(shown) if shown is not None else self._box
+        self._shown = box if shown is not None and part is not None else None
         if self.config.clip_to_box and found is not None:
             # **[decision]** the object's approximations stop at its box: what step 6 keeps
             # outside it is mostly TPE's trail (where the object was), which the refit left out
