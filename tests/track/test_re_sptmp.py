@@ -33,11 +33,24 @@ def _run_single(seed, config=None):
 @pytest.mark.parametrize("seed", [0, 1])
 def test_follows_the_synthetic_walker(seed):
     # issue 4's goal, the book's Table 2.1 level: IoU >= 0.7 on every frame and pixel P, R, F
-    # >= 0.85 (measured, seeds 0 / 1: min IoU 0.78 / 0.75, P 0.99, R 0.91 / 0.88, F 0.95 /
-    # 0.93; seed 2 min IoU 0.70, R 0.83; seeds 3-6 in docs/results/ch2.md fall short)
+    # >= 0.85 (measured, seeds 0 / 1: min IoU 0.78 / 0.75, P 0.99, R 0.95 / 0.92, F 0.97 /
+    # 0.95; seed 2 min IoU 0.702; seeds 3, 5, 6 fall short of the box part, ch2.md)
     ious, (p, r, f) = _run_single(seed)
     assert ious.min() >= 0.7
     assert min(p, r, f) >= 0.85
+
+
+@pytest.mark.slow
+def test_reconstruction_reaches_table_2_1_on_every_seed():
+    # pixel P, R, F >= 0.85 on seeds 0-6 (measured R 0.86-0.96, P >= 0.97); without the
+    # granule fill of the other-side parts the recall is 0.69-0.91
+    from granvid.track.re_sptmp import RESpTmpConfig
+
+    for seed in range(7):
+        _, prf = _run_single(seed)
+        assert min(prf) >= 0.85, (seed, prf)
+    _, (_, r, _) = _run_single(5, RESpTmpConfig(part_fill=0.0))
+    assert r < 0.8  # measured 0.69
 
 
 def test_the_head_needs_the_other_gray_side():
@@ -146,6 +159,7 @@ def test_bad_input():
         ({"flow_tol": 0}, "flow_tol"),
         ({"flow_margin": -1}, "flow_margin"),
         ({"parts": "x"}, "parts"),
+        ({"part_fill": 1.5}, "part_fill"),
     ):
         with pytest.raises(ParameterError, match=msg):
             RESpTmpTracker(RESpTmpConfig(**bad))

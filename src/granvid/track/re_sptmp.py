@@ -39,10 +39,11 @@ target; :meth:`RESpTmpTracker.update` then follows SPEC §2.3 step by step on ev
    colour do not stretch it. **[decision]** (``parts="temporal"``, default) the moving pixels
    of the *other* side of the gray threshold — temporal foreground that moves with the target
    but is not in the spatial segment, within those components: the skin-coloured head of a
-   dark-clad walker — join the object's upper approximation, the box given out and the next
-   search box; the tracker's own state (its velocity, the expected box and the motion test's
-   reference) stays on the certain pixels, so a passing object that slipped into them cannot
-   drag the track. ``parts="none"`` keeps only the book's single-side object.
+   dark-clad walker, filled out to the spatio-color granules they lie in — join the object's
+   upper approximation, and (unfilled) the box given out and the next search box; the
+   tracker's own state (its velocity, the expected box and the motion test's reference) stays
+   on the certain pixels, so a passing object that slipped into them cannot drag the track.
+   ``parts="none"`` keeps only the book's single-side object.
 
 The TPE history is primed with ``n`` copies of the first frame (**[decision]**), so motion is
 seen from the second frame on instead of after ``n`` frames (a fast target would leave the
@@ -148,8 +149,10 @@ class RESpTmpConfig:
     ``flow_tol`` 2.5–4, ``flow_margin`` 16–24 and ``step_min`` 3–4 Crossing stays at
     0.669–0.685; with ``step_min = 2`` it falls to 0.60 (docs/results/ch2.md).
     ``parts`` (step 7): ``"temporal"`` (default) or ``"none"``; on the synthetic walker seeds
-    0 / 1 / 2 the minimum IoU 0.59 / 0.60 / 0.53 → 0.78 / 0.75 / 0.70 and pixel recall 0.83 /
-    0.81 / 0.76 → 0.91 / 0.88 / 0.83; Crossing 0.685 → 0.692.
+    0 / 1 / 2 the minimum IoU 0.59 / 0.60 / 0.53 → 0.78 / 0.75 / 0.70; Crossing 0.685 →
+    0.692. ``part_fill``: the inclusion degree from which a spatio-color granule holding a
+    part pixel fills it (:meth:`RESpTmpTracker._fill_parts`; 0: no fill): pixel recall on
+    seeds 0–6 0.69–0.91 → 0.86–0.96 (0.5 and 0.9 give the same), the boxes unchanged.
     """
 
     tpe_frames: int = 3
@@ -177,6 +180,7 @@ class RESpTmpConfig:
     flow_tol: float = 3.0
     flow_margin: int = 20
     parts: str = "temporal"
+    part_fill: float = 0.5
 
     @classmethod
     def literal(cls, **overrides) -> RESpTmpConfig:
@@ -223,6 +227,8 @@ class RESpTmpTracker:
             raise ParameterError(f"unseen must be 'inpaint' or 'tpe', got {c.unseen!r}")
         if c.parts not in ("temporal", "none"):
             raise ParameterError(f"parts must be 'temporal' or 'none', got {c.parts!r}")
+        if not 0 <= c.part_fill <= 1:
+            raise ParameterError(f"part_fill must be in [0, 1] (0: no fill), got {c.part_fill}")
         if c.motion not in ("flow", "none"):
             raise ParameterError(f"motion must be 'flow' or 'none', got {c.motion!r}")
         if not (c.flow_tol > 0 and c.flow_margin >= 0):
@@ -362,12 +368,13 @@ class RESpTmpTracker:
     def _temporal_mask(self, img: np.ndarray, gray: np.ndarray, search: Box) -> np.ndarray:
         """Step 3 (see the module docstring) inside ``search``, the only place steps 5–7 look
         at: TPE, and with ``"tpe+background"`` also off the long-horizon background where that
-        has been seen. A mask of the search box's shape."""
+        has been seen. Masks of the search box's shape: the temporal segment and the pixels off
+        the background (None without the background model)."""
         H, W = gray.shape
         rs, cs = search.pixel_slices(W, H)
         tpe = self._temporal.apply_window(gray, rs, cs)
         if self._bg is None:
-            return tpe
+            return tpe, None
         assert self._box is not None
         x = self._pixels(img)
         off = self._bg.changed_window(img, rs, cs)
@@ -384,7 +391,7 @@ class RESpTmpTracker:
                 if not self._unseen.any():
                     self._unseen = None  # the whole background has been seen
         self._bg.update(x, frozen.ravel())
-        return out
+        return out, off
 
     def _search_box(self, W: int, H: int) -> Box:
         assert self._box is not None
@@ -421,7 +428,7 @@ class RESpTmpTracker:
         search = self._search_box(W, H)  # step 4 (the region steps 2, 5-7 work in)
         rs, cs = search.pixel_slices(W, H)
         sp = self._spatial(g, self._context(search, W, H), rs, cs)  # step 2
-        tp = self._temporal_mask(img, g, search)  # step 3
+        tp, off = self._temporal_mask(img, g, search)  # step 3
         sub = img[rs, cs].astype(np.float32)
         agree = self._flow_agree(img, search)
         if agree is not None:
@@ -435,7 +442,7 @@ class RESpTmpTracker:
         part = None  # moving parts of the other gray side (the head of a dark-clad walker)
         if self.config.parts == "temporal":
             part = self._keep_near(tp & ~sp, search)
-            obj = obj | part
+            obj = obj | self._fill_parts(img[rs, cs], part, sp, off)
         mask = np.zeros((H, W), bool)
         mask[rs, cs] = obj
         lower = np.zeros((H, W), bool)
@@ -515,6 +522,30 @@ class RESpTmpTracker:
         self._motion = v.astype(np.float32)
         return np.hypot(flow[..., 0] - v[0], flow[..., 1] - v[1]) <= c.flow_tol
 
+    def _fill_parts(
+        self, sub: np.ndarray, part: np.ndarray, sp: np.ndarray, off: np.ndarray | None
+    ) -> np.ndarray:
+        """The other-side parts for the upper approximation (step 7, ``parts="temporal"``):
+        TPE sees a uniform part only at its leading and trailing edges, so **[decision]** the
+        spatio-color granules (Eq. 3.1, ``Thr = 30``) of the search box that hold a part pixel
+        decide as units: a granule whose pixels are off the background with inclusion degree
+        ``κ ≥ part_fill`` adds its off-background pixels of the other gray side (a
+        variable-precision lower approximation of the background-different set, as in
+        :class:`~granvid.segment.granular.GranularSegmenter`). ``part_fill = 1`` keeps only
+        granules wholly off the background, ``0`` turns the fill off; without the background
+        model the parts stay as they are. The box is fitted to the unfilled parts."""
+        if off is None or not part.any() or self.config.part_fill <= 0:
+            return part
+        from granvid.granules import spatio_color
+
+        g = spatio_color(np.ascontiguousarray(sub), 30.0)
+        lab = g.labels.reshape(part.shape).ravel()
+        size = np.bincount(lab, minlength=g.n)
+        kappa = np.bincount(lab, weights=off.ravel(), minlength=g.n) / np.maximum(size, 1)
+        hit = np.bincount(lab, weights=part.ravel(), minlength=g.n) > 0
+        chosen = (hit & (kappa >= self.config.part_fill))[lab].reshape(part.shape)
+        return part | (chosen & ~sp & off)
+
     def _reported(self, box: Box) -> Box:
         """The box given out: with ``unbias`` the trimmed box grown about its centre by
         ``1 / (1 − 2·trim)`` — the ``trim``…``1 − trim`` quantiles of an evenly filled extent
@@ -555,9 +586,8 @@ class RESpTmpTracker:
         if n <= 2:
             return obj
         dx, dy = self._velocity
-        exp = Box(
-            self._box.x + dx - search.x, self._box.y + dy - search.y, self._box.w, self._box.h
-        )
+        b = self._box
+        exp = Box(b.x + dx - search.x, b.y + dy - search.y, b.w, b.h)
         rs, cs = exp.pixel_slices(obj.shape[1], obj.shape[0])
         keep = np.unique(lab[rs, cs])
         keep = keep[keep > 0]
