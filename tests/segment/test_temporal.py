@@ -164,3 +164,12 @@ def test_tpe_keeps_its_own_copy_of_a_reused_gray_buffer():
     for f in frames:
         buf[...] = f
         np.testing.assert_array_equal(fresh.apply(f.copy()), reused.apply(buf))
+
+
+def test_tpe_with_fewer_frames_than_n_returns_empty_masks():
+    # the documented fallback: no change is claimed until n previous frames are held
+    tpe = TPESegmenter(4)
+    rng = np.random.default_rng(1)
+    for _ in range(4):
+        assert not tpe.apply(rng.integers(0, 256, (6, 7, 3), dtype=np.uint8)).any()
+    assert tpe.apply(np.full((6, 7, 3), 255, np.uint8)).shape == (6, 7)
