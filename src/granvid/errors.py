@@ -31,6 +31,13 @@ class ParameterError(GranvidError, ValueError):
     exit_code = 2
 
 
+def check_choice(name: str, value: object, choices: tuple) -> None:
+    """Raise :class:`ParameterError` unless ``value`` is one of ``choices``."""
+    if value not in choices:
+        allowed = " or ".join(repr(c) for c in choices)
+        raise ParameterError(f"{name} must be {allowed}, got {value!r}")
+
+
 def check_positive(name: str, value: float, *, allow_zero: bool = False) -> None:
     """Raise :class:`ParameterError` unless ``value`` is > 0 (or >= 0 with ``allow_zero``)."""
     ok = value >= 0 if allow_zero else value > 0

@@ -83,7 +83,7 @@ import numpy as np
 from numba import njit
 from scipy.optimize import linear_sum_assignment
 
-from granvid.errors import ParameterError
+from granvid.errors import ParameterError, check_choice
 from granvid.granules import SpatioColor
 from granvid.granules import _kernels as K
 from granvid.segment.temporal import as_image
@@ -151,18 +151,13 @@ class NRFTConfig:
             raise ParameterError(f"need 1 <= P <= P_max, got P={self.P}, P_max={self.P_max}")
         if self.thr <= 0 or self.T1 <= 0 or self.T2 <= 0:
             raise ParameterError("thr, T1 and T2 must be > 0")
-        if self.object_map not in ("upper", "lower"):
-            raise ParameterError(f"object_map must be 'upper' or 'lower', got {self.object_map!r}")
+        check_choice("object_map", self.object_map, ("upper", "lower"))
         if not 1 <= self.corners <= 4:
             raise ParameterError(f"corners must be 1..4, got {self.corners}")
-        if self.border not in ("free", "all"):
-            raise ParameterError(f"border must be 'free' or 'all', got {self.border!r}")
+        check_choice("border", self.border, ("free", "all"))
         if not self.noise_window >= 0:
             raise ParameterError(f"noise_window must be >= 0, got {self.noise_window}")
-        if self.complement not in ("recompute", "one-minus"):
-            raise ParameterError(
-                f"complement must be 'recompute' or 'one-minus', got {self.complement!r}"
-            )
+        check_choice("complement", self.complement, ("recompute", "one-minus"))
 
 
 def _ent(x):

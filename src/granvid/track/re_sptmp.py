@@ -61,7 +61,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from granvid.errors import ParameterError
+from granvid.errors import ParameterError, check_choice
 from granvid.segment.granular import ThreePointModel
 from granvid.segment.spatial import RESegmenter
 from granvid.segment.temporal import TPESegmenter, as_image
@@ -211,26 +211,15 @@ class RESpTmpTracker:
     def __init__(self, config: RESpTmpConfig | None = None, *, track_id: int = 1) -> None:
         self.config = config or RESpTmpConfig()
         c = self.config
-        if c.spatial_scope not in ("local", "global"):
-            raise ParameterError(
-                f"spatial_scope must be 'local' or 'global', got {c.spatial_scope!r}"
-            )
-        if c.refit not in ("lower", "upper"):
-            raise ParameterError(f"refit must be 'lower' or 'upper', got {c.refit!r}")
-        if c.temporal not in ("tpe", "tpe+background"):
-            raise ParameterError(f"temporal must be 'tpe' or 'tpe+background', got {c.temporal!r}")
-        if c.search_from not in ("reported", "trimmed"):
-            raise ParameterError(
-                f"search_from must be 'reported' or 'trimmed', got {c.search_from!r}"
-            )
-        if c.unseen not in ("inpaint", "tpe"):
-            raise ParameterError(f"unseen must be 'inpaint' or 'tpe', got {c.unseen!r}")
-        if c.parts not in ("temporal", "none"):
-            raise ParameterError(f"parts must be 'temporal' or 'none', got {c.parts!r}")
+        check_choice("spatial_scope", c.spatial_scope, ("local", "global"))
+        check_choice("refit", c.refit, ("lower", "upper"))
+        check_choice("temporal", c.temporal, ("tpe", "tpe+background"))
+        check_choice("search_from", c.search_from, ("reported", "trimmed"))
+        check_choice("unseen", c.unseen, ("inpaint", "tpe"))
+        check_choice("parts", c.parts, ("temporal", "none"))
         if not 0 <= c.part_fill <= 1:
             raise ParameterError(f"part_fill must be in [0, 1] (0: no fill), got {c.part_fill}")
-        if c.motion not in ("flow", "none"):
-            raise ParameterError(f"motion must be 'flow' or 'none', got {c.motion!r}")
+        check_choice("motion", c.motion, ("flow", "none"))
         if not (c.flow_tol > 0 and c.flow_margin >= 0):
             raise ParameterError(
                 f"need flow_tol > 0 and flow_margin >= 0, got {c.flow_tol}, {c.flow_margin}"
