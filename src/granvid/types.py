@@ -171,6 +171,10 @@ class Box:
         cx, cy = self.centroid
         return Box(cx - k * self.w / 2, cy - k * self.h / 2, k * self.w, k * self.h)
 
+    def shifted(self, dx: float, dy: float) -> Box:
+        """The box moved by ``(dx, dy)``."""
+        return Box(self.x + dx, self.y + dy, self.w, self.h)
+
     def padded(self, m: float) -> Box:
         """The box with ``m`` pixels added on every side."""
         return Box(self.x - m, self.y - m, self.w + 2 * m, self.h + 2 * m)

@@ -360,24 +360,25 @@ class NRFTTracker:
 
     # -- step 4: velocity and acceleration granules ---------------------------------------------
     def _motion(self, t: _Track, *, acceleration: bool = True) -> tuple[np.ndarray, int]:
-        """Predicted corner shift (4 × 2) and the ``|ℵ_V|`` that ``corners`` of the four corners
-        reach (all four by default: the smallest corner's)."""
+        """Predicted corner shift (4 × 2) and the ``|ℵ_V|`` that ``corners`` of the corners that
+        count reach (all four by default: the smallest corner's)."""
         shift, counts = self._granules(t, acceleration)
-        return shift, int(counts[4 - self.config.corners])
+        return shift, int(counts[counts.size - min(self.config.corners, counts.size)])
 
     def _granules(self, t: _Track, acceleration: bool) -> tuple[np.ndarray, np.ndarray]:
-        """Predicted corner shift (4 × 2) and the four corners' ``|ℵ_V|``, ascending."""
+        """Predicted corner shift (4 × 2) and the ``|ℵ_V|`` of the corners that count (with
+        ``border="free"`` those the frame's edge did not hold), ascending."""
         if len(t.corners) < 2:
             return np.zeros((4, 2)), np.ones(4, np.int64)
         cs = np.array(t.corners, np.float64)  # k × 4 × 2
         shift, counts = _granule_shift(cs, self.config.ThV, self.config.ThA, acceleration)
-        return shift, np.sort(counts)
+        return shift, np.sort(counts[self._free_corners(t)])
 
     def _free_corners(self, t: _Track) -> np.ndarray:
         """Which of the four corners carry the object's motion: with ``border="free"`` those
         that did not lie on the frame's edge in the track's corner history (a corner held by
         the edge moves with the frame, not the object), unless none is free; else all four."""
-        if self.config.border != "free" or not t.corners:
+        if self.config.border != "free" or not t.corners or not self._frames:
             return _ALL_CORNERS
         H, W = self._frames[-1].shape[:2]
         left = top = right = bottom = False
@@ -397,7 +398,7 @@ class NRFTTracker:
         object's)."""
         b = t.box
         if len(t.corners) < 2:
-            return Box(b.x, b.y, b.w, b.h)
+            return b
         cs = np.array(t.corners, np.float64)
         shift, _ = _granule_shift(
             cs, self.config.ThV, self.config.ThA, t.state != TrackState.OCCLUDED
@@ -405,7 +406,7 @@ class NRFTTracker:
         moves = [m for m, f in zip(shift.tolist(), self._free_corners(t).tolist()) if f]
         dx = sum(m[0] for m in moves) / len(moves)
         dy = sum(m[1] for m in moves) / len(moves)
-        return Box(b.x + dx, b.y + dy, b.w, b.h)
+        return b.shifted(dx, dy)
 
     # -- step 5: roughness of the location estimate --------------------------------------------
     def _colorgran(self, img: np.ndarray, mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -736,15 +737,8 @@ class NRFTTracker:
         not count (module docstring, step 4)."""
         if t.confirmed:
             return
-        if len(t.corners) < 2:
-            shift, counts = np.zeros((4, 2)), np.ones(4, np.int64)
-        else:
-            cs = np.array(t.corners, np.float64)
-            shift, counts = _granule_shift(cs, self.config.ThV, self.config.ThA, False)
-            counts = counts[self._free_corners(t)]
-        counts = np.sort(counts)
-        need = min(self.config.corners, counts.size)
-        nv = int(counts[counts.size - need])
+        shift, counts = self._granules(t, acceleration=False)
+        nv = int(counts[counts.size - min(self.config.corners, counts.size)])
         if counts[-1] == 1 and len(t.corners) >= 3:  # |ℵ_V| = 1 on every corner: a noise shift
             t.last_noise = t.hits
         if t.hits < self.P or t.hits - t.last_noise < self.config.noise_window * self.P:

@@ -437,18 +437,16 @@ class RESpTmpTracker:
         lower = np.zeros((H, W), bool)
         lower[rs, cs] = low
         prev = self._box
-        found = self._fit(low if self.config.refit == "lower" and low.any() else obj)
-        shown = found
-        if found is not None and part is not None and part.any():
-            shown = self._fit(low | part)
-        if found is not None:  # search-box to frame coordinates
-            found = Box(found.x + cs.start, found.y + rs.start, found.w, found.h)
-            assert shown is not None
-            shown = Box(shown.x + cs.start, shown.y + rs.start, shown.w, shown.h)
+        fit = self._fit(low if self.config.refit == "lower" and low.any() else obj)
+        found = shown = None  # the state's box and the box given out, frame coordinates
+        if fit is not None:
+            found = fit.shifted(cs.start, rs.start)
+            with_parts = self._fit(low | part) if part is not None and part.any() else None
+            shown = found if with_parts is None else with_parts.shifted(cs.start, rs.start)
         if found is None:
             self._lost += 1
             dx, dy = self._velocity
-            self._box = Box(prev.x + dx, prev.y + dy, prev.w, prev.h)
+            self._box = prev.shifted(dx, dy)
             state = TrackState.LOST if self._lost > self.config.max_lost else TrackState.OCCLUDED
         else:
             self._lost = 0
@@ -497,11 +495,7 @@ class RESpTmpTracker:
         srs, scs = search.pixel_slices(W, H)
         y0, x0 = srs.start - rs.start, scs.start - cs.start
         flow = -back[y0 : y0 + srs.stop - srs.start, x0 : x0 + scs.stop - scs.start]
-        dx, dy = self._velocity
-        exp = Box(
-            self._box.x + dx - search.x, self._box.y + dy - search.y, self._box.w, self._box.h
-        )
-        ers, ecs = exp.pixel_slices(flow.shape[1], flow.shape[0])
+        ers, ecs = self._expected(search).pixel_slices(flow.shape[1], flow.shape[0])
         core = flow[ers, ecs].reshape(-1, 2)
         v = self._motion
         for _ in range(2):
@@ -565,6 +559,12 @@ class RESpTmpTracker:
         y0, y1 = _count_quantiles(np.count_nonzero(mask, axis=1), (t, 1 - t))
         return Box.from_xyxy(np.floor(x0), np.floor(y0), np.floor(x1) + 1, np.floor(y1) + 1)
 
+    def _expected(self, search: Box) -> Box:
+        """The previous box moved by the last displacement, in ``search``'s coordinates."""
+        assert self._box is not None
+        dx, dy = self._velocity
+        return self._box.shifted(dx - search.x, dy - search.y)
+
     def _keep_near(self, obj: np.ndarray, search: Box) -> np.ndarray:
         """Connected components of ``obj`` (search-box coordinates) meeting the previous box
         moved by the last displacement."""
@@ -574,10 +574,7 @@ class RESpTmpTracker:
         n, lab = cv2.connectedComponents(obj.astype(np.uint8), connectivity=8)
         if n <= 2:
             return obj
-        dx, dy = self._velocity
-        b = self._box
-        exp = Box(b.x + dx - search.x, b.y + dy - search.y, b.w, b.h)
-        rs, cs = exp.pixel_slices(obj.shape[1], obj.shape[0])
+        rs, cs = self._expected(search).pixel_slices(obj.shape[1], obj.shape[0])
         keep = np.unique(lab[rs, cs])
         keep = keep[keep > 0]
         if keep.size == 0:
