@@ -362,17 +362,23 @@ class NRFTTracker:
     def _motion(self, t: _Track, *, acceleration: bool = True) -> tuple[np.ndarray, int]:
         """Predicted corner shift (4 × 2) and the ``|ℵ_V|`` that ``corners`` of the corners that
         count reach (all four by default: the smallest corner's)."""
-        shift, counts = self._granules(t, acceleration)
-        return shift, int(counts[counts.size - min(self.config.corners, counts.size)])
+        shift, counts, free = self._granules(t, acceleration)
+        return shift, self._reach(counts[free])
 
-    def _granules(self, t: _Track, acceleration: bool) -> tuple[np.ndarray, np.ndarray]:
-        """Predicted corner shift (4 × 2) and the ``|ℵ_V|`` of the corners that count (with
-        ``border="free"`` those the frame's edge did not hold), ascending."""
+    def _reach(self, counts: np.ndarray) -> int:
+        """The ``|ℵ_V|`` that ``corners`` of the given corners reach (fewer if fewer count)."""
+        ranked = np.sort(counts)
+        return int(ranked[ranked.size - min(self.config.corners, ranked.size)])
+
+    def _granules(self, t: _Track, acceleration: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Predicted corner shift (4 × 2), the four corners' ``|ℵ_V|`` and which corners count
+        (:meth:`_free_corners`)."""
+        free = self._free_corners(t)
         if len(t.corners) < 2:
-            return np.zeros((4, 2)), np.ones(4, np.int64)
+            return np.zeros((4, 2)), np.ones(4, np.int64), free
         cs = np.array(t.corners, np.float64)  # k × 4 × 2
         shift, counts = _granule_shift(cs, self.config.ThV, self.config.ThA, acceleration)
-        return shift, np.sort(counts[self._free_corners(t)])
+        return shift, counts, free
 
     def _free_corners(self, t: _Track) -> np.ndarray:
         """Which of the four corners carry the object's motion: with ``border="free"`` those
@@ -396,17 +402,12 @@ class NRFTTracker:
         predictions do not compound it. With ``border="free"`` only the corners the frame's
         edge did not hold are averaged (a held corner's zero shift is the frame's, not the
         object's)."""
-        b = t.box
-        if len(t.corners) < 2:
-            return b
-        cs = np.array(t.corners, np.float64)
-        shift, _ = _granule_shift(
-            cs, self.config.ThV, self.config.ThA, t.state != TrackState.OCCLUDED
-        )
-        moves = [m for m, f in zip(shift.tolist(), self._free_corners(t).tolist()) if f]
+        shift, _, free = self._granules(t, t.state != TrackState.OCCLUDED)
+        # averaged in Python: a NumPy mean over four rows costs more than the rest of the step
+        moves = [m for m, f in zip(shift.tolist(), free.tolist()) if f]
         dx = sum(m[0] for m in moves) / len(moves)
         dy = sum(m[1] for m in moves) / len(moves)
-        return b.shifted(dx, dy)
+        return t.box.shifted(dx, dy)
 
     # -- step 5: roughness of the location estimate --------------------------------------------
     def _colorgran(self, img: np.ndarray, mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -737,9 +738,9 @@ class NRFTTracker:
         not count (module docstring, step 4)."""
         if t.confirmed:
             return
-        shift, counts = self._granules(t, acceleration=False)
-        nv = int(counts[counts.size - min(self.config.corners, counts.size)])
-        if counts[-1] == 1 and len(t.corners) >= 3:  # |ℵ_V| = 1 on every corner: a noise shift
+        shift, counts, free = self._granules(t, acceleration=False)
+        nv = self._reach(counts[free])
+        if counts[free].max() == 1 and len(t.corners) >= 3:  # |ℵ_V| = 1 everywhere: noise
             t.last_noise = t.hits
         if t.hits < self.P or t.hits - t.last_noise < self.config.noise_window * self.P:
             return

@@ -94,11 +94,16 @@ def _median_rows(a: np.ndarray) -> np.ndarray:
     return (p[k - 1] + p[k]) / 2
 
 
+def _levels(gray: np.ndarray) -> np.ndarray:
+    """Gray values rounded to the 8-bit levels 0…255 (as float32)."""
+    return np.clip(np.rint(gray), 0, 255).astype(np.float32)
+
+
 def _gray8(rgb: np.ndarray) -> np.ndarray:
     """8-bit gray (the book's weights, :func:`~granvid.types.to_gray`) of an RGB crop."""
     from granvid.types import to_gray
 
-    return np.clip(np.rint(to_gray(rgb)), 0, 255).astype(np.uint8)
+    return _levels(to_gray(rgb)).astype(np.uint8)
 
 
 @dataclass(frozen=True)
@@ -244,7 +249,7 @@ class RESpTmpTracker:
         extremes after the min/max: rounding is monotone, so they are the same)."""
         c = self.config
         if c.spatial_scope == "global":
-            mask = self._re.apply(np.clip(np.rint(gray), 0, 255).astype(np.float32))
+            mask = self._re.apply(_levels(gray))
             self.threshold = self._re.threshold
             return mask[rows, cols]
         bb = self._qt.bbox
@@ -256,7 +261,7 @@ class RESpTmpTracker:
         span = bb[sel]
         win_r = slice(int(span[:, 1].min()), int(span[:, 3].max()))
         win_c = slice(int(span[:, 0].min()), int(span[:, 2].max()))
-        lo, hi = (np.clip(np.rint(v), 0, 255) for v in self._qt.minmax(gray, win_r, win_c))
+        lo, hi = (_levels(v) for v in self._qt.minmax(gray, win_r, win_c))
         window = (
             None
             if self.threshold is None
@@ -271,7 +276,7 @@ class RESpTmpTracker:
             base=c.base,
             window=window,
         )
-        win = np.clip(np.rint(gray[rows, cols]), 0, 255)
+        win = _levels(gray[rows, cols])
         if not np.any(r.entropy > 0):  # a uniform region: no threshold separates anything
             return np.zeros(win.shape, bool)
         self.threshold = r.threshold
@@ -301,7 +306,7 @@ class RESpTmpTracker:
             raise ParameterError(f"initial box {b} lies outside the {W}x{H} frame")
         c = self.config
         g = to_gray(img)
-        self._qt = Quadtree()(np.clip(np.rint(g), 0, 255).astype(np.float32))
+        self._qt = Quadtree()(_levels(g))
         self._re = RESegmenter("quadtree", search=c.search, base=c.base)
         self._re.granulation = self._qt  # global scope reuses the one decomposition
         self._temporal = TPESegmenter(c.tpe_frames, E=c.E, sigma_min=c.sigma_min)
@@ -387,9 +392,10 @@ class RESpTmpTracker:
         c = self.config
         dx, dy = self._velocity
         s = max(abs(dx), abs(dy), c.step_min)
-        start = self._reported(self._box) if c.search_from == "reported" else self._box
-        if self._shown is not None and c.search_from == "reported":
-            start = self._shown  # the box given out, with the parts of the other gray side
+        if c.search_from == "trimmed":
+            start = self._box
+        else:  # the last box given out (with the other side's parts); while coasting, the state
+            start = self._reported(self._box) if self._shown is None else self._shown
         x0, y0, x1, y1 = start.as_xyxy()
         if dx > 0:
             x1, x0 = x1 + c.grow_lead * s, x0 - c.grow_trail * s
@@ -455,7 +461,7 @@ class RESpTmpTracker:
             self._velocity = (cx1 - cx0, cy1 - cy0)
             state = TrackState.MOVING if np.hypot(*self._velocity) > 0.5 else TrackState.STOPPED
         box = self._reported(shown) if shown is not None else self._box
-        self._shown = box if shown is not None and part is not None else None
+        self._shown = box if shown is not None else None
         if self.config.clip_to_box and found is not None:
             # **[decision]** the object's approximations stop at its box: what step 6 keeps
             # outside it is mostly TPE's trail (where the object was), which the refit left out
