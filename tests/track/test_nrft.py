@@ -60,9 +60,10 @@ def test_total_occlusion():
     for seed in (1, 2, 3, 4):
         states, ids, err = _occlusion_run(seed)
         assert states and all(st == TrackState.OCCLUDED for st in states)
-        if len(ids) == 1 and max(err) <= 5.0:
-            kept += 1  # same id through the occlusion, corners within 5 px of the truth
-    # measured: seeds 1, 3, 4 keep the id with ≤ 4 px corner error; seed 2 splits (ch. 4 notes)
+        assert len(ids) == 1  # one identity before, through and after the occlusion
+        kept += max(err) <= 5.0  # corners within 5 px of the truth while hidden
+    # measured: seeds 1, 3, 4 keep within 2.7 / 2.1 / 0.8 px; seed 2's coasting box drifts
+    # 10 px (ch. 4 notes)
     assert kept >= 3
 
 
@@ -203,9 +204,9 @@ def test_jittering_distractors_produce_no_tracks():
 @pytest.mark.slow
 def test_late_objects_get_new_ids():
     # measured (docs/results/ch4.md): the car entering at frame 41 is labelled within 1 frame;
-    # the walker entering from the left border at frame 77 after 6, 10, 4, 3 frames (P = 7, 4,
-    # 4, 4: within P on 3 of the 4 seeds); counting the corners the frame's edge holds too
-    # (border="all") it took 8, 10, 6, 3 (within P on 1 seed)
+    # the walker entering from the left border at frame 77 after 6, 3, 4, 3 frames (P = 7, 4,
+    # 4, 4: within P on every seed); counting the corners the frame's edge holds too
+    # (border="all") it takes 8, 3, 6, 3 (within P on 2 seeds)
     def within_p(config=None):
         n = 0
         for first, hits, P in _ids_on("appear", (0, 1, 2, 3), ("person", "car"), config):
@@ -217,8 +218,8 @@ def test_late_objects_get_new_ids():
             n += lag[3] <= P
         return n
 
-    assert within_p() >= 3
-    assert within_p(NRFTConfig(border="all")) <= 1
+    assert within_p() == 4
+    assert within_p(NRFTConfig(border="all")) <= 2
 
 
 def test_a_reused_frame_buffer_gives_the_same_tracks():
@@ -236,3 +237,69 @@ def test_a_reused_frame_buffer_gives_the_same_tracks():
         assert [(k.id, k.box) for k in a] == [(k.id, k.box) for k in b]
         rows += len(a)
     assert rows  # the scene's walkers were tracked
+
+
+def _upper_shares(config, scene="appear", frames=100):
+    """Over a synthetic scene, the background share (pixels off the three-point background
+    just before the frame) of every granule in the upper but not the lower object map."""
+    s = make_scene(scene, frames=150, seed=1)
+    tr = NRFTTracker(config)
+    shares = []
+    for t in range(frames):
+        img = s.render(t)[0]
+        off = tr._bg.changed(img.reshape(-1, 3)) if tr._bg.bands is not None else None
+        tr.update(Frame(t, t / 15, img))
+        if off is None or not tr.filter_maps:
+            continue
+        low, upp = tr.filter_maps[0]
+        lab = tr._gran.labels.ravel()
+        n = tr._gran.n
+        share = np.bincount(lab, weights=off, minlength=n) / np.bincount(lab, minlength=n)
+        loose = np.unique(lab[(upp & ~low).ravel()])
+        shares.extend(share[loose].tolist())
+    return np.array(shares)
+
+
+def test_upper_map_keeps_granules_mostly_off_the_background():
+    # variable precision (upper_share): outside I_c a granule joins U_c only when at least that
+    # share of its pixels leave the background's band; the literal Eq. 4.6 (0) also takes
+    # granules that a moving object merely crossed
+    kept = _upper_shares(NRFTConfig())
+    literal = _upper_shares(NRFTConfig(upper_share=0.0))
+    assert kept.size and kept.min() >= 0.7
+    assert (literal < 0.7).sum() > 0
+
+
+def test_background_share_kernel_matches_the_band_test():
+    from granvid.granules import SpatioColor
+    from granvid.granules import _kernels as K
+    from granvid.segment.granular import ThreePointModel
+
+    rng = np.random.default_rng(0)
+    H, W = 48, 64
+    base = rng.integers(60, 200, (H, W, 3), dtype=np.uint8)
+    bg = ThreePointModel()
+    for _ in range(8):
+        bg.update(
+            (base + rng.integers(0, 4, base.shape)).astype(np.uint8).reshape(-1, 3),
+            np.zeros(H * W, bool),
+        )
+    img = base.copy()
+    img[10:30, 20:50] = 255 - img[10:30, 20:50]  # part of the frame leaves the background
+    g = SpatioColor(30)(img)
+    (cur, prev, mu), share = K.mean_labels_tpe(
+        g.labels.ravel(),
+        g.n,
+        img.reshape(-1, 3),
+        base.reshape(-1, 3),
+        *bg.bands,
+        bg.E,
+        bg.sigma_min,
+    )
+    off = bg.changed(img.reshape(-1, 3))
+    lab = g.labels.ravel()
+    ref = np.bincount(lab, weights=off, minlength=g.n) / np.bincount(lab, minlength=g.n)
+    assert 0.05 < off.mean() < 0.5
+    np.testing.assert_allclose(share, ref)
+    np.testing.assert_allclose(mu, g.means(bg.mu.reshape(H, W, 3))[0], rtol=1e-5)
+    np.testing.assert_allclose(cur, g.means(img)[0])

@@ -35,7 +35,13 @@ Per frame (Algorithm 3):
    would also hold where the object was during the last ``P`` frames. Objects are split from
    the upper maps (``object_map="upper"``, default: a uniformly coloured body changes only at
    its edges, which are ``I_c``) or from the lower ones (``"lower"``: on crowded real video the
-   upper maps join everyone through large changed granules).
+   upper maps join everyone through large changed granules). **[decision]** (variable
+   precision, ``upper_share``, default 0.7) a granule of ``U_c`` outside ``I_c`` stays in
+   ``U_c`` only when at least that share of its pixels are off the background (the
+   three-point band test, Eq. 2.8): a large ground or façade granule that a walker's legs
+   crossed changes its mean and so enters ``δ_c`` and ``δ_P`` with a few changed pixels, and
+   chained every walker and trail into one region; an object's own granules are off the
+   background almost entirely. ``0`` is the literal Eq. 4.6.
 3. **Filter SNR** (Eq. 4.7) ``20·log10(|low| / (|upp| − |low|))`` and Algorithm 2: too few lower
    pixels → ``T1 *= 0.8``; boundary share above ``max_noise`` → ``T2 *= 1.25``; otherwise an SNR
    below ``snr_min`` → ``P += 2`` (up to ``P_max``). Logged per frame (:attr:`NRFTTracker.log`).
@@ -43,7 +49,12 @@ Per frame (Algorithm 3):
    regions are the detections. Each track keeps its four box corners over the last ``P`` frames;
    ``V = corner_c − corner_{c−1}``, ``A = V_c − V_{c−1}``; the velocity granule ``ℵ_V`` holds the
    shifts within ``ThV`` of the latest one (``ℵ_A`` likewise with ``ThA``); each corner is
-   predicted to move by ``mean(ℵ_V) + mean(ℵ_A)``. A new region becomes a track once it has been
+   predicted to move by ``mean(ℵ_V) + mean(ℵ_A)``; **[decision]** an acceleration granule
+   of fewer than ``accel_min`` (default 2) members adds nothing: ``|ℵ_A| = 1`` — the latest
+   change of velocity agrees with no earlier one — is noise by the book's own rule for ``ℵ_V``
+   (a one-off jump of a corner would otherwise bend the prediction for the next frames —
+   on ``overlap`` seeds 0, 2, 3 MOTA 0.88 / 0.63 / 0.79 → 0.95 / 0.71 / 0.96; ``1`` is the
+   literal Eq. 4.12). A new region becomes a track once it has been
    followed for ``P`` frames with ``|ℵ_V| > P/2`` (consistent mover) on ``corners`` of its four
    corners (**[decision]** default 4, every corner; a walking person's feet corners jitter by
    their stride, so 2 suits pedestrians). **[decision]** (``border="free"``, default) a
@@ -108,6 +119,7 @@ class NRFTConfig:
     P_max: int = 8
     ThV: float = 2.0
     ThA: float = 1.5
+    accel_min: int = 2
     Th_O: float = 0.5
     thr_c: float = 5.0
     min_area: int = 40
@@ -116,7 +128,7 @@ class NRFTConfig:
     snr_min: float = -6.0
     max_missing: int = 15
     match_iou: float = 0.1
-    partial: float = 0.9
+    partial: float = 0.95
     object_maps: int = 1
     background: bool = True
     join: int = 7
@@ -124,6 +136,7 @@ class NRFTConfig:
     overlap: bool = False
     complement: str = "recompute"
     object_map: str = "upper"
+    upper_share: float = 0.7
     corners: int = 4
     border: str = "free"
     noise_window: float = 1.0
@@ -152,6 +165,10 @@ class NRFTConfig:
         if self.thr <= 0 or self.T1 <= 0 or self.T2 <= 0:
             raise ParameterError("thr, T1 and T2 must be > 0")
         check_choice("object_map", self.object_map, ("upper", "lower"))
+        if not 0.0 <= self.upper_share <= 1.0:
+            raise ParameterError(f"upper_share must be in [0, 1], got {self.upper_share}")
+        if self.accel_min < 1:
+            raise ParameterError(f"accel_min must be >= 1, got {self.accel_min}")
         if not 1 <= self.corners <= 4:
             raise ParameterError(f"corners must be 1..4, got {self.corners}")
         check_choice("border", self.border, ("free", "all"))
@@ -176,12 +193,12 @@ def intuitionistic_entropy(ro, npr):
 
 
 @njit(cache=True)
-def _granule_shift(cs, ThV, ThA, acceleration):  # pragma: no cover - compiled
+def _granule_shift(cs, ThV, ThA, acceleration, min_a):  # pragma: no cover - compiled
     """Eq. 4.8–4.12 for the corner history ``cs`` (``k × 4 × 2``, ``k ≥ 2``): per corner the
     velocity granule ``ℵ_V`` (shifts within ``ThV`` of the latest, L∞), the acceleration
     granule ``ℵ_A`` likewise with ``ThA``; returns the predicted shift ``mean(ℵ_V)`` (+
-    ``mean(ℵ_A)`` when ``acceleration`` and ``k ≥ 3``), ``4 × 2``, and the four ``|ℵ_V|``
-    in corner order."""
+    ``mean(ℵ_A)`` when ``acceleration``, ``k ≥ 3`` and ``|ℵ_A| ≥ min_a``), ``4 × 2``, and the
+    four ``|ℵ_V|`` in corner order."""
     k = cs.shape[0]
     shift = np.zeros((4, 2))
     counts = np.zeros(4, np.int64)
@@ -214,8 +231,9 @@ def _granule_shift(cs, ThV, ThA, acceleration):  # pragma: no cover - compiled
                     m += 1
                     sx += ax
                     sy += ay
-            shift[q, 0] += sx / m
-            shift[q, 1] += sy / m
+            if m >= min_a:
+                shift[q, 0] += sx / m
+                shift[q, 1] += sy / m
     return shift, counts
 
 
@@ -273,11 +291,17 @@ class NRFTTracker:
         if bands is not None and P >= 1 and gran.indptr is None and img.shape[2] == 3:
             # the hot path: f_t, f_{t−1} and the background in one compiled pass
             flat = [np.ascontiguousarray(f).reshape(H * W, 3) for f in frames[:2]]
-            m0, m1, bmean = K.mean_labels_tpe(gran.labels.ravel(), gran.n, *flat, *bands)
+            (m0, m1, bmean), share = K.mean_labels_tpe(
+                gran.labels.ravel(), gran.n, *flat, *bands, self._bg.E, self._bg.sigma_min
+            )
             means = [m0, m1]
         else:
             means = gran.means(*frames[: min(self.config.object_maps + 1, P + 1)])
-            bmean = None if bands is None else gran.means(self._bg.mu.reshape(H, W, -1))[0]
+            bmean = share = None
+            if bands is not None:
+                bmean = gran.means(self._bg.mu.reshape(H, W, -1))[0]
+                off = self._bg.changed(np.ascontiguousarray(img).reshape(H * W, -1))
+                share = gran.means(off.reshape(H, W, 1).astype(np.float32))[0][:, 0]
         if self.config.past != "background" and len(means) < P + 1:
             means.extend(gran.means(*frames[len(means) : P + 1]))
         cur = means[0]
@@ -290,7 +314,10 @@ class NRFTTracker:
         low = np.zeros((H, W), bool)
         upp = np.zeros((H, W), bool)
         # the P filter outputs; those beyond the object map are computed when asked for
-        self._fm = (gran, frames, means, dP, self.T1, P)
+        keep = None
+        if share is not None and self.config.upper_share > 0:
+            keep = share >= self.config.upper_share
+        self._fm = (gran, frames, means, dP, self.T1, P, keep)
         self._fm_cache: dict[int, tuple[np.ndarray, np.ndarray]] = {}
         for c in range(1, min(self.config.object_maps, P) + 1):
             lo_c, up_c = self._filter_map(c)
@@ -336,7 +363,7 @@ class NRFTTracker:
         """``(low(O_c), upp(O_c))`` of the last frame (Eq. 4.3–4.6)."""
         if c in self._fm_cache:
             return self._fm_cache[c]
-        gran, frames, means, dP, T1, _ = self._fm
+        gran, frames, means, dP, T1, _, keep = self._fm
         while len(means) <= c:
             means.extend(gran.means(frames[len(means)]))
         H, W = gran.shape
@@ -344,7 +371,10 @@ class NRFTTracker:
         Ic = np.empty((H, W), np.bool_)
         Uc = np.empty((H, W), np.uint8)
         up_c = np.zeros((H, W), np.bool_)
-        if K.lower_upper_inputs(gran.labels.ravel(), dP & dc, dP | dc, Ic.ravel(), Uc.ravel()):
+        low_in, upp_in = dP & dc, dP | dc
+        if keep is not None:  # variable precision: U_c keeps the granules mostly off background
+            upp_in &= keep | low_in
+        if K.lower_upper_inputs(gran.labels.ravel(), low_in, upp_in, Ic.ravel(), Uc.ravel()):
             n, lab = cv2.connectedComponents(Uc, connectivity=8)
             K.regions_meeting(lab.ravel(), Ic.ravel(), n, up_c.ravel())
         self._fm_cache[c] = (Ic, up_c)
@@ -377,7 +407,8 @@ class NRFTTracker:
         if len(t.corners) < 2:
             return np.zeros((4, 2)), np.ones(4, np.int64), free
         cs = np.array(t.corners, np.float64)  # k × 4 × 2
-        shift, counts = _granule_shift(cs, self.config.ThV, self.config.ThA, acceleration)
+        c = self.config
+        shift, counts = _granule_shift(cs, c.ThV, c.ThA, acceleration, c.accel_min)
         return shift, counts, free
 
     def _free_corners(self, t: _Track) -> np.ndarray:
@@ -732,10 +763,11 @@ class NRFTTracker:
         """A region becomes a track after ``P`` frames when ``|ℵ_V| > P/2`` (consistent
         shifts), no noise shift (``|ℵ_V| = 1`` on every corner: the box's latest move agrees
         with none of its earlier ones) was seen in its last ``noise_window · P`` frames, and
-        **[decision]** the consistent shift is a displacement — its mean is at least ``ThV/2``
-        px/frame — so a jittering distractor, whose shifts may agree by chance but average to
-        nothing, stays noise. With ``border="free"`` the corners held by the frame's edge do
-        not count (module docstring, step 4)."""
+        **[decision]** the region is displaced — its corners' net move over the history is at
+        least ``ThV/2`` px/frame — so a jittering distractor, whose shifts may agree by chance
+        but cancel out, stays noise (the mean of the agreeing shifts alone let one through
+        once its prediction was steadied by ``accel_min``). With ``border="free"`` the corners
+        held by the frame's edge do not count (module docstring, step 4)."""
         if t.confirmed:
             return
         shift, counts, free = self._granules(t, acceleration=False)
@@ -744,7 +776,9 @@ class NRFTTracker:
             t.last_noise = t.hits
         if t.hits < self.P or t.hits - t.last_noise < self.config.noise_window * self.P:
             return
-        if nv > self.P / 2 and np.abs(shift.mean(axis=0)).max() >= self.config.ThV / 2:
+        cs = np.array(t.corners, np.float64)
+        pace = (cs[-1] - cs[0])[free].mean(axis=0) / (len(cs) - 1)  # net px/frame
+        if nv > self.P / 2 and np.abs(pace).max() >= self.config.ThV / 2:
             t.confirmed = True
 
     def _alive(self, t: _Track) -> bool:
