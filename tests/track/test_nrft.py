@@ -280,26 +280,16 @@ def test_background_share_kernel_matches_the_band_test():
     base = rng.integers(60, 200, (H, W, 3), dtype=np.uint8)
     bg = ThreePointModel()
     for _ in range(8):
-        bg.update(
-            (base + rng.integers(0, 4, base.shape)).astype(np.uint8).reshape(-1, 3),
-            np.zeros(H * W, bool),
-        )
+        noisy = (base + rng.integers(0, 4, base.shape)).astype(np.uint8)
+        bg.update(noisy.reshape(-1, 3), np.zeros(H * W, bool))
     img = base.copy()
     img[10:30, 20:50] = 255 - img[10:30, 20:50]  # part of the frame leaves the background
     g = SpatioColor(30)(img)
-    (cur, prev, mu), share = K.mean_labels_tpe(
-        g.labels.ravel(),
-        g.n,
-        img.reshape(-1, 3),
-        base.reshape(-1, 3),
-        *bg.bands,
-        bg.E,
-        bg.sigma_min,
-    )
-    off = bg.changed(img.reshape(-1, 3))
     lab = g.labels.ravel()
+    off = bg.changed(img.reshape(-1, 3))
     ref = np.bincount(lab, weights=off, minlength=g.n) / np.bincount(lab, minlength=g.n)
-    assert 0.05 < off.mean() < 0.5
-    np.testing.assert_allclose(share, ref)
-    np.testing.assert_allclose(mu, g.means(bg.mu.reshape(H, W, 3))[0], rtol=1e-5)
-    np.testing.assert_allclose(cur, g.means(img)[0])
+    want = rng.random(g.n) < 0.5
+    share = K.band_share(lab, want, img.reshape(-1, 3), *bg.bands, bg.E, bg.sigma_min)
+    assert 0.05 < off.mean() < 0.5 and 0 < ref[want].mean() < 1
+    np.testing.assert_array_equal(share[want], ref[want])  # the same float32 test
+    assert not share[~want].any()  # only the wanted granules are tested

@@ -295,35 +295,26 @@ def mean_labels(labels, vals, n):  # pragma: no cover - compiled
 
 
 @njit(cache=True)
-def mean_labels_tpe(labels, n, x, y, a, b, c, E, sigma_min):  # pragma: no cover - compiled
+def mean_labels_tpe(labels, n, x, y, a, b, c):  # pragma: no cover - compiled
     """Per-granule means of two 3-channel images ``x``, ``y`` (``N × 3``, any real dtype) and
     of the three-point background ``μ = (a + 4b + c)/6`` (Eq. 2.6; ``a``, ``b``, ``c``
     ``N × 3`` float32) under flat ``labels`` (all ≥ 0) in one pass; ``3 × n × 3`` float64.
-    Also each granule's share of pixels of ``x`` off the background (some channel with
-    ``|x − μ| > E·σ``, ``σ = max((a − c)/6, sigma_min)``, Eq. 2.8), ``n`` float64. Sums run in
-    registers along a granule's pixel runs and go to memory only when the label changes (a
-    granule's pixels are mostly consecutive in raster order)."""
+    Sums run in registers along a granule's pixel runs and go to memory only when the label
+    changes (a granule's pixels are mostly consecutive in raster order)."""
     N = labels.size
     four = np.float32(4.0)
-    sixth = np.float32(1.0 / 6.0)
-    E = np.float32(E)
-    sigma_min = np.float32(sigma_min)
     cnt = np.zeros(n, np.int64)
-    offc = np.zeros(n, np.int64)
     s = np.zeros((n, 9), np.float64)
     out = np.zeros((3, n, 3), np.float64)
-    share = np.zeros(n, np.float64)
     if N == 0:
-        return out, share
+        return out
     g0 = labels[0]
     r = 0
-    off = 0
     s0 = s1 = s2 = s3 = s4 = s5 = s6 = s7 = s8 = 0.0
     for i in range(N + 1):
         g = labels[i] if i < N else -1
         if g != g0:
             cnt[g0] += r
-            offc[g0] += off
             s[g0, 0] += s0
             s[g0, 1] += s1
             s[g0, 2] += s2
@@ -335,7 +326,6 @@ def mean_labels_tpe(labels, n, x, y, a, b, c, E, sigma_min):  # pragma: no cover
             s[g0, 8] += s8
             s0 = s1 = s2 = s3 = s4 = s5 = s6 = s7 = s8 = 0.0
             r = 0
-            off = 0
             g0 = g
             if i == N:
                 break
@@ -346,25 +336,47 @@ def mean_labels_tpe(labels, n, x, y, a, b, c, E, sigma_min):  # pragma: no cover
         s3 += y[i, 0]
         s4 += y[i, 1]
         s5 += y[i, 2]
-        m0 = a[i, 0] + four * b[i, 0] + c[i, 0]  # 6·μ per channel
-        m1 = a[i, 1] + four * b[i, 1] + c[i, 1]
-        m2 = a[i, 2] + four * b[i, 2] + c[i, 2]
-        s6 += m0
-        s7 += m1
-        s8 += m2
-        w0 = abs(x[i, 0] - m0 * sixth) - E * max((a[i, 0] - c[i, 0]) * sixth, sigma_min)
-        w1 = abs(x[i, 1] - m1 * sixth) - E * max((a[i, 1] - c[i, 1]) * sixth, sigma_min)
-        w2 = abs(x[i, 2] - m2 * sixth) - E * max((a[i, 2] - c[i, 2]) * sixth, sigma_min)
-        if max(w0, max(w1, w2)) > 0:
-            off += 1
+        s6 += a[i, 0] + four * b[i, 0] + c[i, 0]
+        s7 += a[i, 1] + four * b[i, 1] + c[i, 1]
+        s8 += a[i, 2] + four * b[i, 2] + c[i, 2]
     for g in range(n):
         if cnt[g]:
-            share[g] = offc[g] / cnt[g]
             for f in range(3):
                 d = cnt[g] * (6.0 if f == 2 else 1.0)
                 for k in range(3):
                     out[f, g, k] = s[g, 3 * f + k] / d
-    return out, share
+    return out
+
+
+@njit(cache=True)
+def band_share(labels, want, x, a, b, c, E, sigma_min):  # pragma: no cover - compiled
+    """For the granules flagged in ``want`` (``n`` bool) under flat ``labels``: the share of
+    their pixels of ``x`` (``N × 3``) off the three-point background, i.e. some channel with
+    ``|x − μ| > E·σ``, ``μ = (a + 4b + c)/6``, ``σ = max((a − c)/6, sigma_min)`` (Eq. 2.6–2.8,
+    the same float32 test as the model's per-pixel one); ``n`` float64, 0 elsewhere. Only the
+    wanted granules' pixels are tested."""
+    n = want.size
+    off = np.zeros(n, np.int64)
+    cnt = np.zeros(n, np.int64)
+    four = np.float32(4.0)
+    sixth = np.float32(1.0 / 6.0)
+    E = np.float32(E)
+    sigma_min = np.float32(sigma_min)
+    for i in range(labels.size):
+        g = labels[i]
+        if not want[g]:
+            continue
+        cnt[g] += 1
+        for k in range(3):
+            mu = (a[i, k] + four * b[i, k] + c[i, k]) * sixth
+            if abs(x[i, k] - mu) - E * max((a[i, k] - c[i, k]) * sixth, sigma_min) > 0:
+                off[g] += 1
+                break
+    share = np.zeros(n, np.float64)
+    for g in range(n):
+        if cnt[g]:
+            share[g] = off[g] / cnt[g]
+    return share
 
 
 @njit(cache=True)

@@ -267,6 +267,7 @@ class NRFTTracker:
         from granvid.segment.granular import ThreePointModel
 
         self._bg = ThreePointModel()
+        self._bg_pending: tuple[np.ndarray, np.ndarray] | None = None
         self._frames: deque[np.ndarray] = deque(maxlen=c.P_max + 1)
         self._step = max(1, int(c.thr_c))  # colour-granule bins (Eq. 3.5) and their scratch
         self._table = np.zeros((255 // self._step + 1) ** 3, np.int64)
@@ -291,17 +292,11 @@ class NRFTTracker:
         if bands is not None and P >= 1 and gran.indptr is None and img.shape[2] == 3:
             # the hot path: f_t, f_{t−1} and the background in one compiled pass
             flat = [np.ascontiguousarray(f).reshape(H * W, 3) for f in frames[:2]]
-            (m0, m1, bmean), share = K.mean_labels_tpe(
-                gran.labels.ravel(), gran.n, *flat, *bands, self._bg.E, self._bg.sigma_min
-            )
+            m0, m1, bmean = K.mean_labels_tpe(gran.labels.ravel(), gran.n, *flat, *bands)
             means = [m0, m1]
         else:
             means = gran.means(*frames[: min(self.config.object_maps + 1, P + 1)])
-            bmean = share = None
-            if bands is not None:
-                bmean = gran.means(self._bg.mu.reshape(H, W, -1))[0]
-                off = self._bg.changed(np.ascontiguousarray(img).reshape(H * W, -1))
-                share = gran.means(off.reshape(H, W, 1).astype(np.float32))[0][:, 0]
+            bmean = None if bands is None else gran.means(self._bg.mu.reshape(H, W, -1))[0]
         if self.config.past != "background" and len(means) < P + 1:
             means.extend(gran.means(*frames[len(means) : P + 1]))
         cur = means[0]
@@ -314,10 +309,9 @@ class NRFTTracker:
         low = np.zeros((H, W), bool)
         upp = np.zeros((H, W), bool)
         # the P filter outputs; those beyond the object map are computed when asked for
-        keep = None
-        if share is not None and self.config.upper_share > 0:
-            keep = share >= self.config.upper_share
-        self._fm = (gran, frames, means, dP, self.T1, P, keep)
+        self._fm = (gran, frames, means, dP, self.T1, P)
+        # background shares of granules (variable-precision upper maps), filled as needed
+        self._share = np.full(gran.n, np.nan) if bands is not None else None
         self._fm_cache: dict[int, tuple[np.ndarray, np.ndarray]] = {}
         for c in range(1, min(self.config.object_maps, P) + 1):
             lo_c, up_c = self._filter_map(c)
@@ -363,7 +357,7 @@ class NRFTTracker:
         """``(low(O_c), upp(O_c))`` of the last frame (Eq. 4.3–4.6)."""
         if c in self._fm_cache:
             return self._fm_cache[c]
-        gran, frames, means, dP, T1, _, keep = self._fm
+        gran, frames, means, dP, T1, _ = self._fm
         while len(means) <= c:
             means.extend(gran.means(frames[len(means)]))
         H, W = gran.shape
@@ -372,13 +366,31 @@ class NRFTTracker:
         Uc = np.empty((H, W), np.uint8)
         up_c = np.zeros((H, W), np.bool_)
         low_in, upp_in = dP & dc, dP | dc
-        if keep is not None:  # variable precision: U_c keeps the granules mostly off background
-            upp_in &= keep | low_in
+        if self._share is not None and self.config.upper_share > 0:
+            # variable precision: outside I_c, U_c keeps the granules mostly off the background
+            loose = upp_in & ~low_in
+            upp_in &= low_in | (self._shares(loose) >= self.config.upper_share)
         if K.lower_upper_inputs(gran.labels.ravel(), low_in, upp_in, Ic.ravel(), Uc.ravel()):
             n, lab = cv2.connectedComponents(Uc, connectivity=8)
             K.regions_meeting(lab.ravel(), Ic.ravel(), n, up_c.ravel())
         self._fm_cache[c] = (Ic, up_c)
         return self._fm_cache[c]
+
+    def _shares(self, which: np.ndarray) -> np.ndarray:
+        """Each granule's share of pixels off the background (the three-point band test,
+        Eq. 2.8), computed for the granules of ``which`` not yet known; NaN for the others."""
+        need = which & np.isnan(self._share)
+        if need.any():
+            gran, frames = self._fm[0], self._fm[1]
+            img = np.ascontiguousarray(frames[0]).reshape(-1, 3)
+            bg = self._bg
+            if gran.indptr is None:
+                got = K.band_share(gran.labels.ravel(), need, img, *bg.bands, bg.E, bg.sigma_min)
+            else:  # overlapping granules: each granule's own pixels
+                off = bg.changed(img).reshape(gran.shape + (1,)).astype(np.float32)
+                got = gran.means(off)[0][:, 0]
+            self._share[need] = got[need]
+        return self._share
 
     @property
     def filter_maps(self) -> list[tuple[np.ndarray, np.ndarray]]:
@@ -441,10 +453,16 @@ class NRFTTracker:
         return t.box.shifted(dx, dy)
 
     # -- step 5: roughness of the location estimate --------------------------------------------
-    def _colorgran(self, img: np.ndarray, mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def _colorgran(
+        self, img: np.ndarray, mask: np.ndarray, box: Box
+    ) -> tuple[np.ndarray, np.ndarray]:
         """Colour granules (Eq. 3.5, bins of ``thr_c`` per channel) of the masked pixels, as
-        sorted codes, with their pixel counts."""
-        return K.color_granule_counts(img.reshape(-1, 3), mask.ravel(), self._step, self._table)
+        sorted codes, with their pixel counts; ``box`` is the mask's tight box (only the
+        pixels inside it are read)."""
+        H, W = mask.shape
+        rs, cs = box.pixel_slices(W, H)
+        win = np.ascontiguousarray(img[rs, cs]).reshape(-1, 3)
+        return K.color_granule_counts(win, mask[rs, cs].ravel(), self._step, self._table)
 
     def _roughness(self, img: np.ndarray, t: _Track, pred: Box) -> float:
         """Eq. 4.13, ``RÕ = 1 − |colorgran(L̃) ∩ colorgran(O_m)| / |colorgran(O_m)|``, with
@@ -523,13 +541,19 @@ class NRFTTracker:
         if len(self._frames) < 2:
             self.log.append({"frame": self.frame_index, "note": "first frame: no motion yet"})
             return []
+        if self._bg_pending is not None:
+            prev, fg = self._bg_pending
+            self._bg.update(np.ascontiguousarray(prev).reshape(-1, 3), fg)
+            self._bg_pending = None
         low, upp, info = self._filter(img)
         if self.config.background:
             # freeze only where something changes now (the lower approximation, dilated): a
             # region that differs from the background but does not move — the ghost of an object
             # that was there when the model started — is absorbed into the background
             fg = cv2.dilate(low.astype(np.uint8), np.ones((9, 9), np.uint8)) > 0
-            self._bg.update(np.ascontiguousarray(img).reshape(-1, 3), fg)
+            # applied when the next frame arrives: all of this frame's filter maps (also those
+            # asked for later, :attr:`filter_maps`) see the background they were computed with
+            self._bg_pending = (img, fg)
         # split the object map into objects: **[decision]** regions closer than ``join`` pixels
         # are one object (a car's wheels, windows and body granules change separately)
         k = self.config.join
@@ -628,7 +652,7 @@ class NRFTTracker:
         while len(t.models) > self.P:
             t.models.popleft()
             t.areas.popleft()
-        t.colors = self._colorgran(img, mask)
+        t.colors = self._colorgran(img, mask, box)
 
     def _assign(self, img: np.ndarray, t: _Track, region: np.ndarray) -> None:
         """One region for one track. Step 5: when the predicted location's colour granules do
@@ -756,7 +780,7 @@ class NRFTTracker:
         t.corners.append(box.corners)
         t.models.append(region)
         t.areas.append(int(np.count_nonzero(region)))
-        t.colors = self._colorgran(self._frames[-1], region)
+        t.colors = self._colorgran(self._frames[-1], region, box)
         self._tracks.append(t)
 
     def _confirm(self, t: _Track) -> None:
