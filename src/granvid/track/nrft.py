@@ -3,11 +3,11 @@ and total occlusion.
 
 **Status: experimental** (``granvid track --method nrft``). Measured on the synthetic scenes
 (150 frames, seed 1, amodal ground truth, IoU 0.5): MOTA / IDF1 = ``occlusion`` 0.92 / 0.96
-(the walker is reported ``occluded`` while hidden and keeps its id on seeds 1–4; its corners
-stay within 3 px of the truth on seeds 1, 3, 4, seed 2's drift 10 px), ``overlap`` 0.96 /
+(the walker is reported ``occluded`` while hidden and keeps its id, its corners within 3 px
+of the truth, on seeds 1–4), ``overlap`` 0.96 /
 0.98 (no switch), ``appear`` 0.87 / 0.93 (late objects labelled within ``P`` frames),
 ``stop-go`` 0.94 / 0.97, ``sudden-change`` 0.91 / 0.95, ``random-motion`` 0.92 / 0.96 (no
-track on a jittering distractor, seeds 0–3), ``multi`` 0.39 / 0.61 (uniform cars are found in
+track on a jittering distractor, seeds 0–3), ``multi`` 0.40 / 0.62 (uniform cars are found in
 pieces) — above MOG2 + Norfair on every scene; CDnet highway MODA 0.18 (baseline −0.01).
 TUD-Campus: no track confirmed — at Thr 30 the object map's regions are groups of people and
 their trails, not persons; :meth:`NRFTConfig.crowd` (chosen on TUD-Campus) reaches MOTA −0.08 /
@@ -756,9 +756,14 @@ class NRFTTracker:
         """No region for this track. **[decision]** If its last location still looks like its
         model (``RÕ ≤ Th_O / 2`` there, and no worse than at the prediction) the object has
         stopped: it stays put (a motion-based filter does not see still objects). Otherwise it is
-        hidden and coasts along its prediction (``occluded``)."""
+        hidden and coasts along its prediction (``occluded``). A track already coasting keeps
+        coasting: half behind an occluder its last box still looks like the model, and a
+        one-frame stop there would slow the coasting box (occlusion seed 2 drifted 10 px)."""
         if not t.confirmed:
             t.missing += 1
+            return
+        if t.state == TrackState.OCCLUDED:  # hidden already: it goes on behind the occluder
+            self._coast(t)
             return
         stay = self._roughness(img, t, t.box)
         moved = self._roughness(img, t, t.predicted or t.box)
