@@ -4,7 +4,8 @@
 
 Synthetic scenes (150 frames, seed 1, 320×240; amodal ground truth, distractors ignored) and
 TUD-Campus (../shared/data/mot, processed at 240 px height, ground truth scaled alike); CLEAR MOT
-and identity measures at IoU 0.5 (granvid.metrics.mot, py-motmetrics' rules).
+and identity measures at IoU 0.5 (granvid.metrics.mot, py-motmetrics' rules). Then whether the
+crowd setting carries over: CDnet highway (detection measures) and OTB Crossing (one walker).
 """
 
 from __future__ import annotations
@@ -166,6 +167,7 @@ def main() -> None:
             print(f"| {name} | {r:.3f} | {p:.3f} | {k:.1f} |")
         tud_strip(frames, gt, trackers)
     cdnet_check(trackers)
+    crossing_check(trackers)
 
 
 def _synthetic_gt(s):
@@ -228,6 +230,36 @@ def cdnet_check(trackers) -> None:
             f"| {name} | {tp / (tp + fn):.3f} | {tp / max(tp + fp, 1):.3f} | "
             f"{1 - (fp + fn) / (tp + fn):.3f} |"
         )
+
+
+def crossing_check(trackers) -> None:
+    """Does the crowd setting carry over to another pedestrian sequence? OTB *Crossing* (static
+    camera, 360×240, 120 frames) annotates one walker among several, so only that walker is
+    scored: the share of frames where a track given out covers it at IoU ≥ 0.5, how many ids
+    did, and how many tracks a frame holds (the others are unannotated, not known false)."""
+    from granvid.io.groundtruth import read_otb
+    from granvid.types import iou_matrix
+
+    root = DATA / "otb" / "data" / "Crossing"
+    if not root.is_dir():
+        return
+    frames = list(open_source(root / "img"))
+    gt = read_otb(root / "groundtruth_rect.txt")
+    print("\n| OTB Crossing (one annotated walker) | frames found | ids on it | tracks/frame |")
+    print("|---|---:|---:|---:|")
+    for name, make in trackers.items():
+        tr = make()
+        found, ids, rows = 0, set(), 0
+        for f, g in zip(frames, gt):
+            ts = tr.update(f)
+            rows += len(ts)
+            if ts:
+                io = iou_matrix(g[None], np.array([t.box.as_array() for t in ts]))[0]
+                k = int(np.argmax(io))
+                if io[k] >= 0.5:
+                    found += 1
+                    ids.add(ts[k].id)
+        print(f"| {name} | {found / len(gt):.3f} | {len(ids)} | {rows / len(gt):.2f} |")
 
 
 if __name__ == "__main__":
