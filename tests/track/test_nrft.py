@@ -87,6 +87,10 @@ def test_no_motion_no_tracks_and_bad_input():
         NRFTConfig(corners=5)
     with pytest.raises(ParameterError, match="border"):
         NRFTConfig(border="some")
+    with pytest.raises(ParameterError, match="upper_share"):
+        NRFTConfig(upper_share=1.5)
+    with pytest.raises(ParameterError, match="accel_min"):
+        NRFTConfig(accel_min=0)
 
 
 def test_consistent_corners_count():
