@@ -294,3 +294,19 @@ def test_background_share_kernel_matches_the_band_test():
     assert 0.05 < off.mean() < 0.5 and 0 < ref[want].mean() < 1
     np.testing.assert_array_equal(share[want], ref[want])  # the same float32 test
     assert not share[~want].any()  # only the wanted granules are tested
+
+
+@pytest.mark.parametrize(
+    "switch",
+    [{"overlap": True}, {"past": "frames"}, {"complement": "one-minus"}, {"object_maps": 2}],
+)
+def test_switchable_readings_track_the_walker(switch):
+    # the documented alternatives (overlapping granules take the general granule-mean and
+    # background-share path) still find and follow a lone walker
+    from granvid.types import Box
+
+    s = make_scene("single", frames=150, seed=1)
+    tr = NRFTTracker(NRFTConfig(**switch))
+    for t in range(40):
+        tracks = tr.update(Frame(t, t / 15, s.render(t)[0]))
+    assert len(tracks) == 1 and tracks[0].box.iou(Box(*s.records[39][0]["amodal"])) > 0.8
