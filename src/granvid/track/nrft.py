@@ -255,6 +255,7 @@ class _Track:
     visible: np.ndarray | None = None
     odd: int = 0
     last_noise: int = -(10**9)  # ``hits`` at the last noise shift (|ℵ_V| = 1)
+    held: Box | None = None  # where a coasting track looked stopped last frame
     diag: dict = field(default_factory=dict)
 
 
@@ -661,6 +662,7 @@ class NRFTTracker:
         occlusion is suspected: step 6 resolves the region's granules and the object's location
         is the prediction (so a partly hidden object keeps its full box); else the region is the
         object."""
+        t.held = None
         pred = t.predicted or t.box
         ro = self._roughness(img, t, pred)
         t.diag = {"roughness": ro}
@@ -702,6 +704,7 @@ class NRFTTracker:
         """Overlap: split the region's granules between the claiming tracks (step 6)."""
         for t in ts:
             t.diag = {}
+            t.held = None
         masks = self._entropy_mask(ts, region)
         for t, m in zip(ts, masks):
             t.diag.update({"overlap": True, "pixels": int(m.sum())})
@@ -756,26 +759,38 @@ class NRFTTracker:
         """No region for this track. **[decision]** If its last location still looks like its
         model (``RÕ ≤ Th_O / 2`` there, and no worse than at the prediction) the object has
         stopped: it stays put (a motion-based filter does not see still objects). Otherwise it is
-        hidden and coasts along its prediction (``occluded``). A track already coasting keeps
-        coasting: half behind an occluder its last box still looks like the model, and a
-        one-frame stop there would slow the coasting box (occlusion seed 2 drifted 10 px)."""
+        hidden and coasts along its prediction (``occluded``). A track already coasting must
+        pass that test on two frames in a row at the same place, and then stops there: half
+        behind an occluder its last box still looks like the model for one frame, and a stop
+        there slowed the coasting box (occlusion seed 2 drifted 10 px), while an object that
+        stops as it is hidden stays alike frame after frame."""
         if not t.confirmed:
             t.missing += 1
             return
-        if t.state == TrackState.OCCLUDED:  # hidden already: it goes on behind the occluder
-            self._coast(t)
-            return
+        held, t.held = t.held, None
+        if t.state == TrackState.OCCLUDED and held is not None:
+            r = self._roughness(img, t, held)
+            if r <= self.config.Th_O / 2:  # still there: it stopped where it was last frame
+                t.corners[-1] = held.corners  # the coasting step it did not take
+                t.box = held
+                self._stop(t, r)
+                return
         stay = self._roughness(img, t, t.box)
         moved = self._roughness(img, t, t.predicted or t.box)
         if stay <= self.config.Th_O / 2 and stay <= moved:
-            t.corners.append(t.box.corners)
-            while len(t.corners) > self.P + 1:
-                t.corners.popleft()
-            t.state = TrackState.STOPPED
-            t.missing = 0
-            t.diag = {"roughness": stay, "stopped": True}
-            return
+            if t.state != TrackState.OCCLUDED:
+                self._stop(t, stay)
+                return
+            t.held = t.box
         self._coast(t)
+
+    def _stop(self, t: _Track, roughness: float) -> None:
+        t.corners.append(t.box.corners)
+        while len(t.corners) > self.P + 1:
+            t.corners.popleft()
+        t.state = TrackState.STOPPED
+        t.missing = 0
+        t.diag = {"roughness": roughness, "stopped": True}
 
     def _spawn(self, region: np.ndarray) -> None:
         box = Box.from_mask(region)
