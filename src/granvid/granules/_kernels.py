@@ -706,3 +706,41 @@ def merge_motion_layers(labels, P, HW, n, parent):  # pragma: no cover - compile
     for g in range(n):
         parent[g] = root_id[roots[g]]
     return m
+
+
+@njit(cache=True)
+def masked_label_stats(lab, mask, n):  # pragma: no cover - compiled
+    """Sets ``lab`` (``H × W`` labels ``0..n−1``) to 0 outside ``mask`` in place and returns,
+    per label, the tight box and the number of its pixels inside ``mask``: ``n × 5`` int64
+    ``(x, y, w, h, area)``, zeros for a label with no such pixel."""
+    H, W = lab.shape
+    x0 = np.full(n, W, np.int64)
+    y0 = np.full(n, H, np.int64)
+    x1 = np.full(n, -1, np.int64)
+    y1 = np.full(n, -1, np.int64)
+    cnt = np.zeros(n, np.int64)
+    for y in range(H):
+        for x in range(W):
+            if not mask[y, x]:
+                lab[y, x] = 0
+                continue
+            g = lab[y, x]
+            if g == 0:
+                continue
+            cnt[g] += 1
+            if x < x0[g]:
+                x0[g] = x
+            if x > x1[g]:
+                x1[g] = x
+            if y < y0[g]:
+                y0[g] = y
+            y1[g] = y
+    out = np.zeros((n, 5), np.int64)
+    for g in range(1, n):
+        if cnt[g]:
+            out[g, 0] = x0[g]
+            out[g, 1] = y0[g]
+            out[g, 2] = x1[g] - x0[g] + 1
+            out[g, 3] = y1[g] - y0[g] + 1
+            out[g, 4] = cnt[g]
+    return out

@@ -569,7 +569,10 @@ class NRFTTracker:
         n, lab, stats, _ = cv2.connectedComponentsWithStatsWithAlgorithm(
             grouped, 8, cv2.CV_32S, cv2.CCL_BBDT
         )
-        lab = np.where(omap, lab, 0)
+        # each region's pixels, tight box and size are the object map's own, not the dilated
+        # grouping's (its boxes were 3 px larger on every side and ``min_area`` counted the
+        # dilation)
+        stats = K.masked_label_stats(lab, omap, n)
         dets = [k for k in range(1, n) if stats[k, cv2.CC_STAT_AREA] >= self.config.min_area]
         dboxes = np.array(
             [[stats[k, 0], stats[k, 1], stats[k, 2], stats[k, 3]] for k in dets], float
