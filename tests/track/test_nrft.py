@@ -126,7 +126,7 @@ def test_consistent_corners_count():
 @pytest.mark.slow
 def test_crowd_setting_confirms_pedestrians_on_tud_campus():
     # the measured level (docs/results/ch4.md): the book's defaults confirm no track on
-    # TUD-Campus; NRFTConfig.crowd() tracks some pedestrians (MOTA -0.081, IDF1 0.258)
+    # TUD-Campus; NRFTConfig.crowd() tracks some pedestrians (MOTA -0.031, IDF1 0.284)
     from granvid.io import open_source
     from granvid.io.groundtruth import read_mot
     from granvid.metrics.mot import MOTAccumulator

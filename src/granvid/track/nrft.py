@@ -2,18 +2,17 @@
 and total occlusion.
 
 **Status: experimental** (``granvid track --method nrft``). Measured on the synthetic scenes
-(150 frames, seed 1, amodal ground truth, IoU 0.5): MOTA / IDF1 = ``occlusion`` 0.92 / 0.96
+(150 frames, seed 1, amodal ground truth, IoU 0.5): MOTA / IDF1 = ``occlusion`` 0.91 / 0.95
 (the walker is reported ``occluded`` while hidden and keeps its id, its corners within 3 px
-of the truth, on seeds 1–4), ``overlap`` 0.96 /
-0.98 (no switch), ``appear`` 0.87 / 0.93 (late objects labelled within ``P`` frames),
-``stop-go`` 0.94 / 0.97, ``sudden-change`` 0.91 / 0.95, ``random-motion`` 0.92 / 0.96 (no
-track on a jittering distractor, seeds 0–3), ``multi`` 0.40 / 0.62 (uniform cars are found in
-pieces) — above MOG2 + Norfair on every scene; CDnet highway MODA 0.18 (baseline −0.01).
-TUD-Campus: no track confirmed — at Thr 30 the object map's regions are groups of people and
-their trails, not persons; :meth:`NRFTConfig.crowd` (chosen on TUD-Campus) reaches MOTA −0.08 /
-IDF1 0.26 there (baseline −0.85 / 0.18) but breaks the synthetic scenes
-(``docs/results/ch4.md``). A frame costs 4–6 ms at 320×240 (≈ 2.9× MOG2 in
-``granvid bench track``).
+of the truth, on seeds 1–4), ``overlap`` 0.95 / 0.97 (no switch), ``appear`` 0.87 / 0.93
+(late objects labelled within ``P`` frames), ``stop-go`` 0.94 / 0.97, ``sudden-change``
+0.92 / 0.96, ``random-motion`` 0.92 / 0.96 (no track on a jittering distractor, seeds 0–3),
+``multi`` 0.39 / 0.57 (uniform cars are found in pieces) — MOTA above MOG2 + Norfair on every
+scene; CDnet highway MODA 0.27 (baseline −0.01). TUD-Campus: no track confirmed — at Thr 30 the
+object map's regions are groups of people and their trails, not persons;
+:meth:`NRFTConfig.crowd` (chosen on TUD-Campus) reaches MOTA −0.03 / IDF1 0.28 there (baseline
+−0.85 / 0.18) but fails two synthetic scenes and OTB Crossing (``docs/results/ch4.md``). A frame
+costs 4–6 ms at 320×240 (≈ 2.9× MOG2 in ``granvid bench track``).
 
 Per frame (Algorithm 3):
 
@@ -148,8 +147,9 @@ class NRFTConfig:
         """Pedestrians on real video: finer granules (Thr 15), objects from the lower maps,
         ``ThV`` 4 px, two consistent corners, every corner counted (``border="all"``) and no
         noise window (a walker's box jitters like a noise mover's). Chosen on TUD-Campus
-        itself — there MOTA −0.081 / IDF1 0.258 against the defaults' 0 / 0 and the mog2-norfair
-        baseline's −0.852 / 0.178 — and it breaks the synthetic scenes, so not the default."""
+        itself — there MOTA −0.031 / IDF1 0.284 against the defaults' 0 / 0 and the mog2-norfair
+        baseline's −0.852 / 0.178 — it fails the synthetic ``occlusion`` and ``appear`` scenes
+        and OTB Crossing's walker, so it is not the default."""
         base = {
             "thr": 15.0,
             "object_map": "lower",
