@@ -145,25 +145,37 @@ def test_crowd_setting_confirms_pedestrians_on_tud_campus():
     assert m["IDF1"] > 0.178 and m["MOTA"] > -0.852  # the mog2-norfair baseline's
 
 
-def test_crossing_walkers_keep_their_ids():
+def _scene_mot(scene, seed, look=None):
+    """CLEAR MOT / identity summary of NRFT (defaults) over a 150-frame synthetic scene against
+    its amodal boxes (distractors are noise, not objects); ``look(tracks)`` sees every frame."""
     from granvid.metrics.mot import MOTAccumulator
 
-    s = make_scene("overlap", frames=150, seed=1)
+    s = make_scene(scene, frames=150, seed=seed)
     tr = NRFTTracker()
     acc = MOTAccumulator()
-    entropy = []
     for t in range(150):
         tracks = tr.update(Frame(t, t / 15, s.render(t)[0]))
-        assert all("snr" in k.diagnostics for k in tracks)
-        entropy += [k.diagnostics for k in tracks if "ei_o" in k.diagnostics]
-        recs = s.records[t]
+        if look is not None:
+            look(tracks)
+        recs = [r for r in s.records[t] if r["kind"] != "distractor"]
         acc.update(
             [r["id"] for r in recs],
             np.array([r["amodal"] for r in recs]).reshape(-1, 4),
             [k.id for k in tracks],
             np.array([k.box.as_array() for k in tracks]).reshape(-1, 4),
         )
-    m = acc.summary()
+    return acc.summary()
+
+
+def test_crossing_walkers_keep_their_ids():
+
+    entropy = []
+
+    def look(tracks):
+        assert all("snr" in k.diagnostics for k in tracks)
+        entropy.extend(k.diagnostics for k in tracks if "ei_o" in k.diagnostics)
+
+    m = _scene_mot("overlap", 1, look)
     assert m["IDSW"] == 0 and m["IDF1"] > 0.9 and m["MOTA"] > 0.85
     # step 6 ran while the walkers overlapped, and its values are reported per track
     assert entropy and all(1 / (math.e + 1) - 1e-9 <= d["ei_o"] <= 1 for d in entropy)
@@ -320,23 +332,9 @@ def test_objects_that_stop_while_hidden_and_walkers_that_pass_behind():
     # switch (seed 0: the walker's region is missing for one frame just before the pillar, the
     # track stops there for that frame, coasts too slowly and ends before the walker comes out).
     # A coasting track that never stops loses the objects that stop while hidden (0.53-0.60)
-    from granvid.metrics.mot import MOTAccumulator
-
     switches = 0
     for seed in (0, 1, 2, 3):
-        s = make_scene("occlusion+sudden-change", frames=150, seed=seed)
-        tr = NRFTTracker()
-        acc = MOTAccumulator()
-        for t in range(150):
-            tracks = tr.update(Frame(t, t / 15, s.render(t)[0]))
-            recs = [r for r in s.records[t] if r["kind"] != "distractor"]
-            acc.update(
-                [r["id"] for r in recs],
-                np.array([r["amodal"] for r in recs]).reshape(-1, 4),
-                [k.id for k in tracks],
-                np.array([k.box.as_array() for k in tracks]).reshape(-1, 4),
-            )
-        m = acc.summary()
+        m = _scene_mot("occlusion+sudden-change", seed)
         assert m["MOTA"] > 0.7, (seed, m["MOTA"])
         switches += m["IDSW"]
     assert switches <= 1
