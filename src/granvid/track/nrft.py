@@ -760,9 +760,10 @@ class NRFTTracker:
 
     def _unseen(self, img: np.ndarray, t: _Track) -> None:
         """No region for this track. **[decision]** If its last location still looks like its
-        model (``RÕ ≤ Th_O / 2`` there, and no worse than at the prediction) the object has
-        stopped: it stays put (a motion-based filter does not see still objects). Otherwise it is
-        hidden and coasts along its prediction (``occluded``). A track already coasting must
+        model (``RÕ ≤ Th_O / 2`` there, and no worse than at the prediction — strictly better
+        for a track that was moving) the object has stopped: it stays put (a motion-based filter
+        does not see still objects). Otherwise it is hidden and coasts along its prediction
+        (``occluded``). A track already coasting must
         pass that test on two frames in a row at the same place, and then stops there: half
         behind an occluder its last box still looks like the model for one frame, and a stop
         there slowed the coasting box (occlusion seed 2 drifted 10 px), while an object that
@@ -780,7 +781,10 @@ class NRFTTracker:
                 return
         stay = self._roughness(img, t, t.box)
         moved = self._roughness(img, t, t.predicted or t.box)
-        if stay <= self.config.Th_O / 2 and stay <= moved:
+        # a moving track needs its last place to match strictly better than the predicted one: a
+        # tie (both windows hold the model's colours) is no evidence that it stopped
+        better = stay < moved if t.state == TrackState.MOVING else stay <= moved
+        if stay <= self.config.Th_O / 2 and better:
             if t.state != TrackState.OCCLUDED:
                 self._stop(t, stay)
                 return
