@@ -328,7 +328,7 @@ def test_switchable_readings_track_the_walker(switch):
 @pytest.mark.slow
 def test_objects_that_stop_while_hidden_and_walkers_that_pass_behind():
     # the demo's scene (occlusion + sudden change): a walker passes behind a pillar while other
-    # objects stop; measured MOTA 0.741 / 0.746 / 0.719 / 0.818 on seeds 0-3 and one identity
+    # objects stop; measured MOTA 0.741 / 0.755 / 0.743 / 0.818 on seeds 0-3 and one identity
     # switch (seed 0: the walker's region is missing for one frame just before the pillar, the
     # track stops there for that frame, coasts too slowly and ends before the walker comes out).
     # A coasting track that never stops loses the objects that stop while hidden (0.53-0.60)
