@@ -763,11 +763,11 @@ class NRFTTracker:
         model (``RÕ ≤ Th_O / 2`` there, and no worse than at the prediction — strictly better
         for a track that was moving) the object has stopped: it stays put (a motion-based filter
         does not see still objects). Otherwise it is hidden and coasts along its prediction
-        (``occluded``). A track already coasting must
-        pass that test on two frames in a row at the same place, and then stops there: half
-        behind an occluder its last box still looks like the model for one frame, and a stop
-        there slowed the coasting box (occlusion seed 2 drifted 10 px), while an object that
-        stops as it is hidden stays alike frame after frame."""
+        (``occluded``). A track already coasting must pass that test on two frames in a row at
+        the same place, and then stops there: half behind an occluder its last box still looks
+        like the model for one frame, and a stop there slowed the coasting box (occlusion seed
+        2 drifted 10 px), while an object that stops as it is hidden stays alike frame after
+        frame."""
         if not t.confirmed:
             t.missing += 1
             return
@@ -792,6 +792,7 @@ class NRFTTracker:
         self._coast(t)
 
     def _stop(self, t: _Track, roughness: float) -> None:
+        """The object stands still at ``t.box``: a zero shift in its corner history."""
         t.corners.append(t.box.corners)
         while len(t.corners) > self.P + 1:
             t.corners.popleft()
@@ -822,7 +823,7 @@ class NRFTTracker:
         held by the frame's edge do not count (module docstring, step 4)."""
         if t.confirmed:
             return
-        shift, counts, free = self._granules(t, acceleration=False)
+        _, counts, free = self._granules(t, acceleration=False)
         nv = self._reach(counts[free])
         if counts[free].max() == 1 and len(t.corners) >= 3:  # |ℵ_V| = 1 everywhere: noise
             t.last_noise = t.hits
