@@ -348,30 +348,37 @@ def mean_labels_tpe(labels, n, x, y, a, b, c):  # pragma: no cover - compiled
     return out
 
 
+@njit(cache=True, inline="always")
+def off_band(x, a, b, c, i, E, sigma_min):  # pragma: no cover - compiled
+    """Pixel ``i`` of ``x`` (``N × C``) leaves its three-point band on some channel:
+    ``|x − μ| > E·σ`` with ``μ = (a + 4b + c)/6``, ``σ = max((a − c)/6, sigma_min)``
+    (Eq. 2.6–2.8; ``a``, ``b``, ``c`` ``N × C`` float32, ``E`` and ``sigma_min`` float32),
+    branch-free over the channels. The one band test of the model and of :func:`band_share`."""
+    sixth = np.float32(1.0 / 6.0)
+    four = np.float32(4.0)
+    worst = np.float32(-1.0)
+    for k in range(x.shape[1]):
+        mu = (a[i, k] + four * b[i, k] + c[i, k]) * sixth
+        s = max((a[i, k] - c[i, k]) * sixth, sigma_min)
+        worst = max(worst, abs(x[i, k] - mu) - E * s)
+    return worst > 0
+
+
 @njit(cache=True)
 def band_share(labels, want, x, a, b, c, E, sigma_min):  # pragma: no cover - compiled
     """For the granules flagged in ``want`` (``n`` bool) under flat ``labels``: the share of
-    their pixels of ``x`` (``N × 3``) off the three-point background, i.e. some channel with
-    ``|x − μ| > E·σ``, ``μ = (a + 4b + c)/6``, ``σ = max((a − c)/6, sigma_min)`` (Eq. 2.6–2.8,
-    the same float32 test as the model's per-pixel one); ``n`` float64, 0 elsewhere. Only the
-    wanted granules' pixels are tested."""
+    their pixels of ``x`` (``N × C``) off the three-point background (:func:`off_band`);
+    ``n`` float64, 0 elsewhere. Only the wanted granules' pixels are tested."""
     n = want.size
     off = np.zeros(n, np.int64)
     cnt = np.zeros(n, np.int64)
-    four = np.float32(4.0)
-    sixth = np.float32(1.0 / 6.0)
     E = np.float32(E)
     sigma_min = np.float32(sigma_min)
     for i in range(labels.size):
         g = labels[i]
-        if not want[g]:
-            continue
-        cnt[g] += 1
-        for k in range(3):
-            mu = (a[i, k] + four * b[i, k] + c[i, k]) * sixth
-            if abs(x[i, k] - mu) - E * max((a[i, k] - c[i, k]) * sixth, sigma_min) > 0:
-                off[g] += 1
-                break
+        if want[g]:
+            cnt[g] += 1
+            off[g] += off_band(x, a, b, c, i, E, sigma_min)
     share = np.zeros(n, np.float64)
     for g in range(n):
         if cnt[g]:

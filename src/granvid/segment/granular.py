@@ -39,6 +39,7 @@ from numba import njit
 
 from granvid.errors import ParameterError
 from granvid.granules import SpatioColor
+from granvid.granules._kernels import off_band
 from granvid.segment.temporal import as_image
 from granvid.types import Approximation, Frame, to_gray
 
@@ -47,18 +48,10 @@ __all__ = ["GranularSegmenter", "ThreePointModel"]
 
 @njit(cache=True)
 def _changed(x, a, b, c, E, sigma_min, out):  # pragma: no cover - compiled
-    """``out[i]`` = some channel of pixel ``i`` leaves its TPE band ``|x − μ| > E·σ`` (Eq. 2.8),
-    branch-free over the channels."""
-    n, C = x.shape
-    sixth = np.float32(1.0 / 6.0)
-    four = np.float32(4.0)
-    for i in range(n):
-        worst = np.float32(-1.0)
-        for k in range(C):
-            mu = (a[i, k] + four * b[i, k] + c[i, k]) * sixth
-            s = max((a[i, k] - c[i, k]) * sixth, sigma_min)
-            worst = max(worst, abs(x[i, k] - mu) - E * s)
-        out[i] = worst > 0
+    """``out[i]`` = some channel of pixel ``i`` leaves its TPE band ``|x − μ| > E·σ`` (Eq. 2.8,
+    :func:`granvid.granules._kernels.off_band`)."""
+    for i in range(x.shape[0]):
+        out[i] = off_band(x, a, b, c, i, E, sigma_min)
 
 
 @njit(cache=True)
