@@ -238,7 +238,6 @@ def crossing_check(trackers) -> None:
     scored: the share of frames where a track given out covers it at IoU ≥ 0.5, how many ids
     did, and how many tracks a frame holds (the others are unannotated, not known false)."""
     from granvid.io.groundtruth import read_otb
-    from granvid.types import iou_matrix
 
     root = DATA / "otb" / "data" / "Crossing"
     if not root.is_dir():

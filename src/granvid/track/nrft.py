@@ -255,7 +255,7 @@ class _Track:
     visible: np.ndarray | None = None
     odd: int = 0
     last_noise: int = -(10**9)  # ``hits`` at the last noise shift (|ℵ_V| = 1)
-    held: Box | None = None  # where a coasting track looked stopped last frame
+    held: tuple[int, Box] | None = None  # (frame, box) where a coasting track looked stopped
     diag: dict = field(default_factory=dict)
 
 
@@ -665,7 +665,6 @@ class NRFTTracker:
         occlusion is suspected: step 6 resolves the region's granules and the object's location
         is the prediction (so a partly hidden object keeps its full box); else the region is the
         object."""
-        t.held = None
         pred = t.predicted or t.box
         ro = self._roughness(img, t, pred)
         t.diag = {"roughness": ro}
@@ -707,7 +706,6 @@ class NRFTTracker:
         """Overlap: split the region's granules between the claiming tracks (step 6)."""
         for t in ts:
             t.diag = {}
-            t.held = None
         masks = self._entropy_mask(ts, region)
         for t, m in zip(ts, masks):
             t.diag.update({"overlap": True, "pixels": int(m.sum())})
@@ -772,11 +770,11 @@ class NRFTTracker:
             t.missing += 1
             return
         held, t.held = t.held, None
-        if t.state == TrackState.OCCLUDED and held is not None:
-            r = self._roughness(img, t, held)
+        if t.state == TrackState.OCCLUDED and held and held[0] == self.frame_index - 1:
+            r = self._roughness(img, t, held[1])
             if r <= self.config.Th_O / 2:  # still there: it stopped where it was last frame
-                t.corners[-1] = held.corners  # the coasting step it did not take
-                t.box = held
+                t.corners[-1] = held[1].corners  # the coasting step it did not take
+                t.box = held[1]
                 self._stop(t, r)
                 return
         stay = self._roughness(img, t, t.box)
@@ -788,7 +786,7 @@ class NRFTTracker:
             if t.state != TrackState.OCCLUDED:
                 self._stop(t, stay)
                 return
-            t.held = t.box
+            t.held = (self.frame_index, t.box)
         self._coast(t)
 
     def _stop(self, t: _Track, roughness: float) -> None:
