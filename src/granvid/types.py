@@ -147,11 +147,15 @@ class Box:
     def as_array(self) -> np.ndarray:
         return np.array([self.x, self.y, self.w, self.h], dtype=np.float64)
 
-    def iou(self, other: Box) -> float:
-        """Intersection over union (0 when both are empty)."""
+    def overlap(self, other: Box) -> float:
+        """Area of the intersection with ``other``."""
         iw = min(self.x1, other.x1) - max(self.x, other.x)
         ih = min(self.y1, other.y1) - max(self.y, other.y)
-        inter = max(iw, 0.0) * max(ih, 0.0)
+        return max(iw, 0.0) * max(ih, 0.0)
+
+    def iou(self, other: Box) -> float:
+        """Intersection over union (0 when both are empty)."""
+        inter = self.overlap(other)
         union = self.area + other.area - inter
         return inter / union if union > 0 else 0.0
 

@@ -1,4 +1,5 @@
 import math
+from collections import deque
 
 import cv2
 import numpy as np
@@ -7,7 +8,7 @@ import pytest
 from granvid.errors import ParameterError
 from granvid.synth import make_scene
 from granvid.track.nrft import NRFTConfig, NRFTTracker, intuitionistic_entropy
-from granvid.types import Frame, TrackState
+from granvid.types import Box, Frame, TrackState
 
 
 def test_intuitionistic_entropy_range_and_values():
@@ -328,16 +329,71 @@ def test_switchable_readings_track_the_walker(switch):
 @pytest.mark.slow
 def test_objects_that_stop_while_hidden_and_walkers_that_pass_behind():
     # the demo's scene (occlusion + sudden change): a walker passes behind a pillar while other
-    # objects stop; measured MOTA 0.741 / 0.755 / 0.743 / 0.818 on seeds 0-3 and one identity
-    # switch (seed 0: the walker's region is missing for one frame just before the pillar, the
-    # track stops there for that frame, coasts too slowly and ends before the walker comes out).
+    # objects stop; measured MOTA 0.803 / 0.808 / 0.743 / 0.832 on seeds 0-3, no identity
+    # switch. Before the one-frame stop was undone (and tracks coasted 15 frames, not 20) seed
+    # 0's second walker, whose region is missing for one frame just before the pillar, coasted
+    # too slowly and ended before it came out: a new id (0.741 / 0.755 / 0.743 / 0.818).
     # A coasting track that never stops loses the objects that stop while hidden (0.53-0.60)
-    switches = 0
     for seed in (0, 1, 2, 3):
         m = _scene_mot("occlusion+sudden-change", seed)
-        assert m["MOTA"] > 0.7, (seed, m["MOTA"])
-        switches += m["IDSW"]
-    assert switches <= 1
+        assert m["MOTA"] > 0.7 and m["IDSW"] == 0, (seed, m["MOTA"], m["IDSW"])
+
+
+def _moving_track(tr, x0=40.0, step=2.0, frames=6):
+    """A confirmed track that moved ``step`` px/frame to the right for ``frames`` frames."""
+    from granvid.track.nrft import _Track
+
+    tr._frames.append(np.zeros((240, 320, 3), np.uint8))
+    t = _Track(1, Box(x0 + step * (frames - 1), 100.0, 20.0, 40.0), None, confirmed=True)
+    t.corners = deque(Box(x0 + step * k, 100.0, 20.0, 40.0).corners for k in range(frames))
+    return t
+
+
+def test_a_lone_one_frame_stop_before_coasting_is_undone():
+    # a moving track that "stops" for one frame and is hidden on the next did not stop: it
+    # coasts on at its own speed (2 px/frame), not at the speed its zero step would give
+    tr = NRFTTracker()
+    t = _moving_track(tr)
+    tr.frame_index = 10
+    t.predicted = t.box.shifted(2.0, 0.0)
+    tr._stop(t, 0.0)
+    assert t.state == TrackState.STOPPED and t.box.x == 50.0
+    tr.frame_index = 11
+    t.predicted = tr._predict(t, 320, 240)
+    assert t.predicted.x < 52.0  # the zero step slows the plain prediction down
+    tr._coast(t)
+    assert t.state == TrackState.OCCLUDED and t.box.x == pytest.approx(54.0)
+    # a second stop within P frames of the first is not lone: kept as a stop (an object found
+    # every other frame would otherwise coast on its double steps)
+    t2 = _moving_track(tr)
+    t2.last_stop = 8
+    tr.frame_index = 10
+    t2.predicted = t2.box.shifted(2.0, 0.0)
+    tr._stop(t2, 0.0)
+    tr.frame_index = 11
+    t2.predicted = tr._predict(t2, 320, 240)
+    slow = t2.predicted.x
+    tr._coast(t2)
+    assert t2.box.x == pytest.approx(slow) and slow < 52.0
+
+
+def test_a_stopped_piece_inside_a_larger_track_ends():
+    # a stopped track inside (>= 90 %) a confirmed track at least twice its size is a piece of
+    # that object; a hidden (occluded) one there, or one of the same size, is kept
+    from granvid.track.nrft import _Track
+
+    def track(i, box, state):
+        return _Track(i, Box(*box), None, confirmed=True, state=state)
+
+    tr = NRFTTracker()
+    car = track(1, (100, 50, 60, 30), TrackState.STOPPED)
+    wheel = track(2, (130, 70, 10, 8), TrackState.STOPPED)
+    hidden = track(3, (110, 55, 10, 10), TrackState.OCCLUDED)
+    outside = track(4, (155, 70, 10, 8), TrackState.STOPPED)  # half out of the car's box
+    twin = track(5, (102, 52, 58, 28), TrackState.STOPPED)
+    tr._tracks = [car, wheel, hidden, outside, twin]
+    tr._drop_fragments()
+    assert [t.id for t in tr._tracks] == [1, 3, 4, 5]
 
 
 def test_regions_are_the_object_maps_own_pixels():

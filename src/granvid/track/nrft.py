@@ -80,7 +80,13 @@ Per frame (Algorithm 3):
    for the granule put in the background; ``"one-minus"`` uses ``1 − EI_O``).
 7. **Identities.** A track whose object is not seen while its predicted location is hidden is
    ``occluded``: its box keeps moving with the prediction and it keeps its id; it ends after
-   ``max_missing`` frames without support.
+   ``max_missing`` frames without support (default 20: the demo scene's walkers are out of
+   sight for up to 17 frames behind its pillar). **[decision]** A moving track that "stops"
+   for one frame (no region, its last place still alike) and coasts on the next was missed
+   going behind something: that stop's zero step is replaced by the step predicted at it
+   (:meth:`NRFTTracker._undo_stop`), so it coasts at its own speed. A stopped track inside a
+   confirmed track twice its size is a piece of that object and ends
+   (:meth:`NRFTTracker._drop_fragments`).
 """
 
 from __future__ import annotations
@@ -127,7 +133,7 @@ class NRFTConfig:
     min_low: int = 20
     max_noise: float = 0.9
     snr_min: float = -6.0
-    max_missing: int = 15
+    max_missing: int = 20
     match_iou: float = 0.1
     partial: float = 0.95
     object_maps: int = 1
@@ -256,6 +262,8 @@ class _Track:
     odd: int = 0
     last_noise: int = -(10**9)  # ``hits`` at the last noise shift (|ℵ_V| = 1)
     held: tuple[int, Box] | None = None  # (frame, box) where a coasting track looked stopped
+    stop_pred: tuple[int, Box] | None = None  # (frame, predicted box) of a moving track's stop
+    last_stop: int = -(10**9)  # frame of the last stop
     diag: dict = field(default_factory=dict)
 
 
@@ -633,6 +641,7 @@ class NRFTTracker:
             if j not in used_d:
                 self._spawn(lab == k)
         self._tracks = [t for t in self._tracks if self._alive(t)]
+        self._drop_fragments()
         info["tracks"] = sum(t.confirmed for t in self._tracks)
         self.log.append(info)
         snr = info["snr"] if math.isfinite(info["snr"]) else None
@@ -746,6 +755,7 @@ class NRFTTracker:
     def _coast(self, t: _Track, *, seen: bool = False) -> None:
         """Move the track to its predicted location (occlusion); ``seen`` when part of it is
         still visible (then it is not counted as missing)."""
+        self._undo_stop(t)
         pred = t.predicted or t.box
         t.box = pred
         t.corners.append(pred.corners)
@@ -789,8 +799,29 @@ class NRFTTracker:
             t.held = (self.frame_index, t.box)
         self._coast(t)
 
+    def _undo_stop(self, t: _Track) -> None:
+        """**[decision]** A moving track that stopped on the last frame and now coasts (hidden,
+        or only partly seen) did not stop: its last region was missed as it went behind
+        something. The stop's zero step in the corner history becomes the step predicted at the
+        stop, and the prediction is made again, so the track coasts at the speed it had (demo
+        scene seed 0: the second walker coasted behind the pillar at 1.4 px/frame instead of 2
+        and was lost). Only for a lone stop (none in the ``P`` frames before it): an object
+        found every other frame has a history of stops and double steps, whose velocity granule
+        holds only the double steps — coasting on it would go twice as fast."""
+        sp, t.stop_pred = t.stop_pred, None
+        if t.state != TrackState.STOPPED or sp is None or sp[0] != self.frame_index - 1:
+            return
+        t.corners[-1] = sp[1].corners
+        t.box = sp[1]
+        H, W = self._frames[-1].shape[:2]
+        t.predicted = self._predict(t, W, H)
+
     def _stop(self, t: _Track, roughness: float) -> None:
         """The object stands still at ``t.box``: a zero shift in its corner history."""
+        lone = self.frame_index - t.last_stop > self.P
+        if t.state == TrackState.MOVING and t.predicted is not None and lone:
+            t.stop_pred = (self.frame_index, t.predicted)  # undone if it coasts next frame
+        t.last_stop = self.frame_index
         t.corners.append(t.box.corners)
         while len(t.corners) > self.P + 1:
             t.corners.popleft()
@@ -831,6 +862,29 @@ class NRFTTracker:
         pace = (cs[-1] - cs[0])[free].mean(axis=0) / (len(cs) - 1)  # net px/frame
         if nv > self.P / 2 and np.abs(pace).max() >= self.config.ThV / 2:
             t.confirmed = True
+
+    def _drop_fragments(self) -> None:
+        """**[decision]** A stopped track whose box lies (≥ 90 %) inside the box of a confirmed
+        track at least twice its size ends: it is a piece of that object (a car's wheel found
+        before its body), and its "stop" only says that the object's colours are still there.
+        A truly still object that something larger passes in front of is hidden, not alike,
+        so it coasts as ``occluded`` and is kept (``sudden-change`` seed 3: the wheel of the
+        stopped car stayed as a second, stopped track for 100 frames once tracks coasted for
+        20 frames)."""
+        conf = [t for t in self._tracks if t.confirmed]
+        pieces = {
+            id(t)
+            for t in conf
+            if t.state == TrackState.STOPPED
+            and any(
+                u is not t
+                and u.box.area >= 2 * t.box.area
+                and u.box.overlap(t.box) >= 0.9 * t.box.area
+                for u in conf
+            )
+        }
+        if pieces:
+            self._tracks = [t for t in self._tracks if id(t) not in pieces]
 
     def _alive(self, t: _Track) -> bool:
         if not t.confirmed:
