@@ -7,7 +7,7 @@ and total occlusion.
 of the truth, on seeds 1–4), ``overlap`` 0.95 / 0.97 (no switch), ``appear`` 0.87 / 0.93
 (late objects labelled within ``P`` frames), ``stop-go`` 0.94 / 0.97, ``sudden-change``
 0.92 / 0.96, ``random-motion`` 0.92 / 0.96 (no track on a jittering distractor, seeds 0–3),
-``multi`` 0.41 / 0.57 (uniform cars are found in pieces) — MOTA above MOG2 + Norfair on every
+``multi`` 0.38 / 0.57 (uniform cars are found in pieces) — MOTA above MOG2 + Norfair on every
 scene; CDnet highway MODA 0.27 (baseline −0.01). TUD-Campus: no track confirmed — at Thr 30 the
 object map's regions are groups of people and their trails, not persons;
 :meth:`NRFTConfig.crowd` (chosen on TUD-Campus) reaches MOTA −0.03 / IDF1 0.28 there (baseline
