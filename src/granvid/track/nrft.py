@@ -262,8 +262,8 @@ class _Track:
     odd: int = 0
     last_noise: int = -(10**9)  # ``hits`` at the last noise shift (|ℵ_V| = 1)
     held: tuple[int, Box] | None = None  # (frame, box) where a coasting track looked stopped
-    stop_pred: tuple[int, Box] | None = None  # (frame, predicted box) of a moving track's stop
     last_stop: int = -(10**9)  # frame of the last stop
+    stop_pred: Box | None = None  # the box predicted at that stop, if it was a lone one
     diag: dict = field(default_factory=dict)
 
 
@@ -809,18 +809,18 @@ class NRFTTracker:
         found every other frame has a history of stops and double steps, whose velocity granule
         holds only the double steps — coasting on it would go twice as fast."""
         sp, t.stop_pred = t.stop_pred, None
-        if t.state != TrackState.STOPPED or sp is None or sp[0] != self.frame_index - 1:
+        if t.state != TrackState.STOPPED or sp is None or t.last_stop != self.frame_index - 1:
             return
-        t.corners[-1] = sp[1].corners
-        t.box = sp[1]
+        t.corners[-1] = sp.corners
+        t.box = sp
         H, W = self._frames[-1].shape[:2]
         t.predicted = self._predict(t, W, H)
 
     def _stop(self, t: _Track, roughness: float) -> None:
         """The object stands still at ``t.box``: a zero shift in its corner history."""
         lone = self.frame_index - t.last_stop > self.P
-        if t.state == TrackState.MOVING and t.predicted is not None and lone:
-            t.stop_pred = (self.frame_index, t.predicted)  # undone if it coasts next frame
+        # undone (:meth:`_undo_stop`) if the track coasts on the next frame
+        t.stop_pred = t.predicted if t.state == TrackState.MOVING and lone else None
         t.last_stop = self.frame_index
         t.corners.append(t.box.corners)
         while len(t.corners) > self.P + 1:
