@@ -12,7 +12,7 @@ scene; CDnet highway MODA 0.27 (baseline −0.01). TUD-Campus: no track confirme
 object map's regions are groups of people and their trails, not persons;
 :meth:`NRFTConfig.crowd` (chosen on TUD-Campus) reaches MOTA −0.03 / IDF1 0.28 there (baseline
 −0.85 / 0.18) but fails two synthetic scenes and OTB Crossing (``docs/results/ch4.md``). A frame
-costs 4–6 ms at 320×240 (≈ 2.9× MOG2 in ``granvid bench track``).
+costs 4–6 ms at 320×240 (≈ 2.8× MOG2 in ``granvid bench track``).
 
 Per frame (Algorithm 3):
 
@@ -328,7 +328,7 @@ class NRFTTracker:
             low |= lo_c
             upp |= up_c
         low, upp = low.ravel(), upp.ravel()
-        nl, nu = int(low.sum()), int(upp.sum())
+        nl, nu = np.count_nonzero(low), np.count_nonzero(upp)
         noise = nu - nl
         snr = 20 * math.log10(nl / noise) if nl and noise else (math.inf if nl else -math.inf)
         info = {
@@ -677,7 +677,7 @@ class NRFTTracker:
         pred = t.predicted or t.box
         ro = self._roughness(img, t, pred)
         t.diag = {"roughness": ro}
-        area = int(region.sum())
+        area = np.count_nonzero(region)
         # reference size: the median of the last P models (one bad frame does not redefine it)
         model_area = int(statistics.median(t.areas)) if t.areas else area
         partial = area < self.config.partial * model_area
@@ -694,10 +694,10 @@ class NRFTTracker:
             t.diag.update(
                 {
                     "suspected": "occlusion" if partial else ("merge" if grown else "roughness"),
-                    "visible": int(vis.sum()),
+                    "visible": np.count_nonzero(vis),
                 }
             )
-            va = int(vis.sum())
+            va = np.count_nonzero(vis)
             if grown and self.config.partial * model_area <= va <= model_area / self.config.partial:
                 region = vis  # the granules that belong to the object
             else:
@@ -717,11 +717,11 @@ class NRFTTracker:
             t.diag = {}
         masks = self._entropy_mask(ts, region)
         for t, m in zip(ts, masks):
-            t.diag.update({"overlap": True, "pixels": int(m.sum())})
+            t.diag.update({"overlap": True, "pixels": np.count_nonzero(m)})
             # **[decision]** while objects overlap, each keeps its predicted box (its size and
             # velocity from before the overlap) and only its visible granules are reported; the
             # models are not relearnt from a merged region, so identities survive the crossing
-            self._coast(t, seen=m.sum() >= self.config.min_area // 2)
+            self._coast(t, seen=np.count_nonzero(m) >= self.config.min_area // 2)
             t.visible = m if m.any() else None
             t.hits += 1
 
@@ -738,7 +738,7 @@ class NRFTTracker:
         )
         scores = np.empty((len(ts), size.size))
         for k, t in enumerate(ts):
-            nm = int(t.mask.sum()) if t.mask is not None else 0
+            nm = np.count_nonzero(t.mask) if t.mask is not None else 0
             ei_o, ei_b = self._ei(t, ri, inv, size, W, t.predicted or t.box, self._motion(t)[0], nm)
             scores[k] = ei_b - ei_o
             t.diag["ei_o"], t.diag["ei_b"] = float(ei_o.mean()), float(ei_b.mean())
