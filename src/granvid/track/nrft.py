@@ -783,8 +783,7 @@ class NRFTTracker:
         if t.state == TrackState.OCCLUDED and held and held[0] == self.frame_index - 1:
             r = self._roughness(img, t, held[1])
             if r <= self.config.Th_O / 2:  # still there: it stopped where it was last frame
-                t.corners[-1] = held[1].corners  # the coasting step it did not take
-                t.box = held[1]
+                self._retake_step(t, held[1])  # not the coasting step
                 self._stop(t, r)
                 return
         stay = self._roughness(img, t, t.box)
@@ -811,10 +810,17 @@ class NRFTTracker:
         sp, t.stop_pred = t.stop_pred, None
         if t.state != TrackState.STOPPED or sp is None or t.last_stop != self.frame_index - 1:
             return
-        t.corners[-1] = sp.corners
-        t.box = sp
+        self._retake_step(t, sp)  # the predicted step, not the stop
         H, W = self._frames[-1].shape[:2]
         t.predicted = self._predict(t, W, H)
+
+    @staticmethod
+    def _retake_step(t: _Track, box: Box) -> None:
+        """Revise the last frame's step once this frame says what it was: the track was at
+        ``box`` then (a coast that was a stop, :meth:`_unseen`; a stop that was a coast,
+        :meth:`_undo_stop`)."""
+        t.corners[-1] = box.corners
+        t.box = box
 
     def _stop(self, t: _Track, roughness: float) -> None:
         """The object stands still at ``t.box``: a zero shift in its corner history."""
