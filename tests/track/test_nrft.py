@@ -349,31 +349,34 @@ def _moving_track(tr, x0=40.0, step=2.0, frames=6):
     return t
 
 
+def _stop_then_coast(tr, t):
+    """Stop ``t`` on frame 10 (predicted 2 px on), coast it on frame 11; returns its state and
+    x after the stop and the x predicted for frame 11 before coasting."""
+    tr.frame_index = 10
+    t.predicted = t.box.shifted(2.0, 0.0)
+    tr._stop(t, 0.0)
+    stopped = (t.state, t.box.x)
+    tr.frame_index = 11
+    t.predicted = tr._predict(t, 320, 240)
+    plain = t.predicted.x
+    tr._coast(t)
+    return stopped, plain
+
+
 def test_a_lone_one_frame_stop_before_coasting_is_undone():
     # a moving track that "stops" for one frame and is hidden on the next did not stop: it
     # coasts on at its own speed (2 px/frame), not at the speed its zero step would give
     tr = NRFTTracker()
     t = _moving_track(tr)
-    tr.frame_index = 10
-    t.predicted = t.box.shifted(2.0, 0.0)
-    tr._stop(t, 0.0)
-    assert t.state == TrackState.STOPPED and t.box.x == 50.0
-    tr.frame_index = 11
-    t.predicted = tr._predict(t, 320, 240)
-    assert t.predicted.x < 52.0  # the zero step slows the plain prediction down
-    tr._coast(t)
+    stopped, plain = _stop_then_coast(tr, t)
+    assert stopped == (TrackState.STOPPED, 50.0)
+    assert plain < 52.0  # the zero step slows the plain prediction down
     assert t.state == TrackState.OCCLUDED and t.box.x == pytest.approx(54.0)
     # a second stop within P frames of the first is not lone: kept as a stop (an object found
     # every other frame would otherwise coast on its double steps)
     t2 = _moving_track(tr)
     t2.last_stop = 8
-    tr.frame_index = 10
-    t2.predicted = t2.box.shifted(2.0, 0.0)
-    tr._stop(t2, 0.0)
-    tr.frame_index = 11
-    t2.predicted = tr._predict(t2, 320, 240)
-    slow = t2.predicted.x
-    tr._coast(t2)
+    _, slow = _stop_then_coast(tr, t2)
     assert t2.box.x == pytest.approx(slow) and slow < 52.0
 
 
