@@ -34,19 +34,33 @@ def _row(name: str, m: dict, ms: float) -> str:
     return f"| {name} | {vals} | {ms:.1f} |"
 
 
-def _matched(gt: np.ndarray, det: np.ndarray) -> int:
-    """Boxes of ``det`` matched one to one (maximum total IoU) to ``gt`` at IoU ≥ 0.5."""
-    if not len(gt) or not len(det):
-        return 0
-    iou = iou_matrix(gt, det)
-    r, c = linear_sum_assignment(-iou)
-    return int((iou[r, c] >= 0.5).sum())
+def _matched(gt: np.ndarray, det: np.ndarray) -> np.ndarray:
+    """Which boxes of ``gt`` a box of ``det`` matches one to one (maximum total IoU) at
+    IoU ≥ 0.5 (boolean, one per ``gt`` box)."""
+    hit = np.zeros(len(gt), bool)
+    if len(gt) and len(det):
+        iou = iou_matrix(gt, det)
+        r, c = linear_sum_assignment(-iou)
+        hit[r[iou[r, c] >= 0.5]] = True
+    return hit
+
+
+def _isolated(gt: np.ndarray, gap: float) -> np.ndarray:
+    """Which boxes of ``gt`` (x y w h) have no other box within ``gap`` pixels: the book's
+    assumption (i) for initial labelling (§4.5.1, "no moving object should get occluded or
+    overlapped"), with NRFT's ``join`` as the gap (closer regions are one object)."""
+    x0, y0 = gt[:, 0], gt[:, 1]
+    x1, y1 = x0 + gt[:, 2], y0 + gt[:, 3]
+    near = (x0[:, None] - gap < x1[None]) & (x0[None] < x1[:, None] + gap)
+    near &= (y0[:, None] - gap < y1[None]) & (y0[None] < y1[:, None] + gap)
+    np.fill_diagonal(near, False)
+    return ~near.any(axis=1)
 
 
 def _run(make, frames, gt_at, det_quality: list | None = None) -> tuple[dict, float]:
     """Run a tracker; with ``det_quality`` (a list) also append, per frame, the ground-truth
-    boxes, the tracker's detections (its object map's regions) and how many of them match a
-    ground-truth box one to one at IoU ≥ 0.5."""
+    boxes, how many detections the tracker had (its object map's regions), and which
+    ground-truth boxes a detection and a reported track match one to one at IoU ≥ 0.5."""
     tr = make()
     acc = MOTAccumulator()
     t0 = time.perf_counter()
@@ -57,7 +71,10 @@ def _run(make, frames, gt_at, det_quality: list | None = None) -> tuple[dict, fl
             oi, ob, [t.id for t in ts], np.array([t.box.as_array() for t in ts]).reshape(-1, 4)
         )
         if det_quality is not None:
-            det_quality.append((len(ob), len(tr.detections), _matched(ob, tr.detections)))
+            tb = np.array([t.box.as_array() for t in ts]).reshape(-1, 4)
+            det_quality.append(
+                (ob, len(tr.detections), _matched(ob, tr.detections), _matched(ob, tb))
+            )
     return acc.summary(), 1000 * (time.perf_counter() - t0) / len(frames)
 
 
@@ -153,19 +170,35 @@ def main() -> None:
         src = open_source(root, height=240)
         gt = read_mot(root / "gt" / "gt.txt", zero_based=True).scaled(*src.scale)
         frames = list(src)
-        quality = {}
+        quality, split = {}, {}
         print("\n" + head + "\n|---|" + "---:|" * (len(KEYS) + 1))
         for name, make in trackers.items():
             q: list = []
             m, ms = _run(make, frames, lambda i: gt.at(i + 1), q)
             print(_row(f"TUD-Campus / {name}", m, ms))
-            n_gt, n_det, tp = np.array(q).sum(axis=0)
-            quality[name] = (tp / n_gt, tp / max(n_det, 1), n_det / len(frames))
+            iso = np.concatenate([_isolated(g, NRFTConfig.join) for g, *_ in q])
+            det = np.concatenate([d for *_, d, _ in q])
+            trk = np.concatenate([k for *_, k in q])
+            n_det = sum(n for _, n, *_ in q)
+            quality[name] = (det.mean(), det.sum() / max(n_det, 1), n_det / len(frames))
+            split[name] = [x[s].mean() for s in (iso, ~iso) for x in (det, trk)]
         print("\nTUD-Campus detections (the object map's regions, IoU >= 0.5 one to one):")
         print("| tracker | recall | precision | regions/frame |\n|---|---:|---:|---:|")
         for name, (r, p, k) in quality.items():
             print(f"| {name} | {r:.3f} | {p:.3f} | {k:.1f} |")
+        print(
+            f"\nTUD-Campus, the book's assumption (i): {iso.sum()} of {iso.size} person-frames"
+            f" have no other person within {NRFTConfig.join} px (recall at IoU >= 0.5):"
+        )
+        print(
+            "| tracker | isolated: detections | isolated: tracks | others: detections "
+            "| others: tracks |\n|---|---:|---:|---:|---:|"
+        )
+        for name, vals in split.items():
+            print(f"| {name} | " + " | ".join(f"{v:.3f}" for v in vals) + " |")
         tud_strip(frames, gt, trackers)
+        isolated_walker_strip(frames, gt)
+        separability(frames, gt)
     cdnet_check(trackers)
     crossing_check(trackers)
 
@@ -201,6 +234,68 @@ def tud_strip(frames, gt, trackers) -> None:
     cv2.imwrite("docs/results/ch4_tud_strip.png", cv2.cvtColor(np.hstack(cols), cv2.COLOR_RGB2BGR))
 
 
+def isolated_walker_strip(frames, gt, pid: int = 1, at=(4, 6, 8, 9, 11, 12)) -> None:
+    """The defaults where the book's assumption (i) holds: TUD-Campus person ``pid`` (no other
+    person near it over frames 0–23) at frames ``at``, cropped around it; top its ground-truth
+    box, bottom NRFT's object map (lower approximation filled, upper outlined) and the map's
+    regions (the detections a tentative track follows), numbered per frame."""
+    import cv2
+
+    from granvid.io.writers import annotate
+    from granvid.types import Approximation, Box, Track
+
+    tr = NRFTTracker()
+    cols = []
+    for f in frames[: max(at) + 1]:
+        tr.update(f)
+        if f.index not in at:
+            continue
+        ids, boxes = gt.at(f.index + 1)
+        g = Box(*boxes[list(ids).index(pid)])
+        low, upp = tr.filter_maps[0]
+        regions = []
+        for k, d in enumerate(tr.detections):
+            inside = np.zeros_like(low)
+            inside[Box(*d).pixel_slices(low.shape[1], low.shape[0])] = True
+            regions.append(Track(k + 1, Box(*d), approx=Approximation(low & inside, upp & inside)))
+        top = annotate(f.image, [Track(pid, g)], frame_index=f.index, color_by="id")
+        bottom = annotate(f.image, regions, color_by="id", alpha=0.5)
+        x0 = int(np.clip(g.x + g.w / 2 - 60, 0, f.image.shape[1] - 120))
+        cols.append(np.vstack([top, bottom])[:, x0 : x0 + 120])
+    cv2.imwrite(
+        "docs/results/ch4_tud_isolated.png", cv2.cvtColor(np.hstack(cols), cv2.COLOR_RGB2BGR)
+    )
+
+
+def separability(frames, gt, pid: int = 1, thrs=(30.0, 15.0)) -> None:
+    """The book's assumption (ii) (§4.5.1, object and background well separable in RGB) for
+    TUD-Campus person ``pid`` at each spatio-colour ``Thr``: the share of the pixels down the
+    middle third of his box (jacket: 15–50 % of its height, trousers: 55–95 %) whose granule
+    lies mostly (> 50 %) outside the box, i.e. is shared with the background; mean over the
+    frames he is in."""
+    from granvid.granules import SpatioColor
+
+    print(f"\nTUD-Campus person {pid}, pixels in granules shared with the background:")
+    print("| Thr | jacket | trousers |\n|---|---:|---:|")
+    for thr in thrs:
+        granulate = SpatioColor(thr)
+        shares: dict[str, list[float]] = {"jacket": [], "trousers": []}
+        for f in frames:
+            ids, boxes = gt.at(f.index + 1)
+            if pid not in list(ids):
+                continue
+            x, y, w, h = np.round(boxes[list(ids).index(pid)]).astype(int)
+            x, y = max(x, 0), max(y, 0)
+            lab = granulate(f.image).labels
+            n = int(lab.max()) + 1
+            inside = np.bincount(lab[y : y + h, x : x + w].ravel(), minlength=n)
+            outside = 1 - inside / np.maximum(np.bincount(lab.ravel(), minlength=n), 1)
+            for part, (a, b) in {"jacket": (0.15, 0.5), "trousers": (0.55, 0.95)}.items():
+                mid = lab[y + int(a * h) : y + int(b * h), x + w // 3 : x + 2 * w // 3]
+                shares[part].append(float((outside[mid] > 0.5).mean()))
+        print(f"| {thr:g} | {np.mean(shares['jacket']):.2f} | {np.mean(shares['trousers']):.2f} |")
+
+
 def cdnet_check(trackers) -> None:
     """Does the crowd setting carry over to other real video? CDnet highway (cars), frames
     470–900 at 240 px: boxes of the ground-truth mask's components (≥ 50 px, no identities),
@@ -224,7 +319,7 @@ def cdnet_check(trackers) -> None:
                 continue
             g = cd.boxes(f.index + 1, size=size)
             d = np.array([t.box.as_array() for t in ts]).reshape(-1, 4)
-            k = _matched(g, d)
+            k = int(_matched(g, d).sum())
             tp, fp, fn = tp + k, fp + len(d) - k, fn + len(g) - k
         print(
             f"| {name} | {tp / (tp + fn):.3f} | {tp / max(tp + fp, 1):.3f} | "

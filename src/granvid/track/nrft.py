@@ -9,7 +9,9 @@ of the truth, on seeds 1–4), ``overlap`` 0.95 / 0.97 (no switch), ``appear`` 0
 0.92 / 0.96, ``random-motion`` 0.92 / 0.96 (no track on a jittering distractor, seeds 0–3),
 ``multi`` 0.38 / 0.57 (uniform cars are found in pieces) — MOTA above MOG2 + Norfair on every
 scene; CDnet highway MODA 0.27 (baseline −0.01). TUD-Campus: no track confirmed — at Thr 30 the
-object map's regions are groups of people and their trails, not persons;
+object map's regions are groups of people and their trails, not persons (the book's labelling
+assumptions, §4.5.1: only 23 % of its person-frames have nobody near, and the walker who is
+alone longest shares ~half his granules with the background, so he is found in pieces);
 :meth:`NRFTConfig.crowd` (chosen on TUD-Campus) reaches MOTA −0.03 / IDF1 0.28 there (baseline
 −0.85 / 0.18) but fails two synthetic scenes and OTB Crossing (``docs/results/ch4.md``). A frame
 costs 4–6 ms at 320×240 (≈ 2.8× MOG2 in ``granvid bench track``).
