@@ -326,6 +326,35 @@ def test_track_too_few_frames_and_broken_stream(tmp_path, capsys):
     assert s["frames"] == 7
 
 
+def test_track_says_why_nrft_confirmed_nothing(tmp_path, capsys):
+    """A square jumping at random is a noise mover (|ℵ_V| = 1): NRFT sees its regions but
+    confirms no track, and says so instead of ending silently with an empty result."""
+    import cv2
+
+    rng = np.random.default_rng(0)
+    (tmp_path / "jitter").mkdir()
+    for t in range(20):
+        img = np.full((96, 128, 3), 90, np.uint8)
+        x, y = 50 + rng.integers(-8, 9), 40 + rng.integers(-8, 9)
+        img[y : y + 14, x : x + 14] = (40, 40, 220)
+        cv2.imwrite(str(tmp_path / "jitter" / f"{t:04d}.png"), img)
+    argv = ("track", str(tmp_path / "jitter"), "--method", "nrft", "-o", str(tmp_path / "a"))
+    rc, out, err = run(capsys, *argv)
+    assert rc == 0 and "0 track ids" in out
+    assert "moving regions in 18 of 20 frames but confirmed no track" in err
+    assert "--preset crowd" in err
+    rc, _, err = run(capsys, *argv, "--preset", "crowd")
+    assert rc == 0 and "confirmed no track" in err and "try --preset crowd" not in err
+    # a real mover is confirmed: no note
+    from granvid.synth import make_scene
+
+    make_scene("single", frames=40, seed=0).write(tmp_path / "walker")
+    rc, out, err = run(
+        capsys, "track", str(tmp_path / "walker"), "--method", "nrft", "-o", str(tmp_path / "b")
+    )
+    assert rc == 0 and "1 track ids" in out and "note" not in err
+
+
 def test_trust_scores_tracks_and_flags_a_bad_one(tmp_path, capsys):
     from granvid.synth import make_scene
 

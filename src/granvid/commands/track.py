@@ -154,6 +154,7 @@ def run(args: argparse.Namespace) -> int:
     seconds = 0.0
     n = 0
     ids: set[int] = set()
+    moving = 0  # frames in which nrft's object map held a region
     interrupted = False
     try:
         for f in progress(src, total=src.frame_count, desc=args.method):
@@ -166,6 +167,7 @@ def run(args: argparse.Namespace) -> int:
             seconds += dt
             n += 1
             ids |= {t.id for t in tracks}
+            moving += len(getattr(tracker, "detections", ())) > 0
             one = [(t.id, Box(t.box.x + 1, t.box.y + 1, t.box.w, t.box.h), 1.0) for t in tracks]
             if args.format == "mot":
                 writer.write(f.index, one)
@@ -211,13 +213,21 @@ def run(args: argparse.Namespace) -> int:
     if interrupted:
         raise KeyboardInterrupt
     if not single:
+        import sys
+
         need = tracker.config.P + 1 if args.method == "nrft" else 4
         if n < need:
-            import sys
-
             print(
                 f"granvid track: note: {n} frame(s) read; {args.method} needs at least {need} "
                 f"to label an object, so no track could be made",
+                file=sys.stderr,
+            )
+        elif args.method == "nrft" and not ids and moving:
+            hint = "" if args.preset == "crowd" else "; for pedestrian crowds try --preset crowd"
+            print(
+                f"granvid track: note: nrft saw moving regions in {moving} of {n} frames but "
+                f"confirmed no track (no region's corners moved consistently for P frames: "
+                f"see docs/results/ch4.md){hint}",
                 file=sys.stderr,
             )
     line = f"{args.method}: {n} frames, {len(ids)} track ids -> {out}"
