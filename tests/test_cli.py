@@ -305,6 +305,54 @@ def test_track_unsupervised_with_mot_ground_truth(tmp_path, capsys, method):
         assert rc == 2 and "--param applies" in err
 
 
+def test_files_hold_the_sources_pixels_whatever_the_height(tmp_path, capsys):
+    """Tracks made at ``--height 120`` from a 320×240 video are written in the video's own
+    pixels: ``granvid evaluate`` against its ground truth gives what ``track --gt`` measured,
+    ``trust --height 120`` reads them back onto its frames, and ``conceptualize`` writes its
+    objects' and events' boxes the same way."""
+    import csv
+
+    from granvid.synth import make_scene
+
+    make_scene("occlusion", frames=90, seed=1).write(tmp_path / "occ")
+    gt = str(tmp_path / "occ" / "gt" / "gt.txt")
+    a, j = tmp_path / "a", tmp_path / "j"
+    argv = ("track", str(tmp_path / "occ"), "--method", "nrft", "--height", "120")
+    assert run(capsys, *argv, "--gt", gt, "-o", str(a))[0] == 0
+    assert (
+        run(capsys, "evaluate", "--gt", gt, "--pred", str(a / "tracks.txt"), "-o", str(j))[0] == 0
+    )
+    made, again = (json.loads((d / "summary.json").read_text()) for d in (a, j))
+    assert made["size"] == [160, 120] and made["MOTA"] > 0.5
+    assert again["MOTA"] == pytest.approx(made["MOTA"]) and again["IDF1"] == pytest.approx(
+        made["IDF1"]
+    )
+    assert run(capsys, *argv, "--format", "json", "-o", str(j))[0] == 0
+    first = json.loads((j / "tracks.jsonl").read_text().splitlines()[0])
+    row = (a / "tracks.txt").read_text().splitlines()[0].split(",")
+    assert [float(v) for v in row[2:6]] == pytest.approx(
+        [first["box"][0] + 1, first["box"][1] + 1, *first["box"][2:]], abs=0.01
+    )
+    # trust at the processing height reads them back onto its frames: every box seen in the
+    # frame before is scored (read as processing pixels, those right of x = 160 fall outside)
+    rc, _, err = run(
+        capsys, "trust", str(tmp_path / "occ"), "--tracks", str(a / "tracks.txt"),
+        "--height", "120", "-o", str(tmp_path / "t"),
+    )  # fmt: skip
+    assert rc == 0, err
+    seen = {(int(r[0]), int(r[1])) for r in (x.split(",") for x in (a / "tracks.txt").open())}
+    scored = list(csv.DictReader(open(tmp_path / "t" / "trust.csv")))
+    assert len(scored) == sum((f - 1, i) in seen for f, i in seen) > 40
+    assert all(r["k"] for r in scored)
+    rc, _, err = run(
+        capsys, "conceptualize", str(tmp_path / "occ"), "--height", "120", "-o", str(tmp_path / "c")
+    )
+    assert rc == 0, err
+    rows = list(csv.DictReader(open(tmp_path / "c" / "objects.csv")))
+    right = max(float(r["x"]) + float(r["w"]) for r in rows)
+    assert 160 < right <= 320  # beyond the 160 px processing width: the source's pixels
+
+
 def test_track_too_few_frames_and_broken_stream(tmp_path, capsys):
     from granvid.synth import make_scene
 

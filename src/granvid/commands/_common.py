@@ -5,9 +5,12 @@ from __future__ import annotations
 import argparse
 import sys
 from collections.abc import Iterable, Iterator
-from typing import TypeVar
+from typing import TYPE_CHECKING, TypeVar
 
 from granvid.errors import ParameterError
+
+if TYPE_CHECKING:
+    from granvid.types import Box, Track
 
 T = TypeVar("T")
 
@@ -74,6 +77,27 @@ def parse_params(config_cls: type, items: Iterable[str] | None) -> dict:
             raise ParameterError(f"--param {key} needs a {kind.__name__}, got {text!r}") from None
         out[key] = value
     return out
+
+
+def to_source(box: Box, scale: tuple[float, float]) -> Box:
+    """``box`` from processing coordinates to the source's (``scale`` is the source's
+    :attr:`~granvid.io.sources.VideoSource.scale`): every box granvid writes to a file is in
+    the source video's pixels, whatever ``--height`` it was processed at, so the file can be
+    compared with the sequence's own ground truth."""
+    sx, sy = scale
+    return box.scale(1 / sx, 1 / sy)
+
+
+def mot_rows(tracks: Iterable[Track], scale: tuple[float, float]) -> list:
+    """``(id, box, conf)`` rows for :class:`~granvid.io.writers.MOTWriter`: MOTChallenge's
+    1-based pixels, in the source's coordinates (:func:`to_source`)."""
+    from granvid.types import Box
+
+    rows = []
+    for t in tracks:
+        b = to_source(t.box, scale)
+        rows.append((t.id, Box(b.x + 1, b.y + 1, b.w, b.h), 1.0))
+    return rows
 
 
 def add_source_args(p: argparse.ArgumentParser) -> None:

@@ -32,12 +32,11 @@ def configure(p: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     import numpy as np
 
-    from granvid.commands._common import base_summary, parse_frames, progress
+    from granvid.commands._common import base_summary, mot_rows, parse_frames, progress
     from granvid.concept.record import ConceptRecorder
     from granvid.io import open_source
     from granvid.io.writers import CSVWriter, MOTWriter, VideoWriter, annotate, write_summary
     from granvid.pipeline import Analyzer
-    from granvid.types import Box
 
     t0 = time.perf_counter()
     start, stop = parse_frames(args.frames)
@@ -54,7 +53,7 @@ def run(args: argparse.Namespace) -> int:
         gt = table.select(table.conf != 0).scaled(*src.scale)
         acc, hacc = MOTAccumulator(), HOTAAccumulator()
     analyzer = Analyzer()
-    rec = ConceptRecorder(out)
+    rec = ConceptRecorder(out, scale=src.scale)
     mot = MOTWriter(out / "tracks.txt")
     trust = CSVWriter(out / "trust.csv", ["frame", "id", "k", "f", "b", "flagged"])
     stages = CSVWriter(
@@ -83,7 +82,7 @@ def run(args: argparse.Namespace) -> int:
                 stage_s[k] += v
             mot.write(
                 f.index,
-                [(t.id, Box(t.box.x + 1, t.box.y + 1, t.box.w, t.box.h), 1.0) for t in r.tracks],
+                mot_rows(r.tracks, src.scale),
             )
             for row in r.trust:
                 trust.write({"frame": f.index, **row, "flagged": int(row["flagged"])})

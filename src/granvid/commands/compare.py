@@ -37,6 +37,7 @@ def run(args: argparse.Namespace) -> int:
 
     import numpy as np
 
+    from granvid.commands._common import mot_rows
     from granvid.commands.track import METHODS, _parse_box
     from granvid.errors import ParameterError
     from granvid.io import open_source
@@ -97,7 +98,7 @@ def run(args: argparse.Namespace) -> int:
                 ids |= {t.id for t in tracks}
                 w.write(
                     f.index,
-                    [(t.id, Box(t.box.x + 1, t.box.y + 1, t.box.w, t.box.h), 1.0) for t in tracks],
+                    mot_rows(tracks, src.scale),
                 )
                 res = scorer.update(f.image, {t.id: t.box for t in tracks})
                 if res:

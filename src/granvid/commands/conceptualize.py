@@ -44,7 +44,7 @@ def run(args: argparse.Namespace) -> int:
     src = open_source(args.source, start=start, stop=stop, step=args.step, height=args.height)
     out = Path(args.output)
     cz = Conceptualizer(P_max=args.P_max)
-    rec = ConceptRecorder(out)
+    rec = ConceptRecorder(out, scale=src.scale)
     files = rec.files
     video = None
     interrupted = False

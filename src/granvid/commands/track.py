@@ -6,7 +6,9 @@
   ``--gt`` is a MOTChallenge ``gt.txt`` (rows with consider = 0 are ignored); measures: CLEAR MOT
   and identity (IoU 0.5), as py-motmetrics computes them.
 
-Tracks go to ``tracks.txt`` (MOTChallenge, 1-based frames and pixels) or ``tracks.jsonl``.
+Tracks go to ``tracks.txt`` (MOTChallenge, 1-based frames and pixels) or ``tracks.jsonl``, their
+boxes in the source video's pixels whatever ``--height`` (as ``--init-box`` and ``--gt`` are
+read), so the file compares directly with the sequence's own ground truth.
 """
 
 from __future__ import annotations
@@ -78,7 +80,14 @@ def _parse_box(text: str):
 
 def run(args: argparse.Namespace) -> int:
 
-    from granvid.commands._common import base_summary, parse_frames, parse_params, progress
+    from granvid.commands._common import (
+        base_summary,
+        mot_rows,
+        parse_frames,
+        parse_params,
+        progress,
+        to_source,
+    )
     from granvid.errors import ParameterError
     from granvid.io import open_source
     from granvid.io.writers import (
@@ -168,16 +177,15 @@ def run(args: argparse.Namespace) -> int:
             n += 1
             ids |= {t.id for t in tracks}
             moving += len(getattr(tracker, "detections", ())) > 0
-            one = [(t.id, Box(t.box.x + 1, t.box.y + 1, t.box.w, t.box.h), 1.0) for t in tracks]
             if args.format == "mot":
-                writer.write(f.index, one)
+                writer.write(f.index, mot_rows(tracks, src.scale))
             else:
                 for t in tracks:
                     writer.write(
                         {
                             "frame": f.index,
                             "id": t.id,
-                            "box": t.box,
+                            "box": to_source(t.box, src.scale),
                             "state": t.state.value,
                             **t.diagnostics,
                         }

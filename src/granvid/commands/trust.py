@@ -25,7 +25,11 @@ from granvid.cli import command
 def configure(p: argparse.ArgumentParser) -> None:
     p.add_argument("source", help="the video the tracks were made on")
     p.add_argument("--tracks", required=True, help="MOTChallenge track file (1-based)")
-    p.add_argument("--height", type=int, help="processing height the tracks were made at")
+    p.add_argument(
+        "--height",
+        type=int,
+        help="processing height (tracks are read in the source's pixels, as granvid writes them)",
+    )
     p.add_argument("-o", "--output", required=True, help="output folder")
     p.add_argument(
         "--depth", help="paired depth video/folder: adds the ED and ℵI indices (book §5.3.2)"
@@ -69,6 +73,7 @@ def run(args: argparse.Namespace) -> int:
     seconds = 0.0
     interrupted = False
     src = open_source(args.source, height=args.height, depth=args.depth)
+    tracks = tracks.scaled(*src.scale)
     try:
         for f in progress(src, total=src.frame_count, desc="trust"):
             t1 = time.perf_counter()

@@ -12,6 +12,8 @@ flushed per frame so a killed run keeps what it made:
   timecodes (HH:MM:SS.mmm).
 
 It keeps only what the report needs (per-frame maxima and a bounded number of thumbnails).
+Boxes are written in the source video's pixels: ``scale`` is the source's
+:attr:`~granvid.io.sources.VideoSource.scale` (processing size / source size).
 """
 
 from __future__ import annotations
@@ -34,8 +36,16 @@ __all__ = ["ConceptRecorder"]
 class ConceptRecorder:
     """See the module docstring. ``thumbs`` bounds the event thumbnails kept for the report."""
 
-    def __init__(self, out: str | Path, *, thumbs: int = 24, highlight_jpegs: bool = True) -> None:
+    def __init__(
+        self,
+        out: str | Path,
+        *,
+        thumbs: int = 24,
+        highlight_jpegs: bool = True,
+        scale: tuple[float, float] = (1.0, 1.0),
+    ) -> None:
         self.out = Path(out)
+        self.scale = scale
         self.out.mkdir(parents=True, exist_ok=True)
         self.events = JSONLinesWriter(self.out / "events.jsonl")
         self.frames = CSVWriter(
@@ -89,8 +99,10 @@ class ConceptRecorder:
                 "ms": 1000 * fc.seconds,
             }
         )
+        sx, sy = self.scale
         for o in fc.objects:
             d = o.diagnostics
+            b = o.box.scale(1 / sx, 1 / sy)
             self.objects.write(
                 {
                     "frame": fc.index,
@@ -99,15 +111,15 @@ class ConceptRecorder:
                     "me": o.motion_entropy,
                     "vr": d["VR"],
                     "ar": d["AR"],
-                    "x": o.box.x,
-                    "y": o.box.y,
-                    "w": o.box.w,
-                    "h": o.box.h,
+                    "x": b.x,
+                    "y": b.y,
+                    "w": b.w,
+                    "h": b.h,
                 }
             )
         image = annotated if annotated is not None else frame.image
         for e in fc.events:
-            self.events.write(_record(e, e.frame, tc, e.timestamp))
+            self.events.write(_record(e, e.frame, tc, e.timestamp, self.scale))
             if e.type == "new":
                 self.event_count += 1
                 self.event_frames.append(int(e.info["change_frame"]))
@@ -135,7 +147,7 @@ class ConceptRecorder:
     def add_end_events(self, events: list, frame_index: int, timestamp: float) -> None:
         """Write the ``end`` messages of :meth:`Conceptualizer.close`."""
         for e in events:
-            self.events.write(_record(e, frame_index, timecode(timestamp), timestamp))
+            self.events.write(_record(e, frame_index, timecode(timestamp), timestamp, self.scale))
 
     def summary(self) -> dict[str, Any]:
         """``events``, ``event_frames``, ``highlights``, ``reduction`` (README keys)."""
@@ -218,8 +230,10 @@ class ConceptRecorder:
         return out
 
 
-def _record(e: Any, frame: int, tc: str, timestamp: float) -> dict[str, Any]:
-    """One ``events.jsonl`` line."""
+def _record(
+    e: Any, frame: int, tc: str, timestamp: float, scale: tuple[float, float]
+) -> dict[str, Any]:
+    """One ``events.jsonl`` line (its box in the source's pixels)."""
     return {
         "type": e.type,
         "event_id": e.info["event_id"],
@@ -229,7 +243,7 @@ def _record(e: Any, frame: int, tc: str, timestamp: float) -> dict[str, Any]:
         "change_frame": e.info["change_frame"],
         "timecode": tc,
         "timestamp": timestamp,
-        "box": e.box,
+        "box": None if e.box is None else e.box.scale(1 / scale[0], 1 / scale[1]),
         "class": e.info["class"],
         "ME": e.score,
     }
