@@ -10,7 +10,7 @@ from typing import TYPE_CHECKING, TypeVar
 from granvid.errors import ParameterError
 
 if TYPE_CHECKING:
-    from granvid.types import Box, Track
+    from granvid.types import Track
 
 T = TypeVar("T")
 
@@ -79,18 +79,10 @@ def parse_params(config_cls: type, items: Iterable[str] | None) -> dict:
     return out
 
 
-def to_source(box: Box, scale: tuple[float, float]) -> Box:
-    """``box`` from processing coordinates to the source's (``scale`` is the source's
-    :attr:`~granvid.io.sources.VideoSource.scale`): every box granvid writes to a file is in
-    the source video's pixels, whatever ``--height`` it was processed at, so the file can be
-    compared with the sequence's own ground truth."""
-    sx, sy = scale
-    return box.scale(1 / sx, 1 / sy)
-
-
 def mot_rows(tracks: Iterable[Track], scale: tuple[float, float]) -> list:
     """``(id, box, conf)`` rows for :class:`~granvid.io.writers.MOTWriter`: MOTChallenge's
-    1-based pixels, in the source's coordinates (:func:`to_source`)."""
+    1-based pixels, in the source's coordinates (:func:`granvid.io.sources.to_source`)."""
+    from granvid.io.sources import to_source
     from granvid.types import Box
 
     rows = []

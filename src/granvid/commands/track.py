@@ -86,10 +86,10 @@ def run(args: argparse.Namespace) -> int:
         parse_frames,
         parse_params,
         progress,
-        to_source,
     )
     from granvid.errors import ParameterError
     from granvid.io import open_source
+    from granvid.io.sources import to_source
     from granvid.io.writers import (
         CSVWriter,
         JSONLinesWriter,

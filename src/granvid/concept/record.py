@@ -13,7 +13,7 @@ flushed per frame so a killed run keeps what it made:
 
 It keeps only what the report needs (per-frame maxima and a bounded number of thumbnails).
 Boxes are written in the source video's pixels: ``scale`` is the source's
-:attr:`~granvid.io.sources.VideoSource.scale` (processing size / source size).
+:attr:`~granvid.io.sources.VideoSource.scale` (:func:`~granvid.io.sources.to_source`).
 """
 
 from __future__ import annotations
@@ -27,6 +27,7 @@ import numpy as np
 from granvid.concept.conceptualizer import FrameConcept
 from granvid.concept.entropy import CONT_MOV, RND_MOV, SUDD_CHNG
 from granvid.io.report import figure_img, jpeg_img, table_html, timecode
+from granvid.io.sources import to_source
 from granvid.io.writers import CSVWriter, JSONLinesWriter
 from granvid.types import Frame
 
@@ -99,10 +100,9 @@ class ConceptRecorder:
                 "ms": 1000 * fc.seconds,
             }
         )
-        sx, sy = self.scale
         for o in fc.objects:
             d = o.diagnostics
-            b = o.box.scale(1 / sx, 1 / sy)
+            b = to_source(o.box, self.scale)
             self.objects.write(
                 {
                     "frame": fc.index,
@@ -243,7 +243,7 @@ def _record(
         "change_frame": e.info["change_frame"],
         "timecode": tc,
         "timestamp": timestamp,
-        "box": None if e.box is None else e.box.scale(1 / scale[0], 1 / scale[1]),
+        "box": None if e.box is None else to_source(e.box, scale),
         "class": e.info["class"],
         "ME": e.score,
     }

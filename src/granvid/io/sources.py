@@ -27,9 +27,16 @@ import cv2
 import numpy as np
 
 from granvid.errors import ParameterError, SourceError
-from granvid.types import Frame
+from granvid.types import Box, Frame
 
-__all__ = ["VideoSource", "open_source", "list_frame_files", "natural_key", "IMAGE_EXTENSIONS"]
+__all__ = [
+    "VideoSource",
+    "open_source",
+    "to_source",
+    "list_frame_files",
+    "natural_key",
+    "IMAGE_EXTENSIONS",
+]
 
 
 @dataclass(frozen=True)
@@ -47,6 +54,14 @@ class _Selection:
 IMAGE_EXTENSIONS = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff")
 _FOLDER_LAYOUTS = ("input", "img1", "img", "imgs")
 _DEFAULT_FOLDER_FPS = 25.0
+
+
+def to_source(box: Box, scale: tuple[float, float]) -> Box:
+    """``box`` from frame (processing) coordinates back to the source's; ``scale`` is
+    :attr:`VideoSource.scale`. Every box granvid writes to a file goes through it, so files
+    hold the source video's pixels whatever ``height`` it was processed at."""
+    sx, sy = scale
+    return box.scale(1 / sx, 1 / sy)
 
 
 def natural_key(name: str) -> list[object]:
