@@ -49,10 +49,7 @@ def _isolated(gt: np.ndarray, gap: float) -> np.ndarray:
     """Which boxes of ``gt`` (x y w h) have no other box within ``gap`` pixels: the book's
     assumption (i) for initial labelling (§4.5.1, "no moving object should get occluded or
     overlapped"), with NRFT's ``join`` as the gap (closer regions are one object)."""
-    x0, y0 = gt[:, 0], gt[:, 1]
-    x1, y1 = x0 + gt[:, 2], y0 + gt[:, 3]
-    near = (x0[:, None] - gap < x1[None]) & (x0[None] < x1[:, None] + gap)
-    near &= (y0[:, None] - gap < y1[None]) & (y0[None] < y1[:, None] + gap)
+    near = iou_matrix(gt + np.array([-gap, -gap, 2 * gap, 2 * gap]), gt) > 0
     np.fill_diagonal(near, False)
     return ~near.any(axis=1)
 
