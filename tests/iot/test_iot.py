@@ -47,8 +47,23 @@ def _offline_change_frames(path):
     return out
 
 
-def _run(video, sinks, speed=2.0, **kw):
-    return LiveRunner(WatchConfig(str(video), speed=speed, **kw), sinks).run()
+def _run(video, sinks, speed=2.0, every_frame=True, **kw):
+    """Replay ``video`` through the live runner. Every frame is processed by default, so the
+    events do not depend on how fast this machine is (a loaded CI runner drops frames in
+    real-time mode, and the conceptualizer then sees another video)."""
+    cfg = WatchConfig(str(video), speed=speed, every_frame=every_frame, **kw)
+    return LiveRunner(cfg, sinks).run()
+
+
+def _wait_for(cond, timeout=60.0, step=0.05):
+    """Poll ``cond()`` until it holds (True) or ``timeout`` seconds pass (False): tests wait
+    for what they need instead of sleeping a time that a loaded machine may not honour."""
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        if cond():
+            return True
+        time.sleep(step)
+    return bool(cond())
 
 
 def test_realtime_replay_agrees_with_offline(video, tmp_path):
@@ -72,7 +87,7 @@ def test_led_lights_on_each_event(video):
 
     led = LEDSink(18, led_ms=30, pin_factory=MockFactory())
     res = _run(video, [led])
-    time.sleep(0.1)
+    assert _wait_for(lambda: led.pin.states[-1].state is False, timeout=10)
     states = [s.state for s in led.pin.states]
     ons = sum(1 for a, b in zip(states, states[1:]) if not a and b)
     assert res["events"] >= 1 and ons == res["events"] == led.lit
@@ -185,7 +200,7 @@ def test_mqtt_availability_events_and_snapshot(video, broker):
     sub, got = _subscribe(broker.port)
     sink = MQTTSink(f"mqtt://127.0.0.1:{broker.port}/granvid")
     res = _run(video, [sink])
-    time.sleep(0.3)
+    _wait_for(lambda: [p for t, p, _ in got if t == "granvid/available"][-1:] == [b"offline"], 10)
     sub.loop_stop()
     topics = [t for t, _, _ in got]
     avail = [p.decode() for t, p, _ in got if t == "granvid/available"]
@@ -205,18 +220,19 @@ def test_mqtt_queues_while_the_broker_is_down(video, broker):
     """The broker dies before the first event and comes back later: the events queued in the
     meantime are delivered when it is back."""
     sink = MQTTSink(f"mqtt://127.0.0.1:{broker.port}/granvid", max_backoff=1)
-    runner = LiveRunner(WatchConfig(str(video), speed=1.0), [sink])
+    runner = LiveRunner(WatchConfig(str(video), speed=1.0, every_frame=True), [sink])
     out: dict = {}
     th = threading.Thread(target=lambda: out.update(runner.run()))
     th.start()
-    assert sink.connected.wait(10)
+    assert sink.connected.wait(60)
     broker.stop()  # first event is at ~3.5 s of video
-    time.sleep(4.5)
+    # wait for what the test needs (an event queued while the broker is down), not a time
+    assert _wait_for(lambda: len(sink.queue) >= 1 or not th.is_alive())
     queued = len(sink.queue)
     broker.start()
     sub, got = _subscribe(broker.port)  # subscribe before the sink's reconnect back-off ends
-    th.join(30)
-    time.sleep(0.3)
+    th.join(60)
+    _wait_for(lambda: any(t == "granvid/events" for t, _, _ in got), timeout=10)
     sub.loop_stop()
     events = [json.loads(p) for t, p, _ in got if t == "granvid/events"]
     assert queued >= 1  # an event was waiting while the broker was down
@@ -243,8 +259,11 @@ def test_single_frame_and_still_videos(tmp_path):
     img = np.full((120, 160, 3), 128, np.uint8)
     for i in range(12):
         cv2.imwrite(str(still / f"{i:04d}.png"), img)
-    res = _run(still, [], speed=50)  # faster than it can process: frames may be dropped
+    # real-time mode, faster than it can process: frames may be dropped, and are counted
+    res = _run(still, [], speed=50, every_frame=False)
     assert res["read"] == 12 == res["frames"] + res["dropped"] and res["events"] == 0
+    res = _run(still, [], speed=50)  # every frame: none dropped, however fast the replay
+    assert res["read"] == 12 == res["frames"] and res["dropped"] == 0
     one = tmp_path / "one"
     one.mkdir()
     cv2.imwrite(str(one / "0000.png"), img)
@@ -316,10 +335,13 @@ def test_live_source_that_drops_is_reopened(monkeypatch):
     monkeypatch.setattr(R.LiveRunner, "_open", fake_open)
     monkeypatch.setattr(R, "is_live", lambda spec: True)
     runner = LiveRunner(WatchConfig("0", reconnect=5))
-    timer = threading.Timer(6.0, runner.stop)
-    timer.start()
+    # stop once it has reconnected twice (back-off 1 s then 2 s), however slow the machine
+    stopper = threading.Thread(
+        target=lambda: (_wait_for(lambda: len(opened) >= 3 and runner.read >= 12), runner.stop())
+    )
+    stopper.start()
     res = runner.run()
-    timer.cancel()
+    stopper.join()
     assert res["reconnects"] >= 2 and len(opened) >= 3  # reopened with back-off, 1 s then 2 s
     assert res["read"] >= 3 * 4 and res["error"] is None
 
@@ -332,10 +354,11 @@ def test_sigterm_flushes_and_writes_the_summary(video, tmp_path):
     jl = tmp_path / "ev.jsonl"
     p = subprocess.Popen(
         [sys.executable, "-m", "granvid", "watch", str(video), "--jsonl", str(jl), "-o",
-         str(tmp_path / "o"), "--speed", "1"],
+         str(tmp_path / "o"), "--speed", "1", "--every-frame"],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE,
     )  # fmt: skip
-    time.sleep(6.0)  # past the first event (~3.5 s of video)
+    # past the first event (~3.5 s of video): wait for it in the file, not for a time
+    assert _wait_for(lambda: jl.exists() and '"new"' in jl.read_text(), timeout=120)
     p.send_signal(signal.SIGTERM)
     out, err = p.communicate(timeout=30)
     assert p.returncode == 0, err.decode()

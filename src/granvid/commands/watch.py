@@ -26,6 +26,12 @@ def configure(p: argparse.ArgumentParser) -> None:
     p.add_argument("--height", type=int, default=None, help="processing height (default 240)")
     p.add_argument("--fps", type=float, default=None, help="camera read rate (default 15)")
     p.add_argument("--speed", type=float, default=1.0, help="file replay speed (1 = real time)")
+    p.add_argument(
+        "--every-frame",
+        action="store_true",
+        help="process every frame of a file (no drops; the replay slows down when processing "
+        "cannot keep up); default: the newest frame wins and skipped frames are counted",
+    )
     p.add_argument("--duration", type=float, help="stop after this many seconds")
     p.add_argument("--gpio-pin", type=int, default=None, help="BCM pin of the LED (e.g. 18)")
     p.add_argument("--led-ms", type=int, default=None, help="LED on-time per event (ms)")
@@ -81,7 +87,13 @@ def run(args: argparse.Namespace) -> int:
     if s.get("jsonl"):
         sinks.append(JSONLSink(s["jsonl"]))
     runner = LiveRunner(
-        WatchConfig(str(s["source"]), height=s["height"], fps=float(s["fps"]), speed=args.speed),
+        WatchConfig(
+            str(s["source"]),
+            height=s["height"],
+            fps=float(s["fps"]),
+            speed=args.speed,
+            every_frame=args.every_frame,
+        ),
         sinks,
     )
     timer = None

@@ -51,6 +51,12 @@ class WatchConfig:
     fps: float = 15.0  # the rate a camera is read at (files keep their own rate)
     speed: float = 1.0  # replay speed of a file (1 = real time)
     reconnect: int = 5
+    #: ``False`` (default): the newest frame wins — frames the processing had no time for are
+    #: dropped and counted, so a live camera is never fallen behind. ``True``: every frame is
+    #: processed — the capture waits until the previous frame was taken, so a file replays
+    #: slower than ``speed`` when the machine cannot keep up, and its events are exactly those
+    #: of the offline run whatever the machine's load.
+    every_frame: bool = False
     P_max: int = 6
     concept: dict[str, Any] = field(default_factory=dict)
 
@@ -193,11 +199,15 @@ class LiveRunner:
                                 return
                         attempts = 0
                         with self._cond:
+                            while c.every_frame and self._latest is not None:
+                                if self._stop.is_set():
+                                    return
+                                self._cond.wait(0.5)
                             if self._latest is not None:
                                 self.dropped += 1
                             self._latest = (f, time.monotonic())
                             self.read += 1
-                            self._cond.notify()
+                            self._cond.notify_all()
                     if not live:
                         return
                     raise SourceError(f"{src.description}: stream ended")
@@ -272,6 +282,7 @@ class LiveRunner:
                         break
                     frame, t_cap = self._latest
                     self._latest = None
+                    self._cond.notify_all()  # the capture may wait for the slot (every_frame)
                 fc = self.conceptualizer.update(frame)
                 self.processed += 1
                 last = frame
