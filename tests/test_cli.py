@@ -262,7 +262,14 @@ def test_track_bad_input(walker, tmp_path, capsys):
     assert (tmp_path / "a" / "tracks.txt").exists()  # partial results are kept
     rc, _, err = run(capsys, "track", str(walker), "--init-box", "1,2,3", "-o", str(tmp_path))
     assert rc == 2 and "4 numbers" in err
-    rc, _, err = run(capsys, "track", str(walker), "-o", str(tmp_path))
+    # no method and no box: every moving object, unsupervised (nrft), not a failure for a box
+    rc, _, err = run(capsys, "track", str(walker), "-o", str(tmp_path / "n"))
+    assert rc == 0, err
+    assert json.loads((tmp_path / "n" / "summary.json").read_text())["method"] == "nrft"
+    rc, _, err = run(capsys, "track", str(walker), "--method", "re-sptmp", "-o", str(tmp_path))
+    assert rc == 2 and "starts from a box" in err
+    both = ("--init-box", "1,2,3,4", "--init-gt", str(gt))
+    rc, _, err = run(capsys, "track", str(walker), *both, "-o", str(tmp_path))
     assert rc == 2 and "exactly one of" in err
     rc, _, err = run(
         capsys, "track", str(walker), "--init-box", "900,900,5,5", "-o", str(tmp_path / "b")
@@ -301,8 +308,10 @@ def test_track_unsupervised_with_mot_ground_truth(tmp_path, capsys, method):
             rc, _, err = track(*bad)
             assert rc == 2 and needle in err
     else:
-        rc, _, err = track("--param", "P=3")
-        assert rc == 2 and "--param applies" in err
+        rc, _, err = track("--param", "P=3")  # a baseline has its own parameters, named
+        assert rc == 2 and "min_area" in err
+        rc, _, err = track("--param", "min_area=60", to=tmp_path / "p")
+        assert rc == 0, err
 
 
 def test_files_hold_the_sources_pixels_whatever_the_height(tmp_path, capsys):
@@ -595,9 +604,9 @@ def test_track_self_correct_flag(tmp_path, capsys):
     cfg = json.loads((tmp_path / "c" / "summary.json").read_text())["config"]
     assert cfg["motion"] == "none" and cfg["temporal"] == "tpe" and cfg["trim"] == 0.0
     rc, _, err = run(capsys, "track", src, "--method", "nrft", "--preset", "literal", "-o", "x")
-    assert rc == 2 and "re-sptmp only" in err
+    assert rc == 2 and "does not apply to nrft (its presets: book, crowd)" in err
     rc, _, err = run(capsys, "track", src, "--init-box", box, "--preset", "crowd", "-o", "x")
-    assert rc == 2 and "nrft only" in err
+    assert rc == 2 and "does not apply to re-sptmp (its presets: book, literal)" in err
 
 
 def test_conceptualize_writes_events_highlights_and_report(tmp_path, capsys):

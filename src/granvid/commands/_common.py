@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 import sys
-from collections.abc import Iterable, Iterator
+from collections.abc import Iterable, Iterator, Mapping
 from typing import TYPE_CHECKING, TypeVar
 
 from granvid.errors import ParameterError
@@ -52,20 +52,24 @@ def parse_frames(text: str | None) -> tuple[int, int | None]:
     return start, stop
 
 
-def parse_params(config_cls: type, items: Iterable[str] | None) -> dict:
-    """``--param KEY=VALUE`` items → keyword arguments for the config dataclass
-    ``config_cls``, each value converted to the type of the field's default."""
+def parse_params(config: type | Mapping[str, object], items: Iterable[str] | None) -> dict:
+    """``--param KEY=VALUE`` items → keyword arguments for ``config`` (a config dataclass, or
+    a mapping of parameter names to their defaults, :func:`granvid.track.registry.
+    param_defaults`), each value converted to the type of the default."""
     import dataclasses
 
-    fields = {f.name: f for f in dataclasses.fields(config_cls)}
+    if isinstance(config, Mapping):
+        defaults = dict(config)
+    else:
+        defaults = {f.name: f.default for f in dataclasses.fields(config)}
     out: dict = {}
     for item in items or ():
         key, sep, text = item.partition("=")
         key = key.strip()
-        if not sep or key not in fields:
-            names = ", ".join(sorted(fields))
+        if not sep or key not in defaults:
+            names = ", ".join(sorted(defaults))
             raise ParameterError(f"--param must be KEY=VALUE with KEY one of {names}; got {item!r}")
-        kind = type(fields[key].default)
+        kind = type(defaults[key])
         try:
             if kind is bool:
                 if text.lower() not in ("true", "false", "1", "0", "yes", "no"):
@@ -92,12 +96,44 @@ def mot_rows(tracks: Iterable[Track], scale: tuple[float, float]) -> list:
     return rows
 
 
-def add_source_args(p: argparse.ArgumentParser) -> None:
-    """SOURCE plus the frame-selection flags every reading verb shares."""
+def add_source_args(p: argparse.ArgumentParser, *, height: int | None = None) -> None:
+    """SOURCE plus the frame-selection flags every reading verb shares. ``height``: the verb's
+    default processing height (None: the source's own); ``--height 0`` asks for the source's
+    own size."""
     p.add_argument("source", help="video file, frame folder, camera index or rtsp:// URL")
     p.add_argument("--frames", metavar="A:B", help="frame range (0-based, B exclusive)")
     p.add_argument("--step", type=int, default=1, help="use every STEP-th frame")
-    p.add_argument("--height", type=int, help="processing height in pixels (keeps aspect)")
+    if height is None:
+        p.add_argument("--height", type=int, help="processing height in pixels (keeps aspect)")
+    else:  # Frigate's "detect" size habit: the methods' pixel parameters are set for it
+        p.add_argument(
+            "--height",
+            type=int,
+            default=height,
+            help=f"processing height in pixels, keeping the aspect (default {height}: the "
+            "methods' pixel parameters are set for it, so any input size gives the same result; "
+            "0 = the source's own size); files are written in the source's pixels",
+        )
+
+
+def add_tracker_args(p: argparse.ArgumentParser) -> None:
+    """``--preset`` and ``--param``, the same for every verb that tracks
+    (:func:`granvid.track.registry.make_tracker`)."""
+    p.add_argument(
+        "--param",
+        action="append",
+        metavar="KEY=VALUE",
+        help="set one parameter of the method (a field of NRFTConfig / RESpTmpConfig, or a "
+        "baseline's keyword such as min_area); repeatable",
+    )
+    p.add_argument(
+        "--preset",
+        choices=("book", "crowd", "literal"),
+        default="book",
+        help="book (default): every method's defaults (the book's method with the documented "
+        "decisions); crowd: nrft's setting for pedestrian crowds (NRFTConfig.crowd, chosen on "
+        "TUD-Campus); literal: re-sptmp's steps as printed (RESpTmpConfig.literal)",
+    )
 
 
 def base_summary(

@@ -12,6 +12,7 @@ stages), the conceptualization files of ``granvid conceptualize`` (``events.json
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import time
 from pathlib import Path
 
@@ -20,9 +21,14 @@ from granvid.cli import command
 
 @command("analyze", "the main job: track (NRFT), conceptualize and score trust in one pass")
 def configure(p: argparse.ArgumentParser) -> None:
-    from granvid.commands._common import add_source_args
+    from granvid.commands._common import add_source_args, add_tracker_args
+    from granvid.track.registry import UNSUPERVISED
 
-    add_source_args(p)
+    add_source_args(p, height=240)
+    p.add_argument(
+        "--method", choices=UNSUPERVISED, default="nrft", help="the tracker (default nrft)"
+    )
+    add_tracker_args(p)
     p.add_argument("-o", "--output", required=True, help="output folder")
     p.add_argument("--report", action="store_true", help="write report.html")
     p.add_argument("--gt", help="MOTChallenge gt.txt to evaluate the tracks against")
@@ -32,15 +38,27 @@ def configure(p: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     import numpy as np
 
-    from granvid.commands._common import base_summary, mot_rows, parse_frames, progress
+    from granvid.commands._common import (
+        base_summary,
+        mot_rows,
+        parse_frames,
+        parse_params,
+        progress,
+    )
     from granvid.concept.record import ConceptRecorder
     from granvid.io import open_source
     from granvid.io.writers import CSVWriter, MOTWriter, VideoWriter, annotate, write_summary
     from granvid.pipeline import Analyzer
 
     t0 = time.perf_counter()
+    from granvid.track.registry import make_tracker, param_defaults
+
     start, stop = parse_frames(args.frames)
-    src = open_source(args.source, start=start, stop=stop, step=args.step, height=args.height)
+    tracker = make_tracker(
+        args.method, args.preset, parse_params(param_defaults(args.method), args.param)
+    )
+    height = args.height or None  # 0: the source's own size
+    src = open_source(args.source, start=start, stop=stop, step=args.step, height=height)
     out = Path(args.output)
     out.mkdir(parents=True, exist_ok=True)
     gt = None
@@ -52,7 +70,7 @@ def run(args: argparse.Namespace) -> int:
         table = read_mot(args.gt, zero_based=True)
         gt = table.select(table.conf != 0).scaled(*src.scale)
         acc, hacc = MOTAccumulator(), HOTAAccumulator()
-    analyzer = Analyzer()
+    analyzer = Analyzer(tracker=tracker)
     rec = ConceptRecorder(out, scale=src.scale)
     mot = MOTWriter(out / "tracks.txt")
     trust = CSVWriter(out / "trust.csv", ["frame", "id", "k", "f", "b", "flagged"])
@@ -142,7 +160,11 @@ def run(args: argparse.Namespace) -> int:
         summary = base_summary("analyze", args.source, rec.n, seconds, t0, src.size, files,
                                interrupted)  # fmt: skip
         summary["source_fps"] = src.fps
+        summary["method"] = args.method
         summary["tracks"] = len(track_life)
+        config = getattr(tracker, "config", None)
+        if dataclasses.is_dataclass(config):
+            summary["config"] = dataclasses.asdict(config)
         summary.update(rec.summary())
         summary["flagged_frames"] = [s[0] for s in trust_series if s[4]]
         measures = {}

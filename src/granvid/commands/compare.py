@@ -23,11 +23,12 @@ def configure(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--methods",
         default="nrft,mog2-norfair",
-        help="comma separated: nrft, mog2-norfair, re-sptmp",
+        help="comma separated: nrft, mog2-norfair, granular-norfair, hog-norfair, re-sptmp, "
+        "csrt, kcf (the last three start from --init-gt / --init-box)",
     )
     p.add_argument("--gt", help="MOTChallenge gt.txt for the ground-truth columns")
-    p.add_argument("--init-gt", help="re-sptmp: OTB ground truth whose first box starts it")
-    p.add_argument("--init-box", help="re-sptmp: x,y,w,h of the target on the first frame")
+    p.add_argument("--init-gt", help="from-box methods: OTB ground truth; its first box starts")
+    p.add_argument("--init-box", help="from-box methods: x,y,w,h of the target, first frame")
     p.add_argument("--height", type=int, help="processing height")
     p.add_argument("-o", "--output", required=True, help="output folder")
 
@@ -38,7 +39,7 @@ def run(args: argparse.Namespace) -> int:
     import numpy as np
 
     from granvid.commands._common import mot_rows
-    from granvid.commands.track import METHODS, _parse_box
+    from granvid.commands.track import _parse_box
     from granvid.errors import ParameterError
     from granvid.io import open_source
     from granvid.io.groundtruth import read_mot, read_otb, scale_boxes
@@ -46,6 +47,7 @@ def run(args: argparse.Namespace) -> int:
     from granvid.metrics.hota import HOTAAccumulator
     from granvid.metrics.mot import MOTAccumulator
     from granvid.metrics.trust import TrustScorer
+    from granvid.track.registry import METHODS, make_tracker, needs_box
     from granvid.types import Box
 
     t0 = time.perf_counter()
@@ -63,25 +65,16 @@ def run(args: argparse.Namespace) -> int:
         if args.gt:
             table = read_mot(args.gt, zero_based=True)
             gt = table.select(table.conf != 0).scaled(sx, sy)
-        if method == "re-sptmp":
-            from granvid.track import RESpTmpTracker
-
+        init = None
+        if needs_box(method):
             if bool(args.init_gt) == bool(args.init_box):
-                raise ParameterError("re-sptmp needs exactly one of --init-gt or --init-box")
+                raise ParameterError(f"{method} needs exactly one of --init-gt or --init-box")
             init = (
                 Box(*scale_boxes(read_otb(args.init_gt, zero_based=True), sx, sy)[0])
                 if args.init_gt
                 else _parse_box(args.init_box).scale(sx, sy)
             )
-            tracker = RESpTmpTracker()
-        elif method == "nrft":
-            from granvid.track.nrft import NRFTTracker
-
-            tracker = NRFTTracker()
-        else:
-            from granvid.track.baselines import MOG2NorfairTracker
-
-            tracker = MOG2NorfairTracker()
+        tracker = make_tracker(method, init=init)
         scorer = TrustScorer()
         acc, hacc = MOTAccumulator(), HOTAAccumulator()
         ks, fs, bs, flagged, scored, n, secs, ids = [], [], [], 0, 0, 0, 0.0, set()
@@ -89,10 +82,7 @@ def run(args: argparse.Namespace) -> int:
         with src, MOTWriter(out / method / "tracks.txt") as w:
             for f in src:
                 t1 = time.perf_counter()
-                if method == "re-sptmp":
-                    tracks = [tracker.init(f, init) if n == 0 else tracker.update(f)]
-                else:
-                    tracks = tracker.update(f)
+                tracks = tracker.update(f)
                 secs += time.perf_counter() - t1
                 n += 1
                 ids |= {t.id for t in tracks}

@@ -40,7 +40,8 @@ def run(args: argparse.Namespace) -> int:
     videos = write_videos(scene, out)
     ns = argparse.Namespace(
         source=str(scene_dir), frames=None, step=1, height=None, output=str(out), report=True,
-        gt=str(scene_dir / "gt" / "gt.txt"), no_video=False,
+        gt=str(scene_dir / "gt" / "gt.txt"), no_video=False, method="nrft", preset="book",
+        param=None,
     )  # fmt: skip
     analyze.run(ns)
     summary = json.loads((out / "summary.json").read_text())

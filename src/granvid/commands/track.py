@@ -20,17 +20,22 @@ from pathlib import Path
 
 from granvid.cli import command
 
-METHODS = ("re-sptmp", "nrft", "mog2-norfair")
 
-
-@command("track", "track objects (re-sptmp from a box; nrft, mog2-norfair unsupervised)")
+@command("track", "track objects (nrft and baselines unsupervised; re-sptmp, csrt, kcf from a box)")
 def configure(p: argparse.ArgumentParser) -> None:
-    from granvid.commands._common import add_source_args
+    from granvid.commands._common import add_source_args, add_tracker_args
+    from granvid.track.registry import FROM_BOX, METHODS, UNSUPERVISED
 
-    add_source_args(p)
-    p.add_argument("--method", choices=METHODS, default="re-sptmp")
-    p.add_argument("--init-box", help="re-sptmp: x,y,w,h of the target on the first frame")
-    p.add_argument("--init-gt", help="re-sptmp: OTB ground truth whose first box starts it")
+    add_source_args(p, height=240)
+    p.add_argument(
+        "--method",
+        choices=METHODS,
+        default=None,
+        help=f"unsupervised: {', '.join(UNSUPERVISED)}; from a box: {', '.join(FROM_BOX)} "
+        "(default: re-sptmp when a box is given, else nrft)",
+    )
+    p.add_argument("--init-box", help="x,y,w,h of the target on the first frame (source pixels)")
+    p.add_argument("--init-gt", help="OTB ground truth whose first box starts the tracker")
     p.add_argument(
         "--gt",
         help="ground truth to evaluate against (OTB for re-sptmp, MOTChallenge gt.txt otherwise)",
@@ -43,20 +48,7 @@ def configure(p: argparse.ArgumentParser) -> None:
         default="mot",
         help="track file format (tracks.txt or tracks.jsonl)",
     )
-    p.add_argument(
-        "--param",
-        action="append",
-        metavar="KEY=VALUE",
-        help="set one field of the tracker's config (RESpTmpConfig or NRFTConfig); repeatable",
-    )
-    p.add_argument(
-        "--preset",
-        choices=("book", "crowd", "literal"),
-        default="book",
-        help="book: the defaults (the book's method with the documented decisions); "
-        "crowd: nrft's setting for pedestrian crowds (NRFTConfig.crowd); "
-        "literal: re-sptmp's steps as printed (RESpTmpConfig.literal)",
-    )
+    add_tracker_args(p)
     p.add_argument(
         "--self-correct",
         type=float,
@@ -101,55 +93,30 @@ def run(args: argparse.Namespace) -> int:
     from granvid.types import Box
 
     t0 = time.perf_counter()
-    single = args.method == "re-sptmp"
-    if args.self_correct is not None and not single:
-        raise ParameterError("--self-correct applies to --method re-sptmp only")
-    if single and bool(args.init_box) == bool(args.init_gt):
-        raise ParameterError("re-sptmp needs exactly one of --init-box or --init-gt")
-    if not single and (args.init_box or args.init_gt):
-        raise ParameterError(f"{args.method} is unsupervised: it takes no --init-box/--init-gt")
-    if args.method == "mog2-norfair" and args.param:
-        raise ParameterError("--param applies to --method re-sptmp or nrft")
-    if args.preset == "crowd" and args.method != "nrft":
-        raise ParameterError("--preset crowd applies to --method nrft only")
-    if args.preset == "literal" and not single:
-        raise ParameterError("--preset literal applies to --method re-sptmp only")
+    from granvid.track.registry import make_tracker, needs_box, param_defaults
+
+    if args.init_box and args.init_gt:
+        raise ParameterError("give exactly one of --init-box or --init-gt")
+    if args.method is None:  # a box means one target from it; no box, every moving object
+        args.method = "re-sptmp" if args.init_box or args.init_gt else "nrft"
+    single = needs_box(args.method)
+    params = parse_params(param_defaults(args.method), args.param)
     start, stop = parse_frames(args.frames)
-    src = open_source(args.source, start=start, stop=stop, step=args.step, height=args.height)
+    height = args.height or None  # 0: the source's own size
+    src = open_source(args.source, start=start, stop=stop, step=args.step, height=height)
     sx, sy = src.scale
-    evaluator = _Evaluator(args, single, sx, sy) if args.gt else None
-    if single:
+    init = None
+    if args.init_gt:
         from granvid.io.groundtruth import read_otb, scale_boxes
-        from granvid.track import RESpTmpTracker, SelfCorrecting
 
-        if args.init_gt:
-            first = scale_boxes(read_otb(args.init_gt, zero_based=True), sx, sy)
-            if start >= len(first):
-                raise ParameterError(
-                    f"{args.init_gt} has {len(first)} boxes; none for frame {start}"
-                )
-            init = Box(*first[start])
-        else:
-            init = _parse_box(args.init_box).scale(sx, sy)
-        from granvid.track.re_sptmp import RESpTmpConfig
-
-        params = parse_params(RESpTmpConfig, args.param)
-        tracker = RESpTmpTracker(
-            RESpTmpConfig.literal(**params) if args.preset == "literal" else RESpTmpConfig(**params)
-        )
-        if args.self_correct is not None:
-            tracker = SelfCorrecting(tracker, b_max=args.self_correct)
-    elif args.method == "nrft":
-        from granvid.track.nrft import NRFTConfig, NRFTTracker
-
-        params = parse_params(NRFTConfig, args.param)
-        tracker = NRFTTracker(
-            NRFTConfig.crowd(**params) if args.preset == "crowd" else NRFTConfig(**params)
-        )
-    else:
-        from granvid.track.baselines import MOG2NorfairTracker
-
-        tracker = MOG2NorfairTracker()
+        first = scale_boxes(read_otb(args.init_gt, zero_based=True), sx, sy)
+        if start >= len(first):
+            raise ParameterError(f"{args.init_gt} has {len(first)} boxes; none for frame {start}")
+        init = Box(*first[start])
+    elif args.init_box:
+        init = _parse_box(args.init_box).scale(sx, sy)
+    tracker = make_tracker(args.method, args.preset, params, init, self_correct=args.self_correct)
+    evaluator = _Evaluator(args, single, sx, sy) if args.gt else None
     out = Path(args.output)
     out.mkdir(parents=True, exist_ok=True)
     writer = (
@@ -168,10 +135,7 @@ def run(args: argparse.Namespace) -> int:
     try:
         for f in progress(src, total=src.frame_count, desc=args.method):
             t1 = time.perf_counter()
-            if single:
-                tracks = [tracker.init(f, init) if n == 0 else tracker.update(f)]
-            else:
-                tracks = tracker.update(f)
+            tracks = tracker.update(f)
             dt = time.perf_counter() - t1
             seconds += dt
             n += 1
@@ -211,8 +175,9 @@ def run(args: argparse.Namespace) -> int:
         if video is not None:
             video.close()
         summary = base_summary("track", args.source, n, seconds, t0, src.size, files, interrupted)
+        summary["method"] = args.method
         summary["tracks"] = len(ids)
-        config = getattr(getattr(tracker, "tracker", tracker), "config", None)
+        config = getattr(tracker, "config", None)
         if dataclasses.is_dataclass(config):
             summary["config"] = dataclasses.asdict(config)
         if evaluator is not None and n:

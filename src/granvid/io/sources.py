@@ -369,6 +369,10 @@ class PyAVSource(VideoSource):
 
 
 # ------------------------------------------------------------------------------------------------
+#: the largest processing height accepted (8K video's), so a typo cannot allocate terabytes
+MAX_HEIGHT = 4320
+
+
 def _check_selection(start: int, stop: int | None, step: int, height: int | None) -> None:
     if start < 0:
         raise ParameterError(f"start must be >= 0, got {start}")
@@ -376,8 +380,8 @@ def _check_selection(start: int, stop: int | None, step: int, height: int | None
         raise ParameterError(f"stop ({stop}) must be >= start ({start})")
     if step < 1:
         raise ParameterError(f"step must be >= 1, got {step}")
-    if height is not None and height < 1:
-        raise ParameterError(f"height must be a positive number of pixels, got {height}")
+    if height is not None and not 1 <= height <= MAX_HEIGHT:
+        raise ParameterError(f"height must be 1..{MAX_HEIGHT} pixels, got {height}")
 
 
 def _opencv_decodes(path: Path) -> bool:

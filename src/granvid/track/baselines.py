@@ -1,9 +1,20 @@
-"""The baseline people use today: OpenCV MOG2 foreground → connected components → Norfair.
+"""The trackers people use today, beside the book's, with the same interface.
 
-``MOG2NorfairTracker`` has NRFT's interface (``update(frame) -> list[Track]``) so both run through
-the same CLI, writers and metrics. Norfair (``pip install norfair``; a test/benchmark dependency)
-tracks box centroids with its Kalman filter; a track's box is its last matched detection's box
-moved to Norfair's estimated centroid.
+Unsupervised (``update(frame) -> list[Track]``, as NRFT), each *detections → Norfair*:
+
+* ``mog2-norfair`` — OpenCV MOG2 foreground (shadows off) + morphology + connected components;
+* ``granular-norfair`` — the project's granular segmenter
+  (:class:`~granvid.segment.granular.GranularSegmenter`, ch. 2/3 granules over a long-horizon
+  three-point background) + the same components: it separates "better foreground" from
+  "better tracking";
+* ``hog-norfair`` — OpenCV's built-in HOG people detector
+  (``cv2.HOGDescriptor_getDefaultPeopleDetector``, Dalal & Triggs): a real pretrained detector
+  that ships inside OpenCV, for pedestrians.
+
+Norfair (``pip install norfair``; a test/benchmark dependency) tracks box centroids with its
+Kalman filter; a track's box is its last matched detection's box moved to Norfair's estimated
+centroid. One target from a box (``init(frame, box)`` then ``update(frame) -> Track``, as
+RE-SpTmp): OpenCV's ``csrt`` and ``kcf`` (:class:`OpenCVSingleTracker`).
 """
 
 from __future__ import annotations
@@ -11,20 +22,26 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
-from granvid.errors import GranvidError, ParameterError
+from granvid.errors import GranvidError, ParameterError, check_choice
 from granvid.segment.temporal import as_image
 from granvid.types import Box, Frame, Track, TrackState
 
-__all__ = ["MOG2NorfairTracker"]
+__all__ = [
+    "NorfairTracker",
+    "MOG2NorfairTracker",
+    "GranularNorfairTracker",
+    "HOGNorfairTracker",
+    "OpenCVSingleTracker",
+]
 
 
-class MOG2NorfairTracker:
-    """MOG2 (shadows off) + morphology + connected components (``min_area``) + Norfair."""
+class NorfairTracker:
+    """Boxes of a detector, linked by Norfair: the subclasses say where the boxes come from
+    (:meth:`detect`, ``k × 4`` x y w h in the frame's pixels)."""
 
     def __init__(
         self,
         *,
-        min_area: int = 100,
         distance_threshold: float = 40.0,
         hit_counter_max: int = 15,
         initialization_delay: int = 3,
@@ -33,42 +50,160 @@ class MOG2NorfairTracker:
             from norfair import Tracker
         except ImportError:
             raise GranvidError(
-                "the mog2-norfair baseline needs Norfair: pip install norfair"
+                f"the {type(self).__name__} baseline needs Norfair: pip install norfair"
             ) from None
-        if min_area < 1:
-            raise ParameterError(f"min_area must be >= 1, got {min_area}")
-        self._bs = cv2.createBackgroundSubtractorMOG2(detectShadows=False)
+        if not distance_threshold > 0 or hit_counter_max < 1 or initialization_delay < 0:
+            raise ParameterError(
+                "need distance_threshold > 0, hit_counter_max >= 1, initialization_delay >= 0"
+            )
         self._tracker = Tracker(
             distance_function="euclidean",
             distance_threshold=distance_threshold,
             hit_counter_max=hit_counter_max,
             initialization_delay=initialization_delay,
         )
-        self.min_area = min_area
-        self._kernel = np.ones((3, 3), np.uint8)
-        #: boxes (k × 4, x y w h) of the foreground regions of the last frame (Norfair's input)
+        #: boxes (k × 4, x y w h) of the last frame's detections (Norfair's input)
         self.detections = np.zeros((0, 4))
+
+    def detect(self, img: np.ndarray) -> np.ndarray:  # pragma: no cover - abstract
+        raise NotImplementedError
 
     def update(self, frame: Frame | np.ndarray) -> list[Track]:
         from norfair import Detection
 
-        img = as_image(frame)
-        fg = (self._bs.apply(img) == 255).astype(np.uint8)
-        fg = cv2.morphologyEx(fg, cv2.MORPH_OPEN, self._kernel)
-        fg = cv2.morphologyEx(fg, cv2.MORPH_CLOSE, self._kernel, iterations=2)
-        n, _, stats, cents = cv2.connectedComponentsWithStats(fg, connectivity=8)
-        dets = []
-        for k in range(1, n):
-            if stats[k, cv2.CC_STAT_AREA] >= self.min_area:
-                x, y, w, h = (float(v) for v in stats[k, :4])
-                dets.append(Detection(points=cents[k][None, :].astype(float), data=(x, y, w, h)))
-        self.detections = np.array([d.data for d in dets], float).reshape(-1, 4)
+        boxes = np.asarray(self.detect(as_image(frame)), float).reshape(-1, 4)
+        self.detections = boxes
+        dets = [Detection(points=(b[:2] + b[2:] / 2)[None, :], data=tuple(b)) for b in boxes]
         out = []
         for t in self._tracker.update(detections=dets):
-            det = t.last_detection
-            x, y, w, h = det.data
+            x, y, w, h = t.last_detection.data
             cx, cy = t.estimate[0]
             live = t.hit_counter_is_positive and t.last_detection is not None
             state = TrackState.MOVING if live else TrackState.LOST
             out.append(Track(int(t.id), Box(cx - w / 2, cy - h / 2, w, h), state))
         return out
+
+
+def component_boxes(fg: np.ndarray, min_area: int) -> np.ndarray:
+    """Boxes (k × 4, x y w h) of the 8-connected components of ``fg`` of at least
+    ``min_area`` pixels."""
+    n, _, stats, _ = cv2.connectedComponentsWithStats(fg.astype(np.uint8), connectivity=8)
+    keep = stats[1:, cv2.CC_STAT_AREA] >= min_area
+    return stats[1:, :4][keep].astype(float)
+
+
+class _ForegroundNorfair(NorfairTracker):
+    """A foreground mask (:meth:`foreground`) + opening/closing + components ≥ ``min_area``."""
+
+    def __init__(self, *, min_area: int = 100, **norfair: float) -> None:
+        if min_area < 1:
+            raise ParameterError(f"min_area must be >= 1, got {min_area}")
+        super().__init__(**norfair)
+        self.min_area = min_area
+        self._kernel = np.ones((3, 3), np.uint8)
+
+    def foreground(self, img: np.ndarray) -> np.ndarray:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def detect(self, img: np.ndarray) -> np.ndarray:
+        fg = self.foreground(img).astype(np.uint8)
+        fg = cv2.morphologyEx(fg, cv2.MORPH_OPEN, self._kernel)
+        fg = cv2.morphologyEx(fg, cv2.MORPH_CLOSE, self._kernel, iterations=2)
+        return component_boxes(fg, self.min_area)
+
+
+class MOG2NorfairTracker(_ForegroundNorfair):
+    """MOG2 (shadows off) + morphology + connected components (``min_area``) + Norfair."""
+
+    def __init__(self, **kw: float) -> None:
+        super().__init__(**kw)
+        self._bs = cv2.createBackgroundSubtractorMOG2(detectShadows=False)
+
+    def foreground(self, img: np.ndarray) -> np.ndarray:
+        return self._bs.apply(img) == 255
+
+
+class GranularNorfairTracker(_ForegroundNorfair):
+    """The granular segmenter's decision (its lower approximation, ``segment --method
+    granular``) + the same morphology, components and Norfair as ``mog2-norfair``."""
+
+    def __init__(self, **kw: float) -> None:
+        from granvid.segment.granular import GranularSegmenter
+
+        super().__init__(**kw)
+        self._seg = GranularSegmenter()
+
+    def foreground(self, img: np.ndarray) -> np.ndarray:
+        return self._seg.apply(img)
+
+
+class HOGNorfairTracker(NorfairTracker):
+    """OpenCV's default HOG people detector (64×128 window, linear SVM) → Norfair.
+
+    ``upscale``: the frame is enlarged by this factor before detection, so people down to
+    ``128 / upscale`` px tall are found (the window's height); ``min_weight``: the SVM score a
+    detection needs."""
+
+    def __init__(
+        self,
+        *,
+        upscale: float = 2.0,
+        min_weight: float = 0.3,
+        win_stride: int = 8,
+        scale: float = 1.05,
+        **norfair: float,
+    ) -> None:
+        if not upscale > 0 or not scale > 1 or win_stride < 1:
+            raise ParameterError("need upscale > 0, scale > 1 and win_stride >= 1")
+        super().__init__(**norfair)
+        self._hog = cv2.HOGDescriptor()
+        self._hog.setSVMDetector(cv2.HOGDescriptor_getDefaultPeopleDetector())
+        self.upscale, self.min_weight = float(upscale), float(min_weight)
+        self.win_stride, self.scale = int(win_stride), float(scale)
+
+    def detect(self, img: np.ndarray) -> np.ndarray:
+        u = self.upscale
+        big = img if u == 1 else cv2.resize(img, None, fx=u, fy=u, interpolation=cv2.INTER_LINEAR)
+        s = self.win_stride
+        rects, weights = self._hog.detectMultiScale(
+            big, winStride=(s, s), padding=(8, 8), scale=self.scale
+        )
+        if len(rects) == 0:
+            return np.zeros((0, 4))
+        keep = np.asarray(weights).ravel() >= self.min_weight
+        return np.asarray(rects, float).reshape(-1, 4)[keep] / u
+
+
+class OpenCVSingleTracker:
+    """OpenCV's single-target trackers from a first box, with RE-SpTmp's interface:
+    ``init(frame, box) -> Track`` then ``update(frame) -> Track`` (``lost`` when OpenCV
+    reports a failure; the box is then the last one)."""
+
+    KINDS = ("csrt", "kcf")
+
+    def __init__(self, kind: str = "csrt") -> None:
+        check_choice("kind", kind, self.KINDS)
+        self.kind = kind
+        self._tr = None
+        self._box: Box | None = None
+
+    def init(self, frame: Frame | np.ndarray, box: Box) -> Track:
+        img = cv2.cvtColor(as_image(frame), cv2.COLOR_RGB2BGR)
+        H, W = img.shape[:2]
+        box = box.clip(W, H)
+        if box.w < 1 or box.h < 1:
+            raise ParameterError(f"the initial box {box} is not inside the {W}x{H} frame")
+        self._tr = cv2.TrackerCSRT_create() if self.kind == "csrt" else cv2.TrackerKCF_create()
+        self._tr.init(img, tuple(int(round(v)) for v in box.as_array()))
+        self._box = box
+        return Track(1, box, TrackState.MOVING)
+
+    def update(self, frame: Frame | np.ndarray) -> Track:
+        if self._tr is None or self._box is None:
+            raise ParameterError(f"{self.kind}: call init(frame, box) first")
+        img = cv2.cvtColor(as_image(frame), cv2.COLOR_RGB2BGR)
+        ok, r = self._tr.update(img)
+        if ok:
+            self._box = Box(*(float(v) for v in r)).clip(img.shape[1], img.shape[0])
+            return Track(1, self._box, TrackState.MOVING)
+        return Track(1, self._box, TrackState.LOST)

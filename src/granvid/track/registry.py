@@ -1,0 +1,160 @@
+"""Every tracker by name, behind one interface: ``make_tracker(name, preset, params, init)``.
+
+The CLI (``track``, ``compare``, ``analyze``), ``granvid bench`` and the benchmarks build their
+trackers here, so a method, its presets and its ``--param`` fields are named once.
+
+Whatever the method, the object returned has ``update(frame) -> list[Track]``:
+
+* unsupervised: ``nrft`` (book ch. 4), ``mog2-norfair``, ``granular-norfair``, ``hog-norfair``
+  (:mod:`granvid.track.baselines`);
+* from a first box (``init`` required): ``re-sptmp`` (book ch. 2), OpenCV's ``csrt`` and
+  ``kcf``; the box starts the tracker on the first frame given (:class:`FromBox`).
+
+Presets: ``book`` (every method's defaults), ``crowd`` (nrft: :meth:`NRFTConfig.crowd`),
+``literal`` (re-sptmp: :meth:`RESpTmpConfig.literal`). ``params`` are fields of the method's
+config dataclass (nrft, re-sptmp) or keyword arguments of its constructor (the baselines),
+each named and typed by :func:`param_defaults`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import inspect
+from collections.abc import Mapping
+from typing import Any
+
+from granvid.errors import ParameterError, check_choice
+from granvid.types import Box, Frame, Track
+
+__all__ = [
+    "METHODS",
+    "FROM_BOX",
+    "UNSUPERVISED",
+    "PRESETS",
+    "FromBox",
+    "make_tracker",
+    "param_defaults",
+    "needs_box",
+]
+
+UNSUPERVISED = ("nrft", "mog2-norfair", "granular-norfair", "hog-norfair")
+FROM_BOX = ("re-sptmp", "csrt", "kcf")
+METHODS = UNSUPERVISED + FROM_BOX
+#: the presets each method has (``book`` is every method's defaults)
+PRESETS: dict[str, tuple[str, ...]] = {"nrft": ("book", "crowd"), "re-sptmp": ("book", "literal")}
+
+
+def needs_box(name: str) -> bool:
+    """The method starts from a box on the first frame."""
+    check_choice("method", name, METHODS)
+    return name in FROM_BOX
+
+
+def _target(name: str) -> Any:
+    """The class a method's parameters belong to (a config dataclass or a constructor)."""
+    from granvid.track import baselines as B
+
+    if name == "nrft":
+        from granvid.track.nrft import NRFTConfig
+
+        return NRFTConfig
+    if name == "re-sptmp":
+        from granvid.track.re_sptmp import RESpTmpConfig
+
+        return RESpTmpConfig
+    return {
+        "mog2-norfair": B.MOG2NorfairTracker,
+        "granular-norfair": B.GranularNorfairTracker,
+        "hog-norfair": B.HOGNorfairTracker,
+        "csrt": B.OpenCVSingleTracker,
+        "kcf": B.OpenCVSingleTracker,
+    }[name]
+
+
+def param_defaults(name: str) -> dict[str, Any]:
+    """The parameters ``make_tracker(name, params=...)`` accepts, with their defaults."""
+    check_choice("method", name, METHODS)
+    target = _target(name)
+    if dataclasses.is_dataclass(target):
+        return {f.name: f.default for f in dataclasses.fields(target)}
+    out: dict[str, Any] = {}
+    for cls in target.__mro__:  # the constructor's keywords, its bases' included
+        init = cls.__dict__.get("__init__")
+        if init is None:
+            continue
+        for p in inspect.signature(init).parameters.values():
+            if p.kind == p.KEYWORD_ONLY and p.default is not p.empty:
+                out.setdefault(p.name, p.default)
+    out.pop("kind", None)  # csrt / kcf are two methods, not a parameter
+    return out
+
+
+class FromBox:
+    """A tracker started from a box (``init(frame, box)`` / ``update(frame) -> Track``) seen
+    through the multi-object interface: the first ``update`` starts it on ``init``."""
+
+    def __init__(self, tracker: Any, init: Box) -> None:
+        self.tracker, self.init_box = tracker, init
+        self._started = False
+
+    @property
+    def config(self) -> Any:
+        inner = getattr(self.tracker, "tracker", self.tracker)  # SelfCorrecting wraps one
+        return getattr(inner, "config", None)
+
+    def update(self, frame: Frame) -> list[Track]:
+        if not self._started:
+            self._started = True
+            return [self.tracker.init(frame, self.init_box)]
+        return [self.tracker.update(frame)]
+
+
+def make_tracker(
+    name: str,
+    preset: str = "book",
+    params: Mapping[str, Any] | None = None,
+    init: Box | None = None,
+    *,
+    self_correct: float | None = None,
+) -> Any:
+    """Build the tracker ``name`` (module docstring). ``init`` is required by (and only taken
+    by) the from-box methods; ``self_correct`` (re-sptmp) re-tracks the frames whose b-index
+    exceeds it (book Fig. 5.3)."""
+    check_choice("method", name, METHODS)
+    presets = PRESETS.get(name, ("book",))
+    if preset not in presets:
+        raise ParameterError(
+            f"--preset {preset} does not apply to {name} (its presets: {', '.join(presets)})"
+        )
+    params = dict(params or {})
+    unknown = set(params) - set(param_defaults(name))
+    if unknown:
+        raise ParameterError(
+            f"{name} has no parameter {', '.join(sorted(unknown))}; "
+            f"known: {', '.join(sorted(param_defaults(name)))}"
+        )
+    if needs_box(name) != (init is not None):
+        raise ParameterError(
+            f"{name} starts from a box: give --init-box or --init-gt"
+            if init is None
+            else f"{name} is unsupervised: it takes no --init-box/--init-gt"
+        )
+    if self_correct is not None and name != "re-sptmp":
+        raise ParameterError("--self-correct applies to --method re-sptmp only")
+    target = _target(name)
+    if name == "nrft":
+        from granvid.track.nrft import NRFTTracker
+
+        return NRFTTracker(target.crowd(**params) if preset == "crowd" else target(**params))
+    if name == "re-sptmp":
+        from granvid.track import RESpTmpTracker, SelfCorrecting
+
+        tracker: Any = RESpTmpTracker(
+            target.literal(**params) if preset == "literal" else target(**params)
+        )
+        if self_correct is not None:
+            tracker = SelfCorrecting(tracker, b_max=self_correct)
+        return FromBox(tracker, init)
+    if name in ("csrt", "kcf"):
+        return FromBox(target(name), init)
+    return target(**params)
