@@ -200,3 +200,41 @@ def test_a_reused_frame_buffer_gives_the_same_track():
             continue
         a, b = fresh.update(img.copy()), reused.update(buf)
         assert a.box == b.box
+
+
+def _resptmp_run(scenario, n):
+    from granvid.track.registry import make_tracker
+
+    s = make_scene(scenario, frames=n, seed=1)
+    k = next(i for i, r in enumerate(s.records) if r and r[0]["visibility"] >= 0.9)
+    tr = make_tracker("re-sptmp", init=Box(*s.records[k][0]["visible"]))
+    return s, [(t, tr.update(Frame(t, t / 15, s.render(t)[0]))[0]) for t in range(k, n)]
+
+
+def test_a_target_that_leaves_is_lost_and_its_box_stays_in_the_frame():
+    """The walker of ``single`` walks out on the right at frame ~156: the track is reported
+    ``lost`` from then on, its box held inside the frame where he was last seen (it used to be
+    extrapolated to y = −400 and beyond)."""
+    s, run = _resptmp_run("single", 200)
+    for t, tk in run:
+        x0, y0, x1, y1 = tk.box.as_xyxy()
+        assert 0 <= x0 < x1 <= 320 and 0 <= y0 < y1 <= 240, (t, tk.box)
+    gone = [tk.state for t, tk in run if not s.records[t]]
+    assert gone and all(st == TrackState.LOST for st in gone[1:])
+    assert len({tk.box for t, tk in run if not s.records[t]}) <= 2  # held, not extrapolated
+
+
+def test_a_lost_target_is_reacquired_when_it_shows_again():
+    """Behind ``occlusion``'s pillar the walker is mostly hidden for longer than ``max_lost``
+    frames (frames 52-62 at seed 1): lost, then found again (moving, on him) once he steps
+    out."""
+    s, run = _resptmp_run("occlusion", 150)
+    states = {t: tk.state for t, tk in run}
+    low = [t for t, _ in run if s.records[t] and s.records[t][0]["visibility"] < 0.4]
+    hidden = [t for k, t in enumerate(low) if t - k == low[0]]  # behind the pillar (first run)
+    assert len(hidden) > 10  # longer than max_lost
+    assert any(states[t] == TrackState.LOST for t in hidden)
+    after = [(t, tk) for t, tk in run if t > hidden[-1] + 5 and s.records[t]]
+    ok = [tk.state == TrackState.MOVING and tk.box.iou(Box(*s.records[t][0]["amodal"])) >= 0.5
+          for t, tk in after]  # fmt: skip
+    assert np.mean(ok) >= 0.8

@@ -49,7 +49,14 @@ The TPE history is primed with ``n`` copies of the first frame (**[decision]**),
 seen from the second frame on instead of after ``n`` frames (a fast target would leave the
 search box meanwhile). When the intersection of step 5 is empty the colour model of the previous
 frame is used; when no object pixel is found the box keeps moving with the
-last displacement and the track is reported ``lost`` after ``max_lost`` such frames.
+last displacement (``occluded``) and the track is reported ``lost`` after ``max_lost`` such
+frames. **[decision]** A target is also ``lost`` at once when its coasting box leaves the frame
+(less than half of it inside) or its evidence collapses (the box found is under ``collapse`` of
+the first box's area: the last pixels of a target walking out of view); a lost track stops
+extrapolating — its box stays where the target was last seen, inside the frame — and its search
+box widens by half the box's size each frame, so it is re-acquired (``moving`` again) when
+pixels in both segmentations of at least ``collapse`` of the first box's area show up near
+there. Every box given out is clipped to the frame.
 Each :class:`~granvid.types.Track` carries the object mask as a rough approximation: the lower
 approximation = object pixels in both segmentations, the upper = all object pixels.
 """
@@ -113,6 +120,8 @@ class RESpTmpConfig:
     ``tpe_frames`` (N ≥ 3), ``E`` and ``sigma_min`` configure TPE (Eq. 2.2–2.9); ``search`` is the
     ±window of the T* search; ``grow_lead``/``grow_trail`` the 1.25/0.75 factors of step 4;
     ``step_min`` the smallest step s; ``max_lost`` frames without object pixels before ``lost``;
+    ``collapse`` the share of the first box's area under which a box found is no evidence
+    (module docstring);
     ``dev_margin`` gray levels added to the maximum deviation of step 6 (0 = the book's rule).
 
     ``spatial_scope``: ``"global"`` thresholds the whole frame with one T* (the book's wording);
@@ -169,6 +178,7 @@ class RESpTmpConfig:
     grow_trail: float = 0.75
     step_min: float = 3.0
     max_lost: int = 10
+    collapse: float = 0.1
     dev_margin: float = 0.0
     spatial_scope: str = "local"
     context: float = 1.0
@@ -339,6 +349,8 @@ class RESpTmpTracker:
         self._motion = np.zeros(2, np.float32)  # the target's flow, px/frame (step 5)
         self._prev_image = img.copy()
         self._lost = 0
+        self._gone = False  # lost: no extrapolation, a widening search (module docstring)
+        self._area0 = inside.area
         self._shown: Box | None = None
         return Track(
             self.track_id,
@@ -396,6 +408,10 @@ class RESpTmpTracker:
             start = self._box
         else:  # the last box given out (with the other side's parts); while coasting, the state
             start = self._reported(self._box) if self._shown is None else self._shown
+        if self._gone:  # widen the search around where the target was last seen
+            start = start.padded(
+                0.5 * min(self._lost, 2 * self.config.max_lost) * max(start.w, start.h)
+            )
         x0, y0, x1, y1 = start.as_xyxy()
         if dx > 0:
             x1, x0 = x1 + c.grow_lead * s, x0 - c.grow_trail * s
@@ -445,22 +461,32 @@ class RESpTmpTracker:
         prev = self._box
         fit = self._fit(low if self.config.refit == "lower" and low.any() else obj)
         found = shown = None  # the state's box and the box given out, frame coordinates
-        if fit is not None:
+        if self._gone:  # re-acquired only on pixels in both segmentations (module docstring)
+            fit = self._fit(low) if low.any() else None
+        if fit is not None and fit.area >= self.config.collapse * self._area0:
             found = fit.shifted(cs.start, rs.start)
             with_parts = self._fit(low | part) if part is not None and part.any() else None
             shown = found if with_parts is None else with_parts.shifted(cs.start, rs.start)
         if found is None:
             self._lost += 1
-            dx, dy = self._velocity
-            self._box = prev.shifted(dx, dy)
-            state = TrackState.LOST if self._lost > self.config.max_lost else TrackState.OCCLUDED
+            dx, dy = (0.0, 0.0) if self._gone else self._velocity
+            moved = prev.shifted(dx, dy)
+            left = moved.clip(W, H).area < 0.5 * moved.area
+            if left or self._lost > self.config.max_lost:
+                self._gone, self._velocity = True, (0.0, 0.0)
+                moved = prev if left else moved  # held where it was last seen
+            self._box = moved
+            state = TrackState.LOST if self._gone else TrackState.OCCLUDED
         else:
-            self._lost = 0
+            self._lost, self._gone = 0, False
             self._box = found
             (cx0, cy0), (cx1, cy1) = prev.centroid, found.centroid
             self._velocity = (cx1 - cx0, cy1 - cy0)
             state = TrackState.MOVING if np.hypot(*self._velocity) > 0.5 else TrackState.STOPPED
         box = self._reported(shown) if shown is not None else self._box
+        inside = box.clip(W, H)
+        if inside.w >= 1 and inside.h >= 1:  # boxes given out lie in the frame
+            box = inside
         self._shown = box if shown is not None else None
         if self.config.clip_to_box and found is not None:
             # **[decision]** the object's approximations stop at its box: what step 6 keeps
