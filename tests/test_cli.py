@@ -679,3 +679,36 @@ def test_watch_cli_replays_a_file_and_rejects_bad_input(tmp_path, capsys):
     assert rc == 2 and "password" in err
     rc, _, err = run(capsys, "watch")
     assert rc == 2 and "SOURCE" in err
+
+
+def test_track_notices_a_moving_camera_and_stabilizes_on_request(tmp_path, capsys):
+    """A panning camera is reported (stderr note, ``camera_motion_frames``); ``--stabilize``
+    registers the frames, and the walker is then followed in the video's own pixels."""
+    from granvid.synth import make_scene
+    from granvid.types import Box
+
+    s = make_scene("single+pan", frames=90, seed=1)
+    s.write(tmp_path / "pan")
+    k = next(i for i, r in enumerate(s.records) if r and r[0]["visibility"] >= 0.9)
+    x, y, w, h = s.records[k][0]["visible"]
+    argv = ("track", str(tmp_path / "pan"), "--frames", f"{k}:", "--init-box", f"{x},{y},{w},{h}")
+    rc, _, err = run(capsys, *argv, "-o", str(tmp_path / "a"))
+    assert rc == 0 and "the camera moves in" in err and "--stabilize" in err
+    rc, _, err = run(capsys, *argv, "--stabilize", "-o", str(tmp_path / "b"))
+    assert rc == 0 and "camera moves" not in err
+    summ = json.loads((tmp_path / "b" / "summary.json").read_text())
+    assert summ["stabilized"] and len(summ["camera_motion_frames"]) >= 0.9 * (90 - k)
+    rows = [line.split(",") for line in (tmp_path / "b" / "tracks.txt").read_text().splitlines()]
+    ious = [
+        Box(float(r[2]) - 1, float(r[3]) - 1, float(r[4]), float(r[5])).iou(
+            Box(*s.records[int(r[0]) - 1][0]["amodal"])
+        )
+        for r in rows
+        if s.records[int(r[0]) - 1] and s.records[int(r[0]) - 1][0]["visibility"] > 0.5
+    ]
+    assert np.mean(ious) >= 0.6
+    # a static camera gets no note and an empty list
+    make_scene("single", frames=30, seed=1).write(tmp_path / "still")
+    rc, _, err = run(capsys, "track", str(tmp_path / "still"), "-o", str(tmp_path / "c"))
+    assert rc == 0 and "camera moves" not in err
+    assert json.loads((tmp_path / "c" / "summary.json").read_text())["camera_motion_frames"] == []

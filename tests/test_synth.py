@@ -27,8 +27,8 @@ def test_masks_agree_with_visible_boxes(name):
                 assert not m.any()
             else:
                 assert Box.from_mask(m) == Box(*r["visible"])
-            total = scene._sprites[r["id"]][1].sum()
-            assert r["visibility"] == pytest.approx(m.sum() / total, abs=1e-6)
+            total = scene._sprites[r["id"]][1].sum() * scene.view(t)[0, 0] ** 2  # pan zooms
+            assert r["visibility"] == pytest.approx(min(1.0, m.sum() / total), abs=1e-6)
 
 
 def test_textured_not_flat():
@@ -148,3 +148,18 @@ def test_composable():
 def test_bad_parameters(kw):
     with pytest.raises(ParameterError):
         make_scene(**kw)
+
+
+def test_pan_moves_the_view_and_its_ground_truth_with_it():
+    """``pan``: the camera pans and zooms; the walker's amodal box is in the view's pixels (the
+    scene's box mapped by :meth:`Scene.view`), and the background itself moves."""
+    s = make_scene("single+pan", frames=90, seed=0)
+    still = make_scene("single", frames=90, seed=0)
+    m = s.view(45)
+    assert m[0, 0] == pytest.approx(1.35, abs=0.01) and abs(m[0, 2] - s.view(0)[0, 2]) > 20
+    x, y, w, h = still.records[45][0]["amodal"]
+    assert s.records[45][0]["amodal"] == pytest.approx(
+        [m[0, 0] * x + m[0, 2], m[1, 1] * y + m[1, 2], m[0, 0] * w, m[1, 1] * h]
+    )
+    a, b = s.render(0)[0], s.render(89)[0]
+    assert np.abs(a.astype(int) - b.astype(int)).mean() > 10  # the whole background moved

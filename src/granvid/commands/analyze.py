@@ -54,8 +54,13 @@ def run(args: argparse.Namespace) -> int:
     from granvid.track.registry import make_tracker, param_defaults
 
     start, stop = parse_frames(args.frames)
-    tracker = make_tracker(
-        args.method, args.preset, parse_params(param_defaults(args.method), args.param)
+    from granvid.segment.camera import Stabilized
+
+    tracker = Stabilized(  # measures the camera's motion only: the book's methods assume none
+        make_tracker(
+            args.method, args.preset, parse_params(param_defaults(args.method), args.param)
+        ),
+        register=False,
     )
     height = args.height or None  # 0: the source's own size
     src = open_source(args.source, start=start, stop=stop, step=args.step, height=height)
@@ -165,6 +170,7 @@ def run(args: argparse.Namespace) -> int:
         config = getattr(tracker, "config", None)
         if dataclasses.is_dataclass(config):
             summary["config"] = dataclasses.asdict(config)
+        summary["camera_motion_frames"] = tracker.camera_motion_frames
         summary.update(rec.summary())
         summary["flagged_frames"] = [s[0] for s in trust_series if s[4]]
         measures = {}
@@ -191,6 +197,16 @@ def run(args: argparse.Namespace) -> int:
     if measures:
         line += f", MOTA {measures['MOTA']:.3f} IDF1 {measures['IDF1']:.3f}"
     print(line + f" -> {out}")
+    moved = tracker.camera_motion_frames
+    if moved:
+        import sys
+
+        print(
+            f"granvid analyze: note: the camera moves in {len(moved)} of {rec.n} frames (from "
+            f"frame {moved[0]}); every method here assumes a static camera, so tracks and events "
+            "there are not to be trusted (granvid track --stabilize registers the frames)",
+            file=sys.stderr,
+        )
     if "report" in summary["files"]:
         print(f"report: {summary['files']['report']}")
     return 0

@@ -50,6 +50,13 @@ def configure(p: argparse.ArgumentParser) -> None:
     )
     add_tracker_args(p)
     p.add_argument(
+        "--stabilize",
+        action="store_true",
+        help="register every frame onto the first (camera motion from sparse features + "
+        "RANSAC) before tracking, boxes mapped back to the frame; without it a moving camera "
+        "is only reported (camera_motion_frames in summary.json)",
+    )
+    p.add_argument(
         "--self-correct",
         type=float,
         metavar="B_MAX",
@@ -115,7 +122,12 @@ def run(args: argparse.Namespace) -> int:
         init = Box(*first[start])
     elif args.init_box:
         init = _parse_box(args.init_box).scale(sx, sy)
-    tracker = make_tracker(args.method, args.preset, params, init, self_correct=args.self_correct)
+    from granvid.segment.camera import Stabilized
+
+    tracker = Stabilized(
+        make_tracker(args.method, args.preset, params, init, self_correct=args.self_correct),
+        register=args.stabilize,
+    )
     evaluator = _Evaluator(args, single, sx, sy) if args.gt else None
     out = Path(args.output)
     out.mkdir(parents=True, exist_ok=True)
@@ -177,6 +189,8 @@ def run(args: argparse.Namespace) -> int:
         summary = base_summary("track", args.source, n, seconds, t0, src.size, files, interrupted)
         summary["method"] = args.method
         summary["tracks"] = len(ids)
+        summary["camera_motion_frames"] = tracker.camera_motion_frames
+        summary["stabilized"] = bool(args.stabilize)
         config = getattr(tracker, "config", None)
         if dataclasses.is_dataclass(config):
             summary["config"] = dataclasses.asdict(config)
@@ -185,9 +199,17 @@ def run(args: argparse.Namespace) -> int:
         write_summary(out, summary)
     if interrupted:
         raise KeyboardInterrupt
-    if not single:
-        import sys
+    import sys
 
+    moved = tracker.camera_motion_frames
+    if moved and not args.stabilize:
+        print(
+            f"granvid track: note: the camera moves in {len(moved)} of {n} frames (from frame "
+            f"{moved[0]}); every method here assumes a static camera, so tracks there are not "
+            "to be trusted: rerun with --stabilize",
+            file=sys.stderr,
+        )
+    if not single:
         need = tracker.config.P + 1 if args.method == "nrft" else 4
         if n < need:
             print(

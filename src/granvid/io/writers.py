@@ -365,6 +365,8 @@ SUMMARY_KEYS: dict[str, str] = {
     "objects": "number of objects (synthetic ground truth)",
     "tracks": "number of distinct track ids produced",
     "method": "the tracker used (granvid track, analyze)",
+    "camera_motion_frames": "frames (0-based) where the camera moved (granvid track, analyze)",
+    "stabilized": "frames were registered onto the first before tracking (--stabilize)",
     "config": "the tracker's configuration, every field (granvid track, analyze)",
     "events": "number of events",
     "event_frames": "frames (0-based) with events",

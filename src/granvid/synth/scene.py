@@ -21,6 +21,10 @@ Scenarios (combine with ``+``, e.g. ``occlusion+noise``):
 ``illumination``  gradual global brightness change (gain 0.75 → 1.25)
 ``noise``         Gaussian sensor noise (σ = 10 gray levels)
 ``random-motion`` jittering distractors (the book's "noise" movers) beside one walker
+``pan``           the camera pans and zooms slowly: the view is a window of the scene that
+                  moves 0.2 of the width across it while zooming 1.3× → 1.4× (ground truth in
+                  the view's pixels; an object in the scene but outside the view has
+                  visibility 0)
 
 On-disk layout written by :meth:`Scene.write` (readable by :func:`granvid.io.open_source`,
 :func:`granvid.io.groundtruth.read_mot`, :class:`~granvid.io.groundtruth.CDnetGroundTruth` and
@@ -100,6 +104,7 @@ class _Config:
     noise: float = 0.0
     gain: tuple[float, float] = (1.0, 1.0)
     pillar: tuple[int, int] | None = None  # (x, width)
+    pan: bool = False
     depth_mode: str = "kinect"
 
 
@@ -305,6 +310,12 @@ def _noise(b: _Builder) -> None:
         _single(b)
 
 
+def _pan(b: _Builder) -> None:
+    b.cfg.pan = True
+    if not b.objects:
+        _single(b)
+
+
 def _random_motion(b: _Builder) -> None:
     W, H = b.cfg.width, b.cfg.height
     d = max(4, round(14 * b.s))
@@ -330,9 +341,10 @@ SCENARIOS: dict[str, Callable[[_Builder], None]] = {
     "illumination": _illumination,
     "noise": _noise,
     "random-motion": _random_motion,
+    "pan": _pan,
 }
 # Modifiers run after the object-placing scenarios so they apply to the whole scene.
-_MODIFIERS = ("illumination", "noise")
+_MODIFIERS = ("illumination", "noise", "pan")
 
 
 # ------------------------------------------------------------------------------------------------
@@ -443,6 +455,27 @@ class Scene:
         self.records, self.events = self._ground_truth()
 
     # -- geometry --------------------------------------------------------------------------------
+    def view(self, t: int) -> np.ndarray:
+        """The camera at frame ``t``: the 2 × 3 affine from scene pixels to the frame's pixels
+        (the identity but for ``pan``: zoom ``z`` 1.3 → 1.4 about a centre that moves from
+        −0.1 to +0.1 of the width, so the view stays inside the scene)."""
+        cfg = self.cfg
+        if not cfg.pan:
+            return np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
+        u = t / max(cfg.frames - 1, 1)
+        z = 1.3 + 0.1 * u
+        cx = cfg.width * (0.5 + 0.2 * (u - 0.5))
+        cy = cfg.height * 0.5
+        return np.array(
+            [[z, 0.0, cfg.width / 2 - z * cx], [0.0, z, cfg.height / 2 - z * cy]], np.float64
+        )
+
+    def _to_view(self, t: int, img: np.ndarray, nearest: bool) -> np.ndarray:
+        if not self.cfg.pan:
+            return img
+        flags = cv2.INTER_NEAREST if nearest else cv2.INTER_LINEAR
+        return cv2.warpAffine(img, self.view(t), (self.cfg.width, self.cfg.height), flags=flags)
+
     def _trajectory(self, o: ObjectSpec, rng: np.random.Generator) -> np.ndarray:
         """Top-left ``(x, y)`` per frame (NaN before the object starts)."""
         n = self.cfg.frames
@@ -473,9 +506,14 @@ class Scene:
         prev_vel: dict[int, np.ndarray] = {}
         in_frame_prev: dict[int, bool] = {}
         for t in range(cfg.frames):
-            inst = self._render_instances(t)
+            world = self._render_instances(t)
+            inst = self._to_view(t, world, nearest=True)
+            zoom = self.view(t)[0, 0]
             ids, counts = np.unique(inst, return_counts=True)
             vis_count = dict(zip(ids.tolist(), counts.tolist()))
+            if cfg.pan:  # hidden by something nearer is a matter of the scene, not the view
+                ids, counts = np.unique(world, return_counts=True)
+            world_count = dict(zip(ids.tolist(), counts.tolist()))
             recs = []
             for o in self.objects:
                 pos = self._paths[o.id][t]
@@ -530,14 +568,20 @@ class Scene:
                         }
                     )
                     hidden[o.id] = fully
+                m = self.view(t)
                 recs.append(
                     {
                         "id": o.id,
                         "kind": o.kind,
-                        "amodal": [x, y, float(w), float(h)],
+                        "amodal": [
+                            float(m[0, 0] * x + m[0, 2]),
+                            float(m[1, 1] * y + m[1, 2]),
+                            float(m[0, 0] * w),
+                            float(m[1, 1] * h),
+                        ],
                         "visible": visible,
-                        "visibility": round(nvis / total, 6),
-                        "occluded": bool(nvis < inside),
+                        "visibility": round(min(1.0, nvis / (total * zoom**2)), 6),
+                        "occluded": bool(world_count.get(o.id, 0) < inside),
                         "state": state,
                         "depth": o.depth,
                     }
@@ -622,6 +666,10 @@ class Scene:
             img[:, x0:x1] = self._pillar_img[:, x0 - px : x1 - px]
             depth[:, x0:x1] = 0.05
             inst[:, x0:x1] = 0
+        if cfg.pan:
+            img = self._to_view(t, img, nearest=False)
+            depth = self._to_view(t, depth, nearest=False)
+            inst = self._to_view(t, inst, nearest=True)
         g0, g1 = cfg.gain
         gain = g0 + (g1 - g0) * (t / max(cfg.frames - 1, 1))
         img *= gain
