@@ -712,3 +712,19 @@ def test_track_notices_a_moving_camera_and_stabilizes_on_request(tmp_path, capsy
     rc, _, err = run(capsys, "track", str(tmp_path / "still"), "-o", str(tmp_path / "c"))
     assert rc == 0 and "camera moves" not in err
     assert json.loads((tmp_path / "c" / "summary.json").read_text())["camera_motion_frames"] == []
+
+
+def test_track_says_when_nothing_moves(tmp_path, capsys):
+    import cv2
+
+    still = tmp_path / "still"
+    still.mkdir()
+    img = np.random.default_rng(0).integers(0, 255, (120, 160, 3)).astype(np.uint8)
+    for i in range(12):
+        cv2.imwrite(str(still / f"{i:04d}.png"), img)
+    for method in ("nrft", "granular-norfair"):
+        rc, _, err = run(
+            capsys, "track", str(still), "--method", method, "-o", str(tmp_path / method)
+        )
+        assert rc == 0 and "nothing moves in the 12 frames" in err
+        assert json.loads((tmp_path / method / "summary.json").read_text())["tracks"] == 0

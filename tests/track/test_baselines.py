@@ -64,7 +64,7 @@ def test_registry_names_checks_and_parameters():
     assert set(METHODS) == set(UNSUPERVISED) | set(FROM_BOX)
     assert needs_box("re-sptmp") and needs_box("kcf") and not needs_box("hog-norfair")
     assert {"min_area", "distance_threshold"} <= set(param_defaults("granular-norfair"))
-    assert {"upscale", "min_weight"} <= set(param_defaults("hog-norfair"))
+    assert {"detect_height", "min_weight"} <= set(param_defaults("hog-norfair"))
     assert "thr" in param_defaults("nrft") and "kind" not in param_defaults("csrt")
     tr = make_tracker("mog2-norfair", params={"min_area": 55})
     assert tr.min_area == 55

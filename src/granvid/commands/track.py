@@ -225,6 +225,12 @@ def run(args: argparse.Namespace) -> int:
                 f"see docs/results/ch4.md){hint}",
                 file=sys.stderr,
             )
+        elif not ids and not moving:
+            print(
+                f"granvid track: note: nothing moves in the {n} frames ({args.method} found no "
+                "moving region), so there is no track",
+                file=sys.stderr,
+            )
     line = f"{args.method}: {n} frames, {len(ids)} track ids -> {out}"
     for k in ("mean_iou", "success_auc", "precision_20", "MOTA", "IDF1", "IDSW"):
         if k in summary:

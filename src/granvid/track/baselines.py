@@ -140,29 +140,30 @@ class GranularNorfairTracker(_ForegroundNorfair):
 class HOGNorfairTracker(NorfairTracker):
     """OpenCV's default HOG people detector (64×128 window, linear SVM) → Norfair.
 
-    ``upscale``: the frame is enlarged by this factor before detection, so people down to
-    ``128 / upscale`` px tall are found (the window's height); ``min_weight``: the SVM score a
-    detection needs."""
+    ``detect_height``: the frame is resized to this height before detection (whatever the
+    processing size), so people down to ``128 · H / detect_height`` px tall in a frame of
+    height H are found (the window's height); ``min_weight``: the SVM score a detection
+    needs."""
 
     def __init__(
         self,
         *,
-        upscale: float = 2.0,
+        detect_height: int = 480,
         min_weight: float = 0.3,
         win_stride: int = 8,
         scale: float = 1.05,
         **norfair: float,
     ) -> None:
-        if not upscale > 0 or not scale > 1 or win_stride < 1:
-            raise ParameterError("need upscale > 0, scale > 1 and win_stride >= 1")
+        if detect_height < 128 or not scale > 1 or win_stride < 1:
+            raise ParameterError("need detect_height >= 128, scale > 1 and win_stride >= 1")
         super().__init__(**norfair)
         self._hog = cv2.HOGDescriptor()
         self._hog.setSVMDetector(cv2.HOGDescriptor_getDefaultPeopleDetector())
-        self.upscale, self.min_weight = float(upscale), float(min_weight)
+        self.detect_height, self.min_weight = int(detect_height), float(min_weight)
         self.win_stride, self.scale = int(win_stride), float(scale)
 
     def detect(self, img: np.ndarray) -> np.ndarray:
-        u = self.upscale
+        u = self.detect_height / img.shape[0]
         big = img if u == 1 else cv2.resize(img, None, fx=u, fy=u, interpolation=cv2.INTER_LINEAR)
         s = self.win_stride
         rects, weights = self._hog.detectMultiScale(

@@ -1,0 +1,88 @@
+"""Chapter 4 on real video: NRFT against the trackers a user would pick instead, one run.
+
+    .venv/bin/python benchmarks/ch4_real.py [--heights 240,480,0] [--methods nrft,...]
+
+Every unsupervised tracker of :mod:`granvid.track.registry` with its defaults, on the real
+static-camera dev sequences of ``../shared/data`` (:mod:`realdata`: TUD-Campus with its
+MOTChallenge ground truth, CDnet highway dev with the MOT ground truth derived from its masks,
+OTB Crossing's one annotated walker), at each processing height (0: the source's own size;
+``granvid track`` processes at 240 by default). CLEAR MOT / identity / HOTA at IoU 0.5 as
+``granvid track --gt`` computes them; Crossing: the share of frames a track covers the walker
+at IoU ≥ 0.5, the mean best IoU and the ids that did. ms/frame on one thread. ``hog-norfair``
+runs its detector at 480 px whatever the processing height, so it is timed at 240 only, and it
+is a pedestrian detector: it is not run on the highway's cars.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+import realdata as R
+
+from granvid.bench import single_thread
+from granvid.metrics.hota import HOTAAccumulator
+from granvid.metrics.mot import MOTAccumulator
+from granvid.track.registry import UNSUPERVISED, make_tracker
+
+SEQUENCES = {"TUD-Campus": R.tud, "CDnet highway": R.cdnet, "OTB Crossing": R.crossing}
+
+
+def score(seq: R.Sequence, make) -> dict:
+    """Run one tracker over a sequence and measure it (module docstring)."""
+    tr = make()
+    acc, hota, cover = MOTAccumulator(), HOTAAccumulator(), []
+    t0 = time.perf_counter()
+    for f in seq.frames:
+        ts = tr.update(f)
+        g = seq.gt_at(f.index)
+        if g is None:
+            continue
+        ids, boxes = g
+        tb = np.array([t.box.as_array() for t in ts]).reshape(-1, 4)
+        tid = [t.id for t in ts]
+        acc.update(ids, boxes, tid, tb)
+        hota.update(ids, boxes, tid, tb)
+        cover.append((boxes[0], tid, tb))
+    ms = 1000 * (time.perf_counter() - t0) / len(seq.frames)
+    if seq.name == "OTB Crossing":
+        return {**R.covering(cover), "ms": ms}
+    m, h = acc.summary(), hota.summary()
+    return {"MOTA": m["MOTA"], "IDF1": m["IDF1"], "HOTA": h["HOTA_AUC"], "IDSW": m["IDSW"], "ms": ms}
+
+
+def _cell(r: dict) -> str:
+    if "found" in r:
+        return f"{r['found']:.3f} | {r['iou']:.3f} | {r['ids']}"
+    return f"{r['MOTA']:.3f} | {r['IDF1']:.3f} | {r['HOTA']:.3f} | {r['IDSW']}"
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--heights", default="240,480,0")
+    ap.add_argument("--methods", default=",".join(UNSUPERVISED))
+    ap.add_argument("--sequences", default=",".join(SEQUENCES))
+    args = ap.parse_args()
+    methods = [m for m in args.methods.split(",") if m]
+    for h in (int(v) for v in args.heights.split(",")):
+        for name in args.sequences.split(","):
+            seq = SEQUENCES[name](h or None)
+            if seq is None:
+                print(f"\n{name}: not in ../shared/data, skipped")
+                continue
+            w, hh = seq.size
+            crossing = name == "OTB Crossing"
+            cols = "found | mean IoU | ids" if crossing else "MOTA | IDF1 | HOTA | IDSW"
+            print(f"\n{name} at {w}x{hh} ({len(seq.frames)} frames)")
+            print(f"| tracker | {cols} | ms/frame |\n|---|" + "---:|" * (cols.count("|") + 2))
+            for m in methods:
+                if m == "hog-norfair" and (name == "CDnet highway" or h not in (240,)):
+                    continue
+                with single_thread():
+                    r = score(seq, lambda m=m: make_tracker(m))
+                print(f"| {m} | {_cell(r)} | {r['ms']:.1f} |", flush=True)
+
+
+if __name__ == "__main__":
+    main()
