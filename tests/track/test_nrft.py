@@ -414,3 +414,16 @@ def test_regions_are_the_object_maps_own_pixels():
     assert n == 3 and not lab[~omap].any()
     rows = sorted(st[1:].tolist())
     assert rows == [[5, 5, 9, 5, 30], [30, 20, 2, 2, 4]]
+
+
+def test_object_map_from_the_granular_segmenter_follows_the_walker():
+    """``object_map="granular"``: the object map is the granular segmenter's decision on the
+    frame's granules (the whole body, not only its changing edges)."""
+    s = make_scene("single", frames=60, seed=1)
+    tr = NRFTTracker(NRFTConfig(object_map="granular", join=1, min_area=100))
+    for t in range(45):
+        tracks = tr.update(Frame(t, t / 15, s.render(t)[0]))
+    assert len(tracks) == 1 and tracks[0].box.iou(Box(*s.records[44][0]["amodal"])) > 0.7
+    for bad in ({"object_map": "granule"}, {"beta": 0.0}, {"pace": -1.0}):
+        with pytest.raises(ParameterError):
+            NRFTConfig(**bad)

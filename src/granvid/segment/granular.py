@@ -43,7 +43,7 @@ from granvid.granules._kernels import off_band
 from granvid.segment.temporal import as_image
 from granvid.types import Approximation, Frame, to_gray
 
-__all__ = ["GranularSegmenter", "ThreePointModel"]
+__all__ = ["GranularSegmenter", "ThreePointModel", "open_close"]
 
 
 @njit(cache=True)
@@ -72,6 +72,16 @@ def _update(x, a, b, c, frozen, eta, q_lo, q_hi):  # pragma: no cover - compiled
             c[i, k] = min(ck, bk)
             b[i, k] = bk
             a[i, k] = max(ak, bk)
+
+
+def open_close(mask: np.ndarray) -> np.ndarray:
+    """A foreground mask cleaned as blob trackers do: a 3 × 3 opening (specks), then a 3 × 3
+    closing twice (cracks); uint8 0/1."""
+    import cv2
+
+    k3 = np.ones((3, 3), np.uint8)
+    fg = cv2.morphologyEx(np.asarray(mask, np.uint8), cv2.MORPH_OPEN, k3)
+    return cv2.morphologyEx(fg, cv2.MORPH_CLOSE, k3, iterations=2)
 
 
 class ThreePointModel:

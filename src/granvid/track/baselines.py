@@ -100,16 +100,14 @@ class _ForegroundNorfair(NorfairTracker):
             raise ParameterError(f"min_area must be >= 1, got {min_area}")
         super().__init__(**norfair)
         self.min_area = min_area
-        self._kernel = np.ones((3, 3), np.uint8)
 
     def foreground(self, img: np.ndarray) -> np.ndarray:  # pragma: no cover - abstract
         raise NotImplementedError
 
     def detect(self, img: np.ndarray) -> np.ndarray:
-        fg = self.foreground(img).astype(np.uint8)
-        fg = cv2.morphologyEx(fg, cv2.MORPH_OPEN, self._kernel)
-        fg = cv2.morphologyEx(fg, cv2.MORPH_CLOSE, self._kernel, iterations=2)
-        return component_boxes(fg, self.min_area)
+        from granvid.segment.granular import open_close
+
+        return component_boxes(open_close(self.foreground(img)), self.min_area)
 
 
 class MOG2NorfairTracker(_ForegroundNorfair):

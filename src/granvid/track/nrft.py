@@ -38,7 +38,14 @@ Per frame (Algorithm 3):
    would also hold where the object was during the last ``P`` frames. Objects are split from
    the upper maps (``object_map="upper"``, default: a uniformly coloured body changes only at
    its edges, which are ``I_c``) or from the lower ones (``"lower"``: on crowded real video the
-   upper maps join everyone through large changed granules). **[decision]** (variable
+   upper maps join everyone through large changed granules), or **[switch]** (``"granular"``)
+   from the granular segmenter's decision on this frame's granules — the variable-precision
+   (``κ ≥ beta``) lower approximation of the pixels off the long-horizon three-point
+   background (:mod:`granvid.segment.granular`, the project's best foreground on CDnet),
+   opened and closed as the foreground baselines do, the background then updated outside it
+   (measured on every dev sequence in ``docs/results/ch4.md``: it lifts CDnet highway, not
+   TUD-Campus, and loses the synthetic ``occlusion`` and ``random-motion`` scenes, so it is
+   not the default). **[decision]** (variable
    precision, ``upper_share``, default 0.7) a granule of ``U_c`` outside ``I_c`` stays in
    ``U_c`` only when at least that share of its pixels are off the background (the
    three-point band test, Eq. 2.8): a large ground or façade granule that a walker's legs
@@ -106,6 +113,7 @@ from scipy.optimize import linear_sum_assignment
 from granvid.errors import ParameterError, check_choice
 from granvid.granules import SpatioColor
 from granvid.granules import _kernels as K
+from granvid.segment.granular import ThreePointModel, open_close
 from granvid.segment.temporal import as_image
 from granvid.types import Approximation, Box, Frame, Track, TrackState, iou_matrix
 
@@ -144,11 +152,13 @@ class NRFTConfig:
     past: str = "background"
     overlap: bool = False
     complement: str = "recompute"
-    object_map: str = "upper"
+    object_map: str = "upper"  # "upper" | "lower" | "granular" (module docstring, step 2)
     upper_share: float = 0.7
     corners: int = 4
     border: str = "free"
     noise_window: float = 1.0
+    beta: float = 0.5  # object_map="granular": the inclusion degree a granule needs
+    pace: float = 0.5  # confirmation: a net corner move of at least pace · ThV px per frame
 
     @classmethod
     def crowd(cls, **overrides) -> NRFTConfig:
@@ -173,7 +183,7 @@ class NRFTConfig:
             raise ParameterError(f"need 1 <= P <= P_max, got P={self.P}, P_max={self.P_max}")
         if self.thr <= 0 or self.T1 <= 0 or self.T2 <= 0:
             raise ParameterError("thr, T1 and T2 must be > 0")
-        check_choice("object_map", self.object_map, ("upper", "lower"))
+        check_choice("object_map", self.object_map, ("upper", "lower", "granular"))
         if not 0.0 <= self.upper_share <= 1.0:
             raise ParameterError(f"upper_share must be in [0, 1], got {self.upper_share}")
         if self.accel_min < 1:
@@ -181,6 +191,8 @@ class NRFTConfig:
         if not 1 <= self.corners <= 4:
             raise ParameterError(f"corners must be 1..4, got {self.corners}")
         check_choice("border", self.border, ("free", "all"))
+        if not 0 < self.beta <= 1 or not self.pace >= 0:
+            raise ParameterError(f"need 0 < beta <= 1 and pace >= 0, got {self.beta}, {self.pace}")
         if not self.noise_window >= 0:
             raise ParameterError(f"noise_window must be >= 0, got {self.noise_window}")
         check_choice("complement", self.complement, ("recompute", "one-minus"))
@@ -276,8 +288,6 @@ class NRFTTracker:
         self.config = config or NRFTConfig()
         c = self.config
         self._granulator = SpatioColor(c.thr, overlap=c.overlap)
-        from granvid.segment.granular import ThreePointModel
-
         self._bg = ThreePointModel()
         self._bg_pending: tuple[np.ndarray, np.ndarray] | None = None
         self._frames: deque[np.ndarray] = deque(maxlen=c.P_max + 1)
@@ -558,7 +568,15 @@ class NRFTTracker:
             self._bg.update(np.ascontiguousarray(prev).reshape(-1, 3), fg)
             self._bg_pending = None
         low, upp, info = self._filter(img)
-        if self.config.background:
+        gfg = None
+        if self.config.object_map == "granular":
+            # the granular segmenter's decision (segment/granular.py) on this frame's granules:
+            # the variable-precision lower approximation of the pixels off the background
+            X = self._bg.changed(np.ascontiguousarray(img).reshape(-1, 3)).reshape(H, W)
+            gfg = self._gran.approximate(X, beta=self.config.beta)[0].lower
+            self._bg_pending = (img, gfg)  # selective update, as the segmenter's
+            gfg = open_close(gfg) > 0
+        elif self.config.background:
             # freeze only where something changes now (the lower approximation, dilated): a
             # region that differs from the background but does not move — the ghost of an object
             # that was there when the model started — is absorbed into the background
@@ -569,7 +587,7 @@ class NRFTTracker:
         # split the object map into objects: **[decision]** regions closer than ``join`` pixels
         # are one object (a car's wheels, windows and body granules change separately)
         k = self.config.join
-        omap = upp if self.config.object_map == "upper" else low
+        omap = upp if self.config.object_map == "upper" else (low if gfg is None else gfg)
         grouped = (
             cv2.dilate(omap.astype(np.uint8), np.ones((k, k), np.uint8))
             if k > 1
@@ -854,10 +872,11 @@ class NRFTTracker:
         shifts), no noise shift (``|ℵ_V| = 1`` on every corner: the box's latest move agrees
         with none of its earlier ones) was seen in its last ``noise_window · P`` frames, and
         **[decision]** the region is displaced — its corners' net move over the history is at
-        least ``ThV/2`` px/frame — so a jittering distractor, whose shifts may agree by chance
-        but cancel out, stays noise (the mean of the agreeing shifts alone let one through
-        once its prediction was steadied by ``accel_min``). With ``border="free"`` the corners
-        held by the frame's edge do not count (module docstring, step 4)."""
+        least ``pace · ThV`` px/frame (``pace`` 0.5) — so a jittering distractor, whose shifts
+        may agree by chance but cancel out, stays noise (the mean of the agreeing shifts alone
+        let one through once its prediction was steadied by ``accel_min``). With
+        ``border="free"`` the corners held by the frame's edge do not count (module docstring,
+        step 4)."""
         if t.confirmed:
             return
         _, counts, free = self._granules(t, acceleration=False)
@@ -868,7 +887,7 @@ class NRFTTracker:
             return
         cs = np.array(t.corners, np.float64)
         pace = (cs[-1] - cs[0])[free].mean(axis=0) / (len(cs) - 1)  # net px/frame
-        if nv > self.P / 2 and np.abs(pace).max() >= self.config.ThV / 2:
+        if nv > self.P / 2 and np.abs(pace).max() >= self.config.ThV * self.config.pace:
             t.confirmed = True
 
     def _drop_fragments(self) -> None:
