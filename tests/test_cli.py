@@ -728,3 +728,56 @@ def test_track_says_when_nothing_moves(tmp_path, capsys):
         )
         assert rc == 0 and "nothing moves in the 12 frames" in err
         assert json.loads((tmp_path / method / "summary.json").read_text())["tracks"] == 0
+
+
+def test_track_gives_the_same_result_whatever_the_input_size(tmp_path, capsys):
+    """The same scene as 320×240 and as 640×480 frames: ``track`` processes both at its default
+    240 px, so the two runs agree (and both files hold boxes in their own video's pixels)."""
+    import cv2
+
+    from granvid.synth import make_scene
+
+    s = make_scene("occlusion", frames=90, seed=1)
+    small = s.write(tmp_path / "small")
+    big = tmp_path / "big"
+    (big / "img1").mkdir(parents=True)
+    (big / "gt").mkdir()
+    for p in sorted((small / "img1").iterdir()):
+        img = cv2.imread(str(p))
+        cv2.imwrite(
+            str(big / "img1" / p.name), cv2.resize(img, (640, 480), interpolation=cv2.INTER_CUBIC)
+        )
+    rows = []
+    for line in (small / "gt" / "gt.txt").read_text().splitlines():
+        v = line.split(",")
+        x, y, w, h = (float(a) for a in v[2:6])
+        rows.append(
+            ",".join(
+                [
+                    *v[:2],
+                    f"{2 * (x - 1) + 1:g}",
+                    f"{2 * (y - 1) + 1:g}",
+                    f"{2 * w:g}",
+                    f"{2 * h:g}",
+                    *v[6:],
+                ]
+            )
+        )
+    (big / "gt" / "gt.txt").write_text("\n".join(rows) + "\n")
+    out = {}
+    for name, root in (("small", small), ("big", big)):
+        rc, _, err = run(
+            capsys,
+            "track",
+            str(root / "img1"),
+            "--gt",
+            str(root / "gt" / "gt.txt"),
+            "-o",
+            str(tmp_path / f"o{name}"),
+        )
+        assert rc == 0, err
+        out[name] = json.loads((tmp_path / f"o{name}" / "summary.json").read_text())
+    assert out["small"]["size"] == out["big"]["size"] == [320, 240]
+    assert out["small"]["MOTA"] > 0.5
+    assert abs(out["small"]["MOTA"] - out["big"]["MOTA"]) <= 0.03
+    assert abs(out["small"]["IDF1"] - out["big"]["IDF1"]) <= 0.03

@@ -62,34 +62,42 @@ def bench_track(n: int = 90) -> list[Row]:
 
 
 def _real_rows() -> list[Row]:
-    """NRFT on real crowded video when ``../shared/data`` is there: TUD-Campus at 240 px
-    height (≈ 2000 granules per frame against ≈ 100 in the synthetic scene)."""
+    """NRFT on real video when ``../shared/data`` is there: TUD-Campus (crowded; ≈ 2000
+    granules per frame against ≈ 100 in the synthetic scene) and CDnet highway frames 470–589
+    (cars), both at 240 px height; and the camera-motion estimate behind ``--stabilize`` and
+    ``camera_motion_frames`` on the highway frames."""
     from granvid.bench.granules import DATA
     from granvid.io import open_source
+    from granvid.segment.camera import CameraMotion
     from granvid.track.nrft import NRFTTracker
 
-    root = DATA / "mot" / "TUD-Campus"
-    if not root.is_dir():
-        return []
-    with open_source(root, height=240) as src:
-        imgs = [f.image for f in src]
-    mog = mog2_ms(imgs)
+    rows: list[Row] = []
+    for root, sel, note in (
+        (DATA / "mot" / "TUD-Campus", {}, "TUD-Campus (real)"),
+        (DATA / "cdnet_highway_dev" / "input", {"start": 469, "stop": 589}, "CDnet highway (real)"),
+    ):
+        if not root.is_dir():
+            continue
+        with open_source(root, height=240, **sel) as src:
+            imgs = [f.image for f in src]
+        mog = mog2_ms(imgs)
 
-    def nrft() -> None:
-        tr = NRFTTracker()
-        for im in imgs:
-            tr.update(im)
+        def nrft(imgs=imgs) -> None:
+            tr = NRFTTracker()
+            for im in imgs:
+                tr.update(im)
 
-    nrft()
-    size = f"{imgs[0].shape[1]}x{imgs[0].shape[0]}"
-    return [
-        Row(
-            "track",
-            "nrft",
-            size,
-            len(imgs),
-            time_ms(nrft, repeat=2, per=len(imgs)),
-            mog,
-            "TUD-Campus (real)",
-        )
-    ]
+        nrft()
+        size = f"{imgs[0].shape[1]}x{imgs[0].shape[0]}"
+        rows.append(Row("track", "nrft", size, len(imgs), time_ms(nrft, repeat=2, per=len(imgs)),
+                        mog, note))  # fmt: skip
+        if "highway" in note:
+
+            def camera(imgs=imgs) -> None:
+                cm = CameraMotion()
+                for im in imgs:
+                    cm.update(im)
+
+            rows.append(Row("track", "camera motion (--stabilize)", size, len(imgs),
+                            time_ms(camera, repeat=3, per=len(imgs)), mog, note))  # fmt: skip
+    return rows
