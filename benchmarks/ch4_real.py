@@ -1,6 +1,6 @@
 """Chapter 4 on real video: NRFT against the trackers a user would pick instead, one run.
 
-    .venv/bin/python benchmarks/ch4_real.py [--heights 240,480,0] [--methods nrft,...]
+    .venv/bin/python benchmarks/ch4_real.py [--heights 240,480,0] [--methods nrft,nrft:crowd,...]
 
 Every unsupervised tracker of :mod:`granvid.track.registry` with its defaults, on the real
 static-camera dev sequences of ``../shared/data`` (:mod:`realdata`: TUD-Campus with its
@@ -19,8 +19,8 @@ import argparse
 import time
 
 import numpy as np
-import realdata as R
 
+import realdata as R
 from granvid.bench import single_thread
 from granvid.metrics.hota import HOTAAccumulator
 from granvid.metrics.mot import MOTAccumulator
@@ -44,12 +44,14 @@ def score(seq: R.Sequence, make) -> dict:
         tid = [t.id for t in ts]
         acc.update(ids, boxes, tid, tb)
         hota.update(ids, boxes, tid, tb)
-        cover.append((boxes[0], tid, tb))
+        if len(boxes):
+            cover.append((boxes[0], tid, tb))
     ms = 1000 * (time.perf_counter() - t0) / len(seq.frames)
     if seq.name == "OTB Crossing":
         return {**R.covering(cover), "ms": ms}
     m, h = acc.summary(), hota.summary()
-    return {"MOTA": m["MOTA"], "IDF1": m["IDF1"], "HOTA": h["HOTA_AUC"], "IDSW": m["IDSW"], "ms": ms}
+    keys = {"MOTA": m["MOTA"], "IDF1": m["IDF1"], "HOTA": h["HOTA_AUC"], "IDSW": m["IDSW"]}
+    return {**keys, "ms": ms}
 
 
 def _cell(r: dict) -> str:
@@ -61,7 +63,7 @@ def _cell(r: dict) -> str:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--heights", default="240,480,0")
-    ap.add_argument("--methods", default=",".join(UNSUPERVISED))
+    ap.add_argument("--methods", default=",".join((*UNSUPERVISED, "nrft:crowd")))
     ap.add_argument("--sequences", default=",".join(SEQUENCES))
     args = ap.parse_args()
     methods = [m for m in args.methods.split(",") if m]
@@ -79,8 +81,9 @@ def main() -> None:
             for m in methods:
                 if m == "hog-norfair" and (name == "CDnet highway" or h not in (240,)):
                     continue
+                method, _, preset = m.partition(":")  # "nrft:crowd" names a preset
                 with single_thread():
-                    r = score(seq, lambda m=m: make_tracker(m))
+                    r = score(seq, lambda a=method, b=preset or "book": make_tracker(a, b))
                 print(f"| {m} | {_cell(r)} | {r['ms']:.1f} |", flush=True)
 
 
