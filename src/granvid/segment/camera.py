@@ -93,7 +93,7 @@ class CameraMotion:
         *,
         moving: float = 1.5,
         window: int = 5,
-        max_points: int = 150,
+        max_points: int = 100,
         min_distance: int = 8,
         quality: float = 0.002,
         min_tracked: float = 0.5,
