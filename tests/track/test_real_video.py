@@ -1,0 +1,60 @@
+"""What holds on the real dev sequences (``docs/results/ch4.md``), so it cannot regress
+silently. The issue's goal — NRFT's defaults ahead of every baseline on TUD-Campus and the
+highway — is not met yet; these assert the measured standings instead."""
+
+import sys
+
+import numpy as np
+import pytest
+
+from granvid.metrics.mot import MOTAccumulator
+from granvid.track.registry import make_tracker
+from tests.conftest import ROOT, data_path
+
+pytestmark = pytest.mark.slow
+
+
+@pytest.fixture(scope="module")
+def realdata():
+    data_path("cdnet_highway_dev")
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    import realdata
+
+    return realdata
+
+
+def _mota(seq, method):
+    tr, acc = make_tracker(method), MOTAccumulator()
+    for f in seq.frames:
+        ts = tr.update(f)
+        g = seq.gt_at(f.index)
+        if g is not None:
+            tb = np.array([t.box.as_array() for t in ts]).reshape(-1, 4)
+            acc.update(g[0], g[1], [t.id for t in ts], tb)
+    m = acc.summary()
+    return m["MOTA"], m["IDF1"]
+
+
+def test_derived_highway_ground_truth_links_cars_over_frames(realdata):
+    seq = realdata.cdnet(240)
+    scored = [seq.gt_at(i) for i in range(len(seq.frames)) if seq.gt_at(i) is not None]
+    assert len(scored) == 431  # frames 470-900
+    ids = {i for g in scored for i in g[0]}
+    boxes = sum(len(g[0]) for g in scored)
+    assert 1000 < boxes < 3000 and 20 < len(ids) < boxes / 5  # a car keeps its id for frames
+
+
+def test_highway_standings(realdata):
+    """At 240 px: granular-norfair 0.51 / 0.65, nrft 0.27 / 0.47, mog2-norfair 0.00 / 0.49."""
+    seq = realdata.cdnet(240)
+    nrft, mog, gran = (_mota(seq, m) for m in ("nrft", "mog2-norfair", "granular-norfair"))
+    assert nrft[0] >= 0.25 and nrft[0] > mog[0] + 0.2
+    assert gran[0] >= 0.45 and gran[1] >= 0.6  # the granular foreground's lead carries over
+
+
+def test_tud_campus_standings(realdata):
+    """At 240 px: HOG people detector + Norfair −0.17 / 0.24 ahead of the blob trackers
+    (mog2 −0.88 / 0.18); nrft's defaults confirm no track (0 / 0)."""
+    seq = realdata.tud(240)
+    hog, mog = _mota(seq, "hog-norfair"), _mota(seq, "mog2-norfair")
+    assert hog[0] > mog[0] + 0.5 and hog[1] > mog[1]
