@@ -60,12 +60,42 @@ def _cell(r: dict) -> str:
     return f"{r['MOTA']:.3f} | {r['IDF1']:.3f} | {r['HOTA']:.3f} | {r['IDSW']}"
 
 
+def highway_strip(at=(520, 640, 760, 880), out="docs/results/ch4_highway_strip.png") -> None:
+    """Where NRFT's defaults still fail on the highway: frames ``at`` (0-based) at 240 px, rows
+    the derived ground truth, nrft and granular-norfair (boxes coloured by id)."""
+    import cv2
+
+    from granvid.io.writers import annotate
+    from granvid.types import Box, Track
+
+    seq = R.cdnet(240)
+    if seq is None:
+        return
+    names = ("nrft", "granular-norfair")
+    live = {n: make_tracker(n) for n in names}
+    cols = []
+    for f in seq.frames[: max(at) + 1]:
+        got = {n: tr.update(f) for n, tr in live.items()}
+        if f.index not in at:
+            continue
+        ids, boxes = seq.gt_at(f.index)
+        gts = [Track(int(i), Box(*b)) for i, b in zip(ids, boxes)]
+        rows = [annotate(f.image, gts, frame_index=f.index, label="ground truth", color_by="id")]
+        rows += [annotate(f.image, got[n], label=n, color_by="id") for n in names]
+        cols.append(np.vstack(rows))
+    cv2.imwrite(out, cv2.cvtColor(np.hstack(cols), cv2.COLOR_RGB2BGR))
+    print(f"\nstrip: {out}")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--heights", default="240,480,0")
     ap.add_argument("--methods", default=",".join((*UNSUPERVISED, "nrft:crowd")))
     ap.add_argument("--sequences", default=",".join(SEQUENCES))
+    ap.add_argument("--strip", action="store_true", help="also write ch4_highway_strip.png")
     args = ap.parse_args()
+    if args.strip:
+        highway_strip()
     methods = [m for m in args.methods.split(",") if m]
     for h in (int(v) for v in args.heights.split(",")):
         for name in args.sequences.split(","):
