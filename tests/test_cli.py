@@ -781,3 +781,16 @@ def test_track_gives_the_same_result_whatever_the_input_size(tmp_path, capsys):
     assert out["small"]["MOTA"] > 0.5
     assert abs(out["small"]["MOTA"] - out["big"]["MOTA"]) <= 0.03
     assert abs(out["small"]["IDF1"] - out["big"]["IDF1"]) <= 0.03
+
+
+def test_an_output_folder_that_cannot_be_made_is_one_line(tmp_path, capsys):
+    make_scene_dir = tmp_path / "s"
+    from granvid.synth import make_scene
+
+    make_scene("single", frames=6, seed=0).write(make_scene_dir)
+    afile = tmp_path / "afile"
+    afile.write_text("x")
+    for out, why in ((afile, "File exists"), (afile / "sub", "Not a directory")):
+        rc, _, err = run(capsys, "track", str(make_scene_dir), "-o", str(out))
+        assert rc == 1 and why in err and str(out) in err
+        assert err.count("\n") == 1 and "Traceback" not in err

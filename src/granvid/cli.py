@@ -97,4 +97,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 130
     except BrokenPipeError:
         return 0
+    except OSError as exc:  # -o on a file, a full disk, a read-only place: one line, no traceback
+        if os.environ.get("GRANVID_DEBUG"):
+            raise
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"granvid {args.verb}: error: {where}{exc.strerror or exc}", file=sys.stderr)
+        return 1
     return int(rc or 0)
