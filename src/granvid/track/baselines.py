@@ -19,6 +19,8 @@ RE-SpTmp): OpenCV's ``csrt`` and ``kcf`` (:class:`OpenCVSingleTracker`).
 
 from __future__ import annotations
 
+import abc
+
 import cv2
 import numpy as np
 
@@ -35,7 +37,7 @@ __all__ = [
 ]
 
 
-class NorfairTracker:
+class NorfairTracker(abc.ABC):
     """Boxes of a detector, linked by Norfair: the subclasses say where the boxes come from
     (:meth:`detect`, ``k × 4`` x y w h in the frame's pixels)."""
 
@@ -65,8 +67,9 @@ class NorfairTracker:
         #: boxes (k × 4, x y w h) of the last frame's detections (Norfair's input)
         self.detections = np.zeros((0, 4))
 
-    def detect(self, img: np.ndarray) -> np.ndarray:  # pragma: no cover - abstract
-        raise NotImplementedError
+    @abc.abstractmethod
+    def detect(self, img: np.ndarray) -> np.ndarray:
+        """The frame's detections, ``k × 4`` boxes (x y w h)."""
 
     def update(self, frame: Frame | np.ndarray) -> list[Track]:
         from norfair import Detection
@@ -101,8 +104,9 @@ class _ForegroundNorfair(NorfairTracker):
         super().__init__(**norfair)
         self.min_area = min_area
 
-    def foreground(self, img: np.ndarray) -> np.ndarray:  # pragma: no cover - abstract
-        raise NotImplementedError
+    @abc.abstractmethod
+    def foreground(self, img: np.ndarray) -> np.ndarray:
+        """The frame's foreground mask (H × W, bool)."""
 
     def detect(self, img: np.ndarray) -> np.ndarray:
         from granvid.segment.granular import open_close
