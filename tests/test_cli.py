@@ -794,3 +794,42 @@ def test_an_output_folder_that_cannot_be_made_is_one_line(tmp_path, capsys):
         rc, _, err = run(capsys, "track", str(make_scene_dir), "-o", str(out))
         assert rc == 1 and why in err and str(out) in err
         assert err.count("\n") == 1 and "Traceback" not in err
+
+
+@pytest.mark.slow
+def test_sigterm_ends_an_offline_run_with_its_partial_results(tmp_path):
+    """``kill`` (SIGTERM) is handled like Ctrl-C: the frames done are kept and summary.json says
+    ``interrupted``; exit status 143 (128 + SIGTERM). hog-norfair is slow enough (≈ 0.5 s a
+    frame) that the signal always lands mid-run."""
+    import signal
+    import time
+
+    from granvid.synth import make_scene
+
+    make_scene("single", frames=40, seed=0).write(tmp_path / "s")
+    out = tmp_path / "o"
+    p = subprocess.Popen(
+        [sys.executable, "-m", "granvid", "track", str(tmp_path / "s"), "--method", "hog-norfair",
+         "-o", str(out)],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+    )  # fmt: skip
+    rows = out / "frames.csv"
+    end = time.monotonic() + 120
+    while time.monotonic() < end and not (rows.exists() and len(rows.read_text().splitlines()) > 3):
+        time.sleep(0.05)
+    p.send_signal(signal.SIGTERM)
+    _, err = p.communicate(timeout=60)
+    assert p.returncode == 143, err.decode()
+    s = json.loads((out / "summary.json").read_text())
+    assert s["interrupted"] is True and 3 <= s["frames"] < 40
+    assert len((out / "frames.csv").read_text().splitlines()) == s["frames"] + 1
+
+
+def test_an_impossible_height_is_one_line(tmp_path, capsys):
+    from granvid.synth import make_scene
+
+    make_scene("single", frames=4, seed=0).write(tmp_path / "s")
+    rc, _, err = run(
+        capsys, "track", str(tmp_path / "s"), "--height", "100000", "-o", str(tmp_path / "o")
+    )
+    assert rc == 2 and "height must be 1..4320" in err

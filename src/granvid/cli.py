@@ -62,6 +62,20 @@ def _load_commands() -> None:
             importlib.import_module(f"{pkg.__name__}.{info.name}")
 
 
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised where Ctrl-C's KeyboardInterrupt would be (so every verb handles both;
+    a verb that re-raises a plain KeyboardInterrupt after saving its results still exits as
+    terminated: the signal is remembered)."""
+
+
+_signalled: list[int] = []
+
+
+def _terminate(signum, frame) -> None:  # noqa: ANN001, ARG001
+    _signalled.append(signum)
+    raise Terminated
+
+
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str) -> None:  # one line, exit 2, as argparse does, no usage dump
         self.exit(2, f"{self.prog}: error: {message}\n")
@@ -85,16 +99,39 @@ def main(argv: Sequence[str] | None = None) -> int:
     if not args.verb:
         parser.print_help(sys.stderr)
         return 2
+    import signal
+    import threading
+
+    main_thread = threading.current_thread() is threading.main_thread()
+    if main_thread:
+        # SIGTERM (a service manager, `kill`) ends a run as Ctrl-C does: the verbs keep their
+        # partial results and write summary.json with "interrupted": true (watch installs its
+        # own handler, which stops the live runner); the caller's handler comes back after
+        previous = signal.signal(signal.SIGTERM, _terminate)
+    try:
+        return _run(args)
+    finally:
+        if main_thread:
+            signal.signal(signal.SIGTERM, previous)
+
+
+def _run(args: argparse.Namespace) -> int:
+    import signal
+
+    _signalled.clear()
     try:
         rc = _REGISTRY[args.verb].run(args)
+    except KeyboardInterrupt:
+        if _signalled:
+            print(f"granvid {args.verb}: terminated", file=sys.stderr)
+            return 128 + signal.SIGTERM
+        print(f"granvid {args.verb}: interrupted", file=sys.stderr)
+        return 130
     except GranvidError as exc:
         if os.environ.get("GRANVID_DEBUG"):
             raise
         print(f"granvid {args.verb}: error: {exc}", file=sys.stderr)
         return exc.exit_code
-    except KeyboardInterrupt:
-        print(f"granvid {args.verb}: interrupted", file=sys.stderr)
-        return 130
     except BrokenPipeError:
         return 0
     except OSError as exc:  # -o on a file, a full disk, a read-only place: one line, no traceback

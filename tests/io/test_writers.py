@@ -48,6 +48,25 @@ def test_jsonl_and_csv_flush_as_they_go(tmp_path):
     c.close()
 
 
+def test_summary_never_holds_nan(tmp_path):
+    """A measure that is undefined (no ground-truth box: MOTA 0/0) is ``null``, never ``NaN``,
+    which strict JSON readers reject."""
+    data = {
+        "MOTA": float("nan"),
+        "IDF1": np.float64("nan"),
+        "fps": float("inf"),
+        "frames": 2,
+        "metrics": {"Prcn": np.nan, "per": [1.0, np.nan]},
+        "size": np.array([3, 4]),
+    }
+    p = write_summary(tmp_path, data)
+    text = p.read_text()
+    assert "NaN" not in text and "Infinity" not in text
+    got = json.loads(text)
+    assert got["MOTA"] is None and got["IDF1"] is None and got["fps"] is None
+    assert got["metrics"] == {"Prcn": None, "per": [1.0, None]} and got["size"] == [3, 4]
+
+
 def test_summary_keys_are_documented(tmp_path):
     p = write_summary(tmp_path, {"frames": 3, "fps": 10.0})
     from granvid import __version__

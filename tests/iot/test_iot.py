@@ -367,3 +367,22 @@ def test_sigterm_flushes_and_writes_the_summary(video, tmp_path):
     msgs = [json.loads(x) for x in jl.read_text().splitlines()]
     news = {m["id"] for m in msgs if m["type"] == "new"}
     assert news and news == {m["id"] for m in msgs if m["type"] == "end"}  # open events ended
+
+
+def test_the_runner_keeps_bounded_windows(tmp_path, monkeypatch):
+    """Days of frames do not grow the runner's memory: latencies and event frames are kept
+    over the last ``WINDOW`` samples, events are counted."""
+    import cv2
+
+    from granvid.iot import runner as R
+
+    monkeypatch.setattr(R, "WINDOW", 5)
+    still = tmp_path / "still"
+    still.mkdir()
+    img = np.full((120, 160, 3), 128, np.uint8)
+    for i in range(12):
+        cv2.imwrite(str(still / f"{i:04d}.png"), img)
+    runner = LiveRunner(WatchConfig(str(still), speed=50, every_frame=True))
+    res = runner.run()
+    assert res["frames"] == 12 and len(runner.frame_latencies) == 5
+    assert res["latency_ms"]["frame_p50"] is not None and res["events"] == runner.new_events == 0

@@ -337,6 +337,20 @@ def _csv_value(v: Any) -> Any:
     return v
 
 
+def _finite(o: Any) -> Any:
+    """``o`` with every NaN or infinite float (Python or NumPy) replaced by None, so the file
+    is strict JSON (``null``) that every reader takes."""
+    if isinstance(o, (float, np.floating)):
+        return float(o) if np.isfinite(o) else None
+    if isinstance(o, Mapping):
+        return {k: _finite(v) for k, v in o.items()}
+    if isinstance(o, (list, tuple)):
+        return [_finite(v) for v in o]
+    if isinstance(o, np.ndarray):
+        return _finite(o.tolist())
+    return o
+
+
 def _json_default(o: Any) -> Any:
     if isinstance(o, np.integer):
         return int(o)
@@ -407,11 +421,12 @@ def write_summary(out_dir: str | os.PathLike[str], data: Mapping[str, Any]) -> P
         raise ParameterError(f"summary.json keys not documented in SUMMARY_KEYS: {unknown}")
     from granvid import __version__
 
-    data = {"version": __version__, **data}
+    data = _finite({"version": __version__, **data})
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     path = out / "summary.json"
     tmp = path.with_suffix(".json.tmp")
-    tmp.write_text(json.dumps(dict(data), indent=2, default=_json_default) + "\n", encoding="utf-8")
+    text = json.dumps(data, indent=2, default=_json_default, allow_nan=False)
+    tmp.write_text(text + "\n", encoding="utf-8")
     os.replace(tmp, path)
     return path

@@ -17,6 +17,7 @@ from __future__ import annotations
 import logging
 import threading
 import time
+from collections import deque
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -34,6 +35,9 @@ from granvid.types import Event, Frame
 __all__ = ["WatchConfig", "LiveRunner", "event_message", "load_config", "is_live"]
 
 log = logging.getLogger("granvid.iot")
+
+#: how many of the latest latency samples and event frames the runner keeps (memory stays flat)
+WINDOW = 10_000
 
 
 def is_live(spec: str | int) -> bool:
@@ -163,10 +167,12 @@ class LiveRunner:
         self._error: GranvidError | None = None
         self.read = self.processed = self.dropped = 0
         self.reconnects = 0
-        self.latencies: list[float] = []  # capture -> alert, new events (s)
-        self.frame_latencies: list[float] = []  # capture -> result, every processed frame (s)
-        self.events: list[dict[str, Any]] = []
-        self.event_frames: list[int] = []
+        # memory stays flat over days: the latency percentiles are over the last WINDOW
+        # samples, the events are counted, and only the last WINDOW event frames are kept
+        self.latencies: deque[float] = deque(maxlen=WINDOW)  # capture -> alert, new events (s)
+        self.frame_latencies: deque[float] = deque(maxlen=WINDOW)  # capture -> result (s)
+        self.new_events = 0
+        self.event_frames: deque[int] = deque(maxlen=WINDOW)
         self.size: tuple[int, int] = (0, 0)
         self.source_fps: float | None = None
 
@@ -244,8 +250,8 @@ class LiveRunner:
                 s.send(msg, snapshot)
             except GranvidError as err:  # a sink's own problem never stops the runner
                 log.warning("%s sink: %s", s.name, err)
-        self.events.append(msg)
         if e.type == "new":
+            self.new_events += 1
             self.latencies.append(time.monotonic() - t_cap)
             self.event_frames.append(int(e.info["change_frame"]))
 
@@ -324,7 +330,7 @@ class LiveRunner:
             "frames": self.processed,
             "read": self.read,
             "dropped": self.dropped,
-            "events": sum(1 for m in self.events if m["type"] == "new"),
+            "events": self.new_events,
             "event_frames": sorted(self.event_frames),
             "fps": round(self.processed / wall, 2) if wall > 0 else None,
             "cpu_share": round(cpu / wall, 3) if wall > 0 else None,
