@@ -1,4 +1,5 @@
 import json
+import re
 import shutil
 import socket
 import subprocess
@@ -386,3 +387,45 @@ def test_the_runner_keeps_bounded_windows(tmp_path, monkeypatch):
     res = runner.run()
     assert res["frames"] == 12 and len(runner.frame_latencies) == 5
     assert res["latency_ms"]["frame_p50"] is not None and res["events"] == runner.new_events == 0
+
+
+class _FullDisk(JSONLSink):
+    """A JSON-lines sink whose disk is full: every write raises OSError (ENOSPC)."""
+
+    def send(self, message, snapshot):
+        raise OSError(28, "No space left on device")
+
+
+def test_a_failing_sink_does_not_stop_the_others(video, tmp_path):
+    from gpiozero.pins.mock import MockFactory
+
+    full = _FullDisk(tmp_path / "full.jsonl")
+    led = LEDSink(18, led_ms=30, pin_factory=MockFactory())
+    good = JSONLSink(tmp_path / "ok.jsonl")
+    res = _run(video, [full, led, good])
+    sent = (tmp_path / "ok.jsonl").read_text().splitlines()
+    assert res["events"] >= 1 and led.lit == res["events"]
+    assert res["sink_failures"] == {"jsonl": len(sent)} and len(sent) >= 2 * res["events"] - 1
+
+
+@pytest.mark.parametrize(
+    ("yaml_text", "needle"),
+    [
+        ("cameras: {a: {}}\n", "cameras.a needs a path"),
+        ("gpio: {pin: abc}\n", "gpio.pin must be a number"),
+        ("mqtt: 5\n", "mqtt: expected a mapping"),
+        ("detect: {heigth: 180}\n", "unknown key(s) ['heigth']"),
+        ("webhook: {url: 7}\n", "webhook.url must be a non-empty string"),
+        ("cameras: [a]\n", "cameras: expected a mapping"),
+    ],
+)
+def test_yaml_mistakes_are_named_in_one_line(tmp_path, capsys, yaml_text, needle):
+    from granvid.cli import main
+
+    cfg = tmp_path / "c.yml"
+    cfg.write_text(yaml_text)
+    with pytest.raises(ParameterError, match=re.escape(needle)):
+        load_config(cfg)
+    assert main(["watch", "--config", str(cfg)]) == 2
+    err = capsys.readouterr().err
+    assert needle in err and err.count("\n") == 1 and "Traceback" not in err

@@ -126,6 +126,7 @@ def run(args: argparse.Namespace) -> int:
             "events": result["events"],
             "event_frames": result["event_frames"],
             "dropped": result["dropped"],
+            "sink_failures": result["sink_failures"],
             "cpu_share": result["cpu_share"],
             "latency_ms": lat,
             "files": {"jsonl": s["jsonl"]} if s.get("jsonl") else {},

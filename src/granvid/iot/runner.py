@@ -123,31 +123,71 @@ def load_config(path: str | Path) -> dict[str, Any]:
     if unknown:
         raise ParameterError(f"{p}: unknown section(s) {sorted(unknown)}; known: {sorted(known)}")
     out: dict[str, Any] = {}
+    fields = {
+        "mqtt": {"host", "port", "user", "topic_prefix", "client_id", "password"},
+        "gpio": {"pin", "led_ms"},
+        "webhook": {"url"},
+        "jsonl": {"path"},
+        "detect": {"height", "fps"},
+    }
+    for name, keys in fields.items():  # every section a mapping of known keys
+        sec = doc.get(name)
+        if sec is None:
+            continue
+        if not isinstance(sec, dict):
+            raise ParameterError(f"{p}: {name}: expected a mapping of {sorted(keys)}, got {sec!r}")
+        if bad := set(sec) - keys:
+            raise ParameterError(
+                f"{p}: {name}: unknown key(s) {sorted(bad)}; known: {sorted(keys)}"
+            )
+
+    def num(section: str, key: str, kind: type, default: Any = None) -> Any:
+        v = doc[section].get(key, default)
+        try:
+            if isinstance(v, bool) or v is None:
+                raise ValueError
+            return kind(v)
+        except (TypeError, ValueError):
+            raise ParameterError(f"{p}: {section}.{key} must be a number, got {v!r}") from None
+
+    def text(section: str, key: str) -> str:
+        v = doc[section].get(key)
+        if not isinstance(v, str) or not v:
+            raise ParameterError(f"{p}: {section}.{key} must be a non-empty string, got {v!r}")
+        return v
+
     if m := doc.get("mqtt"):
         who = f"{m['user']}@" if m.get("user") else ""
-        out["mqtt"] = f"mqtt://{who}{m.get('host', 'localhost')}:{m.get('port', 1883)}/" + str(
+        port = num("mqtt", "port", int, 1883)
+        out["mqtt"] = f"mqtt://{who}{m.get('host', 'localhost')}:{port}/" + str(
             m.get("topic_prefix", "granvid")
         )
         if m.get("password"):
             raise ParameterError(f"{p}: put the MQTT password in $GRANVID_MQTT_PASSWORD")
         if m.get("client_id"):
             out["mqtt_client_id"] = str(m["client_id"])
-    if g := doc.get("gpio"):
-        out["gpio_pin"] = int(g.get("pin", 18))
-        out["led_ms"] = int(g.get("led_ms", 500))
-    if w := doc.get("webhook"):
-        out["webhook"] = str(w["url"])
-    if j := doc.get("jsonl"):
-        out["jsonl"] = str(j["path"])
+    if doc.get("gpio"):
+        out["gpio_pin"] = num("gpio", "pin", int, 18)
+        out["led_ms"] = num("gpio", "led_ms", int, 500)
+    if doc.get("webhook"):
+        out["webhook"] = text("webhook", "url")
+    if doc.get("jsonl"):
+        out["jsonl"] = text("jsonl", "path")
     if d := doc.get("detect"):
         if "height" in d:
-            out["height"] = int(d["height"])
+            out["height"] = num("detect", "height", int)
         if "fps" in d:
-            out["fps"] = float(d["fps"])
-    if c := doc.get("cameras"):
+            out["fps"] = num("detect", "fps", float)
+    if (c := doc.get("cameras")) is not None:
+        if not isinstance(c, dict) or not c:
+            raise ParameterError(f"{p}: cameras: expected a mapping name -> {{path: ...}}")
         if len(c) != 1:
             raise ParameterError(f"{p}: granvid watch runs one camera; {len(c)} are configured")
-        (cam,) = c.values()
+        ((cam_name, cam),) = c.items()
+        if not isinstance(cam, dict) or not isinstance(cam.get("path"), str | int):
+            raise ParameterError(f"{p}: cameras.{cam_name} needs a path (file, index or URL)")
+        if bad := set(cam) - {"path"}:
+            raise ParameterError(f"{p}: cameras.{cam_name}: unknown key(s) {sorted(bad)}")
         out["source"] = str(cam["path"])
     return out
 
@@ -172,6 +212,7 @@ class LiveRunner:
         self.latencies: deque[float] = deque(maxlen=WINDOW)  # capture -> alert, new events (s)
         self.frame_latencies: deque[float] = deque(maxlen=WINDOW)  # capture -> result (s)
         self.new_events = 0
+        self.sink_failures: dict[str, int] = {}  # sink name -> messages it failed to take
         self.event_frames: deque[int] = deque(maxlen=WINDOW)
         self.size: tuple[int, int] = (0, 0)
         self.source_fps: float | None = None
@@ -248,7 +289,9 @@ class LiveRunner:
         for s in self.sinks:
             try:
                 s.send(msg, snapshot)
-            except GranvidError as err:  # a sink's own problem never stops the runner
+            except (GranvidError, OSError) as err:  # a sink's failure never stops the runner:
+                # a JSON-lines file on a full disk must not silence the LED and MQTT alerts
+                self.sink_failures[s.name] = self.sink_failures.get(s.name, 0) + 1
                 log.warning("%s sink: %s", s.name, err)
         if e.type == "new":
             self.new_events += 1
@@ -341,6 +384,7 @@ class LiveRunner:
                 "frame_p95": round(float(np.percentile(flat, 95)), 2) if flat.size else None,
             },
             "reconnects": self.reconnects,
+            "sink_failures": dict(self.sink_failures),
             "error": None if self._error is None else str(self._error),
         }
 
