@@ -833,3 +833,22 @@ def test_an_impossible_height_is_one_line(tmp_path, capsys):
         capsys, "track", str(tmp_path / "s"), "--height", "100000", "-o", str(tmp_path / "o")
     )
     assert rc == 2 and "height must be 1..4320" in err
+
+
+def test_a_video_cut_short_is_reported_as_truncated(tmp_path, capsys):
+    """A video whose file ends early (bytes lost) gives fewer frames than its container says:
+    a warning with both counts and ``truncated`` in summary.json, not a silent success."""
+    from granvid.synth import make_scene
+    from granvid.synth.overlay import write_videos
+
+    s = make_scene("single", frames=60, seed=0)
+    s.write(tmp_path / "s")
+    write_videos(s, tmp_path / "s")
+    data = (tmp_path / "s" / "video.mp4").read_bytes()
+    (tmp_path / "cut.mp4").write_bytes(data[: len(data) // 2])
+    rc, _, err = run(capsys, "track", str(tmp_path / "cut.mp4"), "-o", str(tmp_path / "o"))
+    summ = json.loads((tmp_path / "o" / "summary.json").read_text())
+    assert rc == 0 and summ["truncated"] is True and summ["frames"] < summ["frames_expected"]
+    assert f"{summ['frames']} of the {summ['frames_expected']} frames" in err
+    rc, _, err = run(capsys, "track", str(tmp_path / "s" / "video.mp4"), "-o", str(tmp_path / "w"))
+    assert rc == 0 and "truncated" not in json.loads((tmp_path / "w" / "summary.json").read_text())

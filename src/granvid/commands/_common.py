@@ -145,10 +145,14 @@ def base_summary(
     size: tuple[int, int],
     files: dict,
     interrupted: bool,
+    expected: int | None = None,
 ) -> dict:
     """The ``summary.json`` keys every frame-processing verb writes (README, "summary.json"):
     ``frames``, ``fps`` (processing rate, wall clock of the method alone), ``seconds`` (whole
-    run), ``size``, ``files``, and ``interrupted`` when the run stopped early."""
+    run), ``size``, ``files``, and ``interrupted`` when the run stopped early. ``expected``:
+    the frames the source announced (``VideoSource.frame_count``); a run that was not
+    interrupted yet got fewer — a video truncated or corrupt mid-file — is marked
+    ``truncated`` with ``frames_expected``, and a warning names both counts on stderr."""
     import time
 
     out: dict = {
@@ -162,4 +166,11 @@ def base_summary(
     }
     if interrupted:
         out["interrupted"] = True
+    elif expected and frames < expected:
+        out["truncated"], out["frames_expected"] = True, int(expected)
+        print(
+            f"granvid {command}: warning: {source}: {frames} of the {expected} frames its "
+            "container announces could be read (truncated or corrupt); the results cover those",
+            file=sys.stderr,
+        )
     return out

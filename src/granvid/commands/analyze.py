@@ -163,7 +163,7 @@ def run(args: argparse.Namespace) -> int:
                 w.close()
         files.update(rec.files)
         summary = base_summary("analyze", args.source, rec.n, seconds, t0, src.size, files,
-                               interrupted)  # fmt: skip
+                               interrupted, src.frame_count)  # fmt: skip
         summary["source_fps"] = src.fps
         summary["method"] = args.method
         summary["tracks"] = len(track_life)

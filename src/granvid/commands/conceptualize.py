@@ -76,8 +76,9 @@ def run(args: argparse.Namespace) -> int:
             video.close()
         files.update(rec.files)
         summary = base_summary(
-            "conceptualize", args.source, rec.n, rec.seconds, t0, src.size, files, interrupted
-        )
+            "conceptualize", args.source, rec.n, rec.seconds, t0, src.size, files, interrupted,
+            src.frame_count,
+        )  # fmt: skip
         summary.update(rec.summary())
         if args.report and rec.n:
             path = write_report(

@@ -112,7 +112,9 @@ def run(args: argparse.Namespace) -> int:
         table.close()
         if video is not None:
             video.close()
-        summary = base_summary("segment", args.source, n, seconds, t0, src.size, files, interrupted)
+        summary = base_summary(
+            "segment", args.source, n, seconds, t0, src.size, files, interrupted, src.frame_count
+        )
         if acc is not None and acc.per_frame:
             res = acc.summary()
             summary.update({k: round(float(res[k]), 6) for k in ("F", "Re", "Pr", "PWC")})

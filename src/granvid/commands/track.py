@@ -186,7 +186,9 @@ def run(args: argparse.Namespace) -> int:
         per_frame.close()
         if video is not None:
             video.close()
-        summary = base_summary("track", args.source, n, seconds, t0, src.size, files, interrupted)
+        summary = base_summary(
+            "track", args.source, n, seconds, t0, src.size, files, interrupted, src.frame_count
+        )
         summary["method"] = args.method
         summary["tracks"] = len(ids)
         summary["camera_motion_frames"] = tracker.camera_motion_frames

@@ -110,7 +110,9 @@ def run(args: argparse.Namespace) -> int:
         fr.close()
         if series:
             files["plot"] = str(_plot(series, out / "trust.png", args))
-        summary = base_summary("trust", args.source, n, seconds, t0, src.size, files, interrupted)
+        summary = base_summary(
+            "trust", args.source, n, seconds, t0, src.size, files, interrupted, src.frame_count
+        )
         summary["flagged_frames"] = [s[0] for s in series if s[4]]
         write_summary(out, summary)
     if interrupted:

@@ -403,6 +403,8 @@ SUMMARY_KEYS: dict[str, str] = {
     "benchmarks": "benchmark rows (granvid bench)",
     "scenario": "synthetic scenario name",
     "seed": "random seed",
+    "truncated": "the source gave fewer frames than its container announces (corrupt file)",
+    "frames_expected": "the frames the source's container announces (with truncated)",
     "interrupted": "true when the run stopped early (partial results)",
     "dropped": "frames dropped to keep up with a live source (granvid watch)",
     "sink_failures": "messages each alert sink failed to take, by sink (granvid watch)",
