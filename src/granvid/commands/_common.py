@@ -166,7 +166,7 @@ def base_summary(
     }
     if interrupted:
         out["interrupted"] = True
-    elif expected and frames < expected:
+    elif expected and frames < expected and sys.exc_info()[1] is None:  # an error says why
         out["truncated"], out["frames_expected"] = True, int(expected)
         print(
             f"granvid {command}: warning: {source}: {frames} of the {expected} frames its "
