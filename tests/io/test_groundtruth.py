@@ -78,6 +78,10 @@ def test_vot_polygon_to_box(tmp_path):
         ("1,1,1,1,1,1\n\n1,2,3\n", 3),
         ("0,1,1,1,1,1\n", 1),
         ("1,1,1,1,-4,1\n", 1),
+        ("1,1,1,1,1,1\n1e30,1,1,1,1,1\n", 2),  # a corrupt frame number
+        ("1,1e30,1,1,1,1\n", 1),  # a corrupt id
+        ("1,1,nan,1,1,1\n", 1),
+        ("1,3,1,1,1,1\n1,4,1,1,1,1\n1,3,5,5,1,1\n", 3),  # id 3 twice in frame 1
     ],
 )
 def test_malformed_mot_line_names_line(tmp_path, content, line):
@@ -85,6 +89,12 @@ def test_malformed_mot_line_names_line(tmp_path, content, line):
     p.write_text(content)
     with pytest.raises(FormatError, match=rf"gt.txt:{line}:"):
         read_mot(p)
+
+
+def test_mot_detections_may_repeat_id_minus_one(tmp_path):
+    p = tmp_path / "det.txt"
+    p.write_text("1,-1,1,1,5,5,0.9\n1,-1,9,9,5,5,0.8\n")
+    assert len(read_mot(p).frame) == 2
 
 
 def test_malformed_otb_and_roi(tmp_path):

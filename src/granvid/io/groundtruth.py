@@ -183,12 +183,34 @@ def read_mot(path: str | os.PathLike[str], *, zero_based: bool = False) -> MOTTa
     arr = np.full((vals.shape[0], 9), np.nan)
     m = min(vals.shape[1], 9)
     arr[:, :m] = vals[:, :m]
-    bad = np.flatnonzero((arr[:, 0] < 1) | (arr[:, 0] != np.floor(arr[:, 0])))
+    big = 2.0**31  # beyond int32: a corrupt number, not a frame or an id
+    bad = np.flatnonzero((arr[:, 0] < 1) | (arr[:, 0] >= big) | (arr[:, 0] != np.floor(arr[:, 0])))
     if bad.size:
         k = bad[0]
         raise FormatError(
-            f"{p}:{linenos[k]}: frame number must be an integer >= 1, got {arr[k, 0]}"
+            f"{p}:{linenos[k]}: frame number must be an integer 1..{big:.0f}, got {arr[k, 0]:g}"
         )
+    bad = np.flatnonzero((arr[:, 1] < -1) | (arr[:, 1] >= big) | (arr[:, 1] != np.floor(arr[:, 1])))
+    if bad.size:
+        k = bad[0]
+        raise FormatError(
+            f"{p}:{linenos[k]}: id must be an integer -1..{big:.0f}, got {arr[k, 1]:g}"
+        )
+    bad = np.flatnonzero(~np.isfinite(arr[:, 2:6]).all(axis=1))
+    if bad.size:
+        k = bad[0]
+        raise FormatError(f"{p}:{linenos[k]}: box x,y,w,h must be finite numbers")
+    ids = arr[:, :2].astype(np.int64)
+    tracked = np.flatnonzero(ids[:, 1] >= 0)  # id -1: detections, which may repeat
+    if tracked.size:
+        _, first, counts = np.unique(ids[tracked], axis=0, return_index=True, return_counts=True)
+        if (counts > 1).any():
+            pair = ids[tracked][first[np.argmax(counts > 1)]]
+            rows = tracked[(ids[tracked] == pair).all(axis=1)]
+            raise FormatError(
+                f"{p}:{linenos[rows[1]]}: id {pair[1]} appears twice in frame {pair[0]} "
+                f"(first at line {linenos[rows[0]]})"
+            )
     bad = np.flatnonzero((arr[:, 4] < 0) | (arr[:, 5] < 0))
     if bad.size:
         k = bad[0]
