@@ -429,3 +429,51 @@ def test_yaml_mistakes_are_named_in_one_line(tmp_path, capsys, yaml_text, needle
     assert main(["watch", "--config", str(cfg)]) == 2
     err = capsys.readouterr().err
     assert needle in err and err.count("\n") == 1 and "Traceback" not in err
+
+
+class _Gate(BaseHTTPRequestHandler):
+    """A receiver that holds every POST until the test opens the gate; counts in-flight."""
+
+    gate = threading.Event()
+    lock = threading.Lock()
+    inflight = 0
+    peak = 0
+    got: list = []
+
+    def do_POST(self):  # noqa: N802
+        cls = type(self)
+        body = self.rfile.read(int(self.headers["Content-Length"]))
+        with cls.lock:
+            cls.inflight += 1
+            cls.peak = max(cls.peak, cls.inflight)
+        cls.gate.wait(30)
+        with cls.lock:
+            cls.inflight -= 1
+            cls.got.append(json.loads(body))
+        self.send_response(200)
+        self.end_headers()
+
+    def log_message(self, *a):
+        pass
+
+
+def test_webhook_posts_concurrently_and_counts_what_it_drops_at_exit(caplog):
+    from http.server import ThreadingHTTPServer
+
+    _Gate.gate.clear()
+    _Gate.inflight = _Gate.peak = 0
+    _Gate.got = []
+    srv = ThreadingHTTPServer(("127.0.0.1", 0), _Gate)
+    threading.Thread(target=srv.serve_forever, daemon=True).start()
+    hook = WebhookSink(f"http://127.0.0.1:{srv.server_port}/h", workers=4, timeout=30)
+    hook.open()
+    for k in range(6):
+        hook.send({"type": "new", "id": f"e{k}"}, None)
+    assert _wait_for(lambda: _Gate.inflight == 4, timeout=30)  # four at once, not one
+    with caplog.at_level("WARNING", logger="granvid.iot"):
+        hook.close(timeout=0.2)  # the receiver still holds four: two never left the queue
+    assert hook.dropped == 2
+    assert sum("still queued at exit" in r.getMessage() for r in caplog.records) == 2
+    _Gate.gate.set()
+    assert _wait_for(lambda: hook.sent == 4, timeout=30) and _Gate.peak == 4
+    srv.shutdown()

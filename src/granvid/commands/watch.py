@@ -127,6 +127,7 @@ def run(args: argparse.Namespace) -> int:
             "event_frames": result["event_frames"],
             "dropped": result["dropped"],
             "sink_failures": result["sink_failures"],
+            "sink_dropped": result["sink_dropped"],
             "cpu_share": result["cpu_share"],
             "latency_ms": lat,
             "files": {"jsonl": s["jsonl"]} if s.get("jsonl") else {},

@@ -408,6 +408,7 @@ SUMMARY_KEYS: dict[str, str] = {
     "interrupted": "true when the run stopped early (partial results)",
     "dropped": "frames dropped to keep up with a live source (granvid watch)",
     "sink_failures": "messages each alert sink failed to take, by sink (granvid watch)",
+    "sink_dropped": "messages a sink took but could not deliver (queue full, at exit), by sink",
     "cpu_share": "process CPU time / wall time of the run (granvid watch)",
     "latency_ms": "capture-to-alert (new events) and capture-to-result latency, p50/p95 (ms)",
 }

@@ -385,6 +385,8 @@ class LiveRunner:
             },
             "reconnects": self.reconnects,
             "sink_failures": dict(self.sink_failures),
+            # messages a sink took but could not deliver (queue full, still queued at exit)
+            "sink_dropped": {s.name: s.dropped for s in self.sinks if getattr(s, "dropped", 0)},
             "error": None if self._error is None else str(self._error),
         }
 

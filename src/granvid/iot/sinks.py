@@ -267,28 +267,40 @@ class MQTTSink:
 
 # -- webhook -------------------------------------------------------------------------------------
 class WebhookSink:
-    """POST each message as JSON to ``url`` from a background thread; a failed POST (network
-    error or HTTP ≥ 400) is retried ``retries`` times with doubling delay, then dropped with
-    one logged line. The queue holds at most ``queue_max`` messages."""
+    """POST each message as JSON to ``url`` from ``workers`` background threads (bounded
+    concurrency: a slow receiver delays the next POSTs by its time over ``workers``, not over
+    one); a failed POST (network error or HTTP ≥ 400) is retried ``retries`` times with
+    doubling delay, then given up with one logged line (``failed``). The queue holds at most
+    ``queue_max`` messages; a message that finds it full, or is still queued when
+    :meth:`close`'s timeout ends, is dropped with one logged line each (``dropped``)."""
 
     name = "webhook"
 
     def __init__(
         self, url: str, *, retries: int = 3, timeout: float = 2.0, backoff: float = 0.5,
-        queue_max: int = 1000,
+        queue_max: int = 1000, workers: int = 4,
     ) -> None:  # fmt: skip
         u = urlsplit(url)
         if u.scheme not in ("http", "https") or not u.netloc:
             raise ParameterError(f"--webhook must be an http(s):// URL, got {url!r}")
+        if workers < 1 or retries < 0 or queue_max < 1:
+            raise ParameterError("webhook: need workers >= 1, retries >= 0 and queue_max >= 1")
         self.url, self.retries, self.timeout, self.backoff = url, retries, timeout, backoff
+        self.workers = workers
         self._q: queue.Queue[dict[str, Any] | None] = queue.Queue(maxsize=queue_max)
-        self._thread: threading.Thread | None = None
+        self._threads: list[threading.Thread] = []
+        self._lock = threading.Lock()
         self.sent = 0
         self.failed = 0
+        self.dropped = 0
 
     def open(self) -> None:
-        self._thread = threading.Thread(target=self._work, name="granvid-webhook", daemon=True)
-        self._thread.start()
+        self._threads = [
+            threading.Thread(target=self._work, name=f"granvid-webhook-{k}", daemon=True)
+            for k in range(self.workers)
+        ]
+        for t in self._threads:
+            t.start()
 
     def _post(self, message: dict[str, Any]) -> None:
         req = urllib.request.Request(
@@ -306,11 +318,13 @@ class WebhookSink:
             for attempt in range(self.retries + 1):
                 try:
                     self._post(m)
-                    self.sent += 1
+                    with self._lock:
+                        self.sent += 1
                     break
                 except (urllib.error.URLError, OSError, ValueError) as e:
                     if attempt == self.retries:
-                        self.failed += 1
+                        with self._lock:
+                            self.failed += 1
                         log.warning(
                             "webhook %s: giving up on event %s (%s)", self.url, m.get("id"), e
                         )
@@ -318,17 +332,39 @@ class WebhookSink:
                         time.sleep(delay)
                         delay *= 2
 
+    def _drop(self, message: dict[str, Any], why: str) -> None:
+        with self._lock:
+            self.dropped += 1
+        log.warning("webhook %s: dropped %s of event %s (%s)", self.url, message.get("type"),
+                    message.get("id"), why)  # fmt: skip
+
     def send(self, message: dict[str, Any], snapshot: bytes | None) -> None:
         try:
             self._q.put_nowait(message)
         except queue.Full:
-            self.failed += 1
+            self._drop(message, "queue full")
 
     def close(self, *, timeout: float = 5.0) -> None:
-        if self._thread is not None:
-            self._q.put(None)
-            self._thread.join(timeout)
-            self._thread = None
+        """Let the workers send what is queued for up to ``timeout`` seconds in all; what is
+        still queued then is dropped (counted and logged)."""
+        if not self._threads:
+            return
+        end = time.monotonic() + timeout
+        for _ in self._threads:  # one stop mark per worker, after the queued messages
+            try:
+                self._q.put(None, timeout=max(end - time.monotonic(), 0.01))
+            except queue.Full:
+                break
+        for t in self._threads:
+            t.join(max(end - time.monotonic(), 0.0))
+        while True:  # never taken by a worker in time
+            try:
+                m = self._q.get_nowait()
+            except queue.Empty:
+                break
+            if m is not None:
+                self._drop(m, "still queued at exit")
+        self._threads = []
 
 
 # -- JSON lines ----------------------------------------------------------------------------------
