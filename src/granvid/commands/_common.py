@@ -126,14 +126,71 @@ def add_tracker_args(p: argparse.ArgumentParser) -> None:
         help="set one parameter of the method (a field of NRFTConfig / RESpTmpConfig, or a "
         "baseline's keyword such as min_area); repeatable",
     )
+    from granvid.track.registry import PRESETS
+
     p.add_argument(
         "--preset",
-        choices=("book", "crowd", "literal"),
+        choices=sorted({name for names in PRESETS.values() for name in names}),
         default="book",
         help="book (default): every method's defaults (the book's method with the documented "
         "decisions); crowd: nrft's setting for pedestrian crowds (NRFTConfig.crowd, chosen on "
         "TUD-Campus); literal: re-sptmp's steps as printed (RESpTmpConfig.literal)",
     )
+
+
+def parse_box(text: str):
+    """``--init-box x,y,w,h`` → :class:`~granvid.types.Box` (source pixels)."""
+    from granvid.types import Box
+
+    try:
+        vals = [float(v) for v in text.replace(" ", "").split(",")]
+    except ValueError:
+        raise ParameterError(f"--init-box must be x,y,w,h numbers, got {text!r}") from None
+    if len(vals) != 4:
+        raise ParameterError(f"--init-box must have 4 numbers x,y,w,h, got {len(vals)}")
+    return Box(*vals)
+
+
+def init_box(args: argparse.Namespace, scale: tuple[float, float], start: int = 0):
+    """The first box of a from-box tracker, at the processing size: ``--init-gt`` (an OTB file;
+    its box for frame ``start``) or ``--init-box``; None when neither is given."""
+    from granvid.types import Box
+
+    if args.init_box and args.init_gt:
+        raise ParameterError("give exactly one of --init-box or --init-gt")
+    if args.init_gt:
+        from granvid.io.groundtruth import read_otb, scale_boxes
+
+        first = scale_boxes(read_otb(args.init_gt, zero_based=True), *scale)
+        if start >= len(first):
+            raise ParameterError(f"{args.init_gt} has {len(first)} boxes; none for frame {start}")
+        return Box(*first[start])
+    return parse_box(args.init_box).scale(*scale) if args.init_box else None
+
+
+def tracker_summary(tracker, method: str) -> dict:
+    """The ``summary.json`` keys of a verb that tracks: ``method``, ``config`` (every field of
+    the tracker's config dataclass) and ``camera_motion_frames`` (a
+    :class:`~granvid.segment.camera.Stabilized` tracker's)."""
+    import dataclasses
+
+    out: dict = {"method": method}
+    config = getattr(tracker, "config", None)
+    if dataclasses.is_dataclass(config):
+        out["config"] = dataclasses.asdict(config)
+    out["camera_motion_frames"] = list(getattr(tracker, "camera_motion_frames", []))
+    return out
+
+
+def camera_note(verb: str, moved: list[int], frames: int, advice: str) -> None:
+    """The stderr note of a run whose camera moved (the book's methods assume it does not)."""
+    if moved:
+        print(
+            f"granvid {verb}: note: the camera moves in {len(moved)} of {frames} frames (from "
+            f"frame {moved[0]}); every method here assumes a static camera, so what was found "
+            f"there is not to be trusted: {advice}",
+            file=sys.stderr,
+        )
 
 
 def base_summary(

@@ -12,7 +12,6 @@ stages), the conceptualization files of ``granvid conceptualize`` (``events.json
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import time
 from pathlib import Path
 
@@ -40,22 +39,22 @@ def run(args: argparse.Namespace) -> int:
 
     from granvid.commands._common import (
         base_summary,
+        camera_note,
         mot_rows,
         parse_frames,
         parse_params,
         progress,
+        tracker_summary,
     )
     from granvid.concept.record import ConceptRecorder
     from granvid.io import open_source
     from granvid.io.writers import CSVWriter, MOTWriter, VideoWriter, annotate, write_summary
     from granvid.pipeline import Analyzer
-
-    t0 = time.perf_counter()
+    from granvid.segment.camera import Stabilized
     from granvid.track.registry import make_tracker, param_defaults
 
+    t0 = time.perf_counter()
     start, stop = parse_frames(args.frames)
-    from granvid.segment.camera import Stabilized
-
     tracker = Stabilized(  # measures the camera's motion only: the book's methods assume none
         make_tracker(
             args.method, args.preset, parse_params(param_defaults(args.method), args.param)
@@ -165,12 +164,8 @@ def run(args: argparse.Namespace) -> int:
         summary = base_summary("analyze", args.source, rec.n, seconds, t0, src.size, files,
                                interrupted, src.frame_count)  # fmt: skip
         summary["source_fps"] = src.fps
-        summary["method"] = args.method
         summary["tracks"] = len(track_life)
-        config = getattr(tracker, "config", None)
-        if dataclasses.is_dataclass(config):
-            summary["config"] = dataclasses.asdict(config)
-        summary["camera_motion_frames"] = tracker.camera_motion_frames
+        summary.update(tracker_summary(tracker, args.method))
         summary.update(rec.summary())
         summary["flagged_frames"] = [s[0] for s in trust_series if s[4]]
         measures = {}
@@ -197,16 +192,10 @@ def run(args: argparse.Namespace) -> int:
     if measures:
         line += f", MOTA {measures['MOTA']:.3f} IDF1 {measures['IDF1']:.3f}"
     print(line + f" -> {out}")
-    moved = tracker.camera_motion_frames
-    if moved:
-        import sys
-
-        print(
-            f"granvid analyze: note: the camera moves in {len(moved)} of {rec.n} frames (from "
-            f"frame {moved[0]}); every method here assumes a static camera, so tracks and events "
-            "there are not to be trusted (granvid track --stabilize registers the frames)",
-            file=sys.stderr,
-        )
+    camera_note(
+        "analyze", tracker.camera_motion_frames, rec.n,
+        "granvid track --stabilize registers the frames",
+    )  # fmt: skip
     if "report" in summary["files"]:
         print(f"report: {summary['files']['report']}")
     return 0

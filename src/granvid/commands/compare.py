@@ -38,17 +38,15 @@ def run(args: argparse.Namespace) -> int:
 
     import numpy as np
 
-    from granvid.commands._common import mot_rows
-    from granvid.commands.track import _parse_box
+    from granvid.commands._common import init_box, mot_rows
     from granvid.errors import ParameterError
     from granvid.io import open_source
-    from granvid.io.groundtruth import read_mot, read_otb, scale_boxes
+    from granvid.io.groundtruth import read_mot
     from granvid.io.writers import MOTWriter, write_summary
     from granvid.metrics.hota import HOTAAccumulator
     from granvid.metrics.mot import MOTAccumulator
     from granvid.metrics.trust import TrustScorer
     from granvid.track.registry import METHODS, make_tracker, needs_box
-    from granvid.types import Box
 
     t0 = time.perf_counter()
     methods = [m.strip() for m in args.methods.split(",") if m.strip()]
@@ -65,15 +63,7 @@ def run(args: argparse.Namespace) -> int:
         if args.gt:
             table = read_mot(args.gt, zero_based=True)
             gt = table.select(table.conf != 0).scaled(sx, sy)
-        init = None
-        if needs_box(method):
-            if bool(args.init_gt) == bool(args.init_box):
-                raise ParameterError(f"{method} needs exactly one of --init-gt or --init-box")
-            init = (
-                Box(*scale_boxes(read_otb(args.init_gt, zero_based=True), sx, sy)[0])
-                if args.init_gt
-                else _parse_box(args.init_box).scale(sx, sy)
-            )
+        init = init_box(args, src.scale) if needs_box(method) else None
         tracker = make_tracker(method, init=init)
         scorer = TrustScorer()
         acc, hacc = MOTAccumulator(), HOTAAccumulator()

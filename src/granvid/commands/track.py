@@ -14,7 +14,6 @@ read), so the file compares directly with the sequence's own ground truth.
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import time
 from pathlib import Path
 
@@ -64,29 +63,18 @@ def configure(p: argparse.ArgumentParser) -> None:
     )
 
 
-def _parse_box(text: str):
-    from granvid.errors import ParameterError
-    from granvid.types import Box
-
-    try:
-        vals = [float(v) for v in text.replace(" ", "").split(",")]
-    except ValueError:
-        raise ParameterError(f"--init-box must be x,y,w,h numbers, got {text!r}") from None
-    if len(vals) != 4:
-        raise ParameterError(f"--init-box must have 4 numbers x,y,w,h, got {len(vals)}")
-    return Box(*vals)
-
-
 def run(args: argparse.Namespace) -> int:
 
     from granvid.commands._common import (
         base_summary,
+        camera_note,
+        init_box,
         mot_rows,
         parse_frames,
         parse_params,
         progress,
+        tracker_summary,
     )
-    from granvid.errors import ParameterError
     from granvid.io import open_source
     from granvid.io.sources import to_source
     from granvid.io.writers import (
@@ -97,13 +85,10 @@ def run(args: argparse.Namespace) -> int:
         annotate,
         write_summary,
     )
-    from granvid.types import Box
-
-    t0 = time.perf_counter()
+    from granvid.segment.camera import Stabilized
     from granvid.track.registry import make_tracker, needs_box, param_defaults
 
-    if args.init_box and args.init_gt:
-        raise ParameterError("give exactly one of --init-box or --init-gt")
+    t0 = time.perf_counter()
     if args.method is None:  # a box means one target from it; no box, every moving object
         args.method = "re-sptmp" if args.init_box or args.init_gt else "nrft"
     single = needs_box(args.method)
@@ -112,18 +97,7 @@ def run(args: argparse.Namespace) -> int:
     height = args.height or None  # 0: the source's own size
     src = open_source(args.source, start=start, stop=stop, step=args.step, height=height)
     sx, sy = src.scale
-    init = None
-    if args.init_gt:
-        from granvid.io.groundtruth import read_otb, scale_boxes
-
-        first = scale_boxes(read_otb(args.init_gt, zero_based=True), sx, sy)
-        if start >= len(first):
-            raise ParameterError(f"{args.init_gt} has {len(first)} boxes; none for frame {start}")
-        init = Box(*first[start])
-    elif args.init_box:
-        init = _parse_box(args.init_box).scale(sx, sy)
-    from granvid.segment.camera import Stabilized
-
+    init = init_box(args, src.scale, start)
     tracker = Stabilized(
         make_tracker(args.method, args.preset, params, init, self_correct=args.self_correct),
         register=args.stabilize,
@@ -189,13 +163,9 @@ def run(args: argparse.Namespace) -> int:
         summary = base_summary(
             "track", args.source, n, seconds, t0, src.size, files, interrupted, src.frame_count
         )
-        summary["method"] = args.method
         summary["tracks"] = len(ids)
-        summary["camera_motion_frames"] = tracker.camera_motion_frames
+        summary.update(tracker_summary(tracker, args.method))
         summary["stabilized"] = bool(args.stabilize)
-        config = getattr(tracker, "config", None)
-        if dataclasses.is_dataclass(config):
-            summary["config"] = dataclasses.asdict(config)
         if evaluator is not None and n:
             summary.update(evaluator.summary(out))
         write_summary(out, summary)
@@ -203,14 +173,8 @@ def run(args: argparse.Namespace) -> int:
         raise KeyboardInterrupt
     import sys
 
-    moved = tracker.camera_motion_frames
-    if moved and not args.stabilize:
-        print(
-            f"granvid track: note: the camera moves in {len(moved)} of {n} frames (from frame "
-            f"{moved[0]}); every method here assumes a static camera, so tracks there are not "
-            "to be trusted: rerun with --stabilize",
-            file=sys.stderr,
-        )
+    if not args.stabilize:
+        camera_note("track", tracker.camera_motion_frames, n, "rerun with --stabilize")
     if not single:
         need = tracker.config.P + 1 if args.method == "nrft" else 4
         if n < need:
