@@ -62,7 +62,7 @@ class CameraStep:
 
     @property
     def identity(self) -> bool:
-        """The frame lies on the reference within 0.5 px everywhere: nothing to register."""
+        """The frame lies on the reference within 0.5 px everywhere (a static camera)."""
         return bool(self.offset < 0.5)
 
 
@@ -214,7 +214,7 @@ class Stabilized:
         self.blur = blur
         self.camera = camera or CameraMotion()
         self.camera_motion_frames: list[int] = []
-        self.last_step: CameraStep | None = None
+        self._n = 0  # frames seen (the index of a bare array frame)
 
     @property
     def config(self) -> Any:
@@ -227,8 +227,8 @@ class Stabilized:
     def update(self, frame: Frame) -> list[Track]:
         img = as_image(frame)
         step = self.camera.update(img)
-        self.last_step = step
-        index = frame.index if isinstance(frame, Frame) else len(self.camera_motion_frames)
+        index = frame.index if isinstance(frame, Frame) else self._n
+        self._n += 1
         if step.moving:
             self.camera_motion_frames.append(index)
         if not self.register:
@@ -257,7 +257,6 @@ class Stabilized:
 
 def map_box(box: Box, m: np.ndarray) -> Box:
     """The bounding box of ``box``'s corners mapped by the 2 × 3 affine ``m``."""
-    x0, y0, x1, y1 = box.as_xyxy()
-    pts = cv2.transform(np.array([[[x0, y0], [x1, y0], [x1, y1], [x0, y1]]], float), m)[0]
+    pts = cv2.transform(box.corners[None], m)[0]
     (a, b), (c, d) = pts.min(axis=0), pts.max(axis=0)
     return Box.from_xyxy(float(a), float(b), float(c), float(d))

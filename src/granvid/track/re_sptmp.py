@@ -459,10 +459,11 @@ class RESpTmpTracker:
         lower = np.zeros((H, W), bool)
         lower[rs, cs] = low
         prev = self._box
-        fit = self._fit(low if self.config.refit == "lower" and low.any() else obj)
-        found = shown = None  # the state's box and the box given out, frame coordinates
         if self._gone:  # re-acquired only on pixels in both segmentations (module docstring)
             fit = self._fit(low) if low.any() else None
+        else:
+            fit = self._fit(low if self.config.refit == "lower" and low.any() else obj)
+        found = shown = None  # the state's box and the box given out, frame coordinates
         if fit is not None and fit.area >= self.config.collapse * self._area0:
             found = fit.shifted(cs.start, rs.start)
             with_parts = self._fit(low | part) if part is not None and part.any() else None
