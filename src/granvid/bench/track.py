@@ -2,58 +2,42 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
+
 from granvid.bench import Row, mog2_ms, single_thread, suite, time_ms
+
+
+def _ms(make: Callable[[], object], frames: Sequence) -> float:
+    """ms/frame of a fresh ``make()`` fed every frame (after one untimed pass, so numba's
+    compile or cache load is not counted)."""
+
+    def go() -> None:
+        stage = make()
+        for f in frames:
+            stage.update(f)  # type: ignore[attr-defined]
+
+    go()
+    return time_ms(go, repeat=2, per=len(frames))
 
 
 @suite("track")
 def bench_track(n: int = 90) -> list[Row]:
     from granvid.synth import make_scene
-    from granvid.track.nrft import NRFTTracker
+    from granvid.track.registry import make_tracker
     from granvid.types import Frame
 
     scene = make_scene("occlusion+sudden-change", frames=n, seed=1)
     frames = [Frame(t, t / 15, scene.render(t)[0]) for t in range(n)]
+    note = "synthetic occlusion+sudden-change"
     rows: list[Row] = []
     with single_thread():
         mog = mog2_ms([f.image for f in frames])
-
-        def nrft() -> None:
-            tr = NRFTTracker()
-            for f in frames:
-                tr.update(f)
-
-        nrft()
-        rows.append(
-            Row(
-                "track",
-                "nrft",
-                "320x240",
-                n,
-                time_ms(nrft, repeat=2, per=n),
-                mog,
-                "synthetic occlusion+sudden-change",
-            )
-        )
+        rows.append(Row("track", "nrft", "320x240", n, _ms(lambda: make_tracker("nrft"), frames),
+                        mog, note))  # fmt: skip
         try:
-            from granvid.track.baselines import MOG2NorfairTracker
-
-            def base() -> None:
-                tr = MOG2NorfairTracker()
-                for f in frames:
-                    tr.update(f)
-
-            rows.append(
-                Row(
-                    "track",
-                    "mog2-norfair",
-                    "320x240",
-                    n,
-                    time_ms(base, repeat=2, per=n),
-                    mog,
-                    "synthetic occlusion+sudden-change",
-                )
-            )
-        except Exception as exc:  # noqa: BLE001 - the baseline is optional
+            ms = _ms(lambda: make_tracker("mog2-norfair"), frames)
+            rows.append(Row("track", "mog2-norfair", "320x240", n, ms, mog, note))
+        except Exception as exc:  # noqa: BLE001 - the baseline (Norfair) is optional
             rows.append(
                 Row("track", "mog2-norfair", "320x240", 0, float("nan"), mog, f"not run: {exc}")
             )
@@ -69,7 +53,7 @@ def _real_rows() -> list[Row]:
     from granvid.bench.granules import DATA
     from granvid.io import open_source
     from granvid.segment.camera import CameraMotion
-    from granvid.track.nrft import NRFTTracker
+    from granvid.track.registry import make_tracker
 
     rows: list[Row] = []
     for root, sel, note in (
@@ -81,23 +65,10 @@ def _real_rows() -> list[Row]:
         with open_source(root, height=240, **sel) as src:
             imgs = [f.image for f in src]
         mog = mog2_ms(imgs)
-
-        def nrft(imgs=imgs) -> None:
-            tr = NRFTTracker()
-            for im in imgs:
-                tr.update(im)
-
-        nrft()
         size = f"{imgs[0].shape[1]}x{imgs[0].shape[0]}"
-        rows.append(Row("track", "nrft", size, len(imgs), time_ms(nrft, repeat=2, per=len(imgs)),
+        rows.append(Row("track", "nrft", size, len(imgs), _ms(lambda: make_tracker("nrft"), imgs),
                         mog, note))  # fmt: skip
         if "highway" in note:
-
-            def camera(imgs=imgs) -> None:
-                cm = CameraMotion()
-                for im in imgs:
-                    cm.update(im)
-
             rows.append(Row("track", "camera motion (--stabilize)", size, len(imgs),
-                            time_ms(camera, repeat=3, per=len(imgs)), mog, note))  # fmt: skip
+                            _ms(CameraMotion, imgs), mog, note))  # fmt: skip
     return rows

@@ -118,18 +118,18 @@ def load_config(path: str | Path) -> dict[str, Any]:
         raise ParameterError(f"{p}: not valid YAML ({str(e).splitlines()[0]})") from None
     if not isinstance(doc, dict):
         raise ParameterError(f"{p}: expected a mapping at the top level")
-    known = {"mqtt", "gpio", "webhook", "jsonl", "detect", "cameras"}
-    unknown = set(doc) - known
-    if unknown:
-        raise ParameterError(f"{p}: unknown section(s) {sorted(unknown)}; known: {sorted(known)}")
-    out: dict[str, Any] = {}
-    fields = {
+    fields = {  # each section's keys (cameras: a name -> {path})
         "mqtt": {"host", "port", "user", "topic_prefix", "client_id", "password"},
         "gpio": {"pin", "led_ms"},
         "webhook": {"url"},
         "jsonl": {"path"},
         "detect": {"height", "fps"},
     }
+    known = {*fields, "cameras"}
+    unknown = set(doc) - known
+    if unknown:
+        raise ParameterError(f"{p}: unknown section(s) {sorted(unknown)}; known: {sorted(known)}")
+    out: dict[str, Any] = {}
     for name, keys in fields.items():  # every section a mapping of known keys
         sec = doc.get(name)
         if sec is None:

@@ -508,7 +508,8 @@ class Scene:
         for t in range(cfg.frames):
             world = self._render_instances(t)
             inst = self._to_view(t, world, nearest=True)
-            zoom = self.view(t)[0, 0]
+            m = self.view(t)  # scene -> frame pixels (the identity but for pan)
+            zoom = m[0, 0]
             ids, counts = np.unique(inst, return_counts=True)
             vis_count = dict(zip(ids.tolist(), counts.tolist()))
             if cfg.pan:  # hidden by something nearer is a matter of the scene, not the view
@@ -568,7 +569,6 @@ class Scene:
                         }
                     )
                     hidden[o.id] = fully
-                m = self.view(t)
                 recs.append(
                     {
                         "id": o.id,
