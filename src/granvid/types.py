@@ -18,6 +18,7 @@ from granvid.errors import ParameterError
 
 __all__ = [
     "Frame",
+    "as_image",
     "Box",
     "Approximation",
     "TrackState",
@@ -73,6 +74,17 @@ class Frame:
     def gray(self) -> np.ndarray:
         """Gray image ``Y = 0.3 R + 0.59 G + 0.11 B`` (book ch. 2), float32."""
         return to_gray(self.image)
+
+
+def as_image(frame: Frame | np.ndarray) -> np.ndarray:
+    """The RGB (or gray) array of a :class:`Frame` or an array; an empty or wrongly shaped one
+    raises :class:`~granvid.errors.ParameterError`."""
+    img = frame.image if isinstance(frame, Frame) else np.asarray(frame)
+    if img.ndim not in (2, 3) or img.size == 0:
+        from granvid.errors import ParameterError
+
+        raise ParameterError(f"expected an H×W or H×W×3 image, got shape {img.shape}")
+    return img
 
 
 def to_gray(image: np.ndarray) -> np.ndarray:

@@ -265,10 +265,11 @@ class MaskWriter:
 
 
 class _LineWriter:
-    def __init__(self, path: str | os.PathLike[str]) -> None:
+    def __init__(self, path: str | os.PathLike[str], *, append: bool = False) -> None:
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        self._fh: TextIO | None = open(self.path, "w", encoding="utf-8", newline="")  # noqa: SIM115
+        mode = "a" if append else "w"
+        self._fh: TextIO | None = open(self.path, mode, encoding="utf-8", newline="")  # noqa: SIM115
 
     def _line(self, text: str) -> None:
         assert self._fh is not None, "writer is closed"
@@ -309,7 +310,9 @@ class MOTWriter(_LineWriter):
 
 
 class JSONLinesWriter(_LineWriter):
-    """One JSON object per line, flushed per record."""
+    """One JSON object per line, flushed per record (``append=True``: add to an existing
+    file, as ``watch --jsonl`` does across runs). Boxes as ``[x, y, w, h]``, numpy values as
+    numbers."""
 
     def write(self, record: Mapping[str, Any]) -> None:
         self._line(json.dumps(record, default=_json_default, separators=(",", ":")) + "\n")

@@ -27,6 +27,7 @@ from typing import Any, Protocol
 from urllib.parse import urlsplit
 
 from granvid.errors import ParameterError, SourceError
+from granvid.io.writers import JSONLinesWriter
 
 __all__ = [
     "Sink",
@@ -375,17 +376,16 @@ class JSONLSink:
 
     def __init__(self, path: str | os.PathLike[str]) -> None:
         self.path = Path(path)
-        self._fh: Any = None
+        self._writer: JSONLinesWriter | None = None
 
     def open(self) -> None:
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        self._fh = open(self.path, "a", encoding="utf-8")  # noqa: SIM115
+        self._writer = JSONLinesWriter(self.path, append=True)
 
     def send(self, message: dict[str, Any], snapshot: bytes | None) -> None:
-        self._fh.write(_dumps(message) + "\n")
-        self._fh.flush()
+        assert self._writer is not None, "JSONLSink.open() first"
+        self._writer.write(message)
 
     def close(self) -> None:
-        if self._fh is not None:
-            self._fh.close()
-            self._fh = None
+        if self._writer is not None:
+            self._writer.close()
+            self._writer = None

@@ -33,8 +33,7 @@ import cv2
 import numpy as np
 
 from granvid.errors import ParameterError
-from granvid.segment.temporal import as_image
-from granvid.types import Box, Frame, Track
+from granvid.types import Box, Frame, Track, as_image
 
 __all__ = ["CameraMotion", "CameraStep", "Stabilized", "map_box"]
 

@@ -40,8 +40,7 @@ from numba import njit
 from granvid.errors import ParameterError
 from granvid.granules import SpatioColor
 from granvid.granules._kernels import off_band
-from granvid.segment.temporal import as_image
-from granvid.types import Approximation, Frame, to_gray
+from granvid.types import Approximation, Frame, as_image, to_gray
 
 __all__ = ["GranularSegmenter", "ThreePointModel", "open_close"]
 

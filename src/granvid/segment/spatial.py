@@ -19,8 +19,7 @@ import numpy as np
 from granvid.errors import ParameterError
 from granvid.granules import Granulation, Quadtree, windows
 from granvid.rough.entropy import RoughEntropyCurve, optimal_threshold
-from granvid.segment.temporal import as_image
-from granvid.types import Frame, to_gray
+from granvid.types import Frame, as_image, to_gray
 
 __all__ = ["threshold_rough_entropy", "RESegmenter", "OtsuSegmenter"]
 

@@ -9,17 +9,9 @@ import cv2
 import numpy as np
 
 from granvid.errors import ParameterError
-from granvid.types import Frame, to_gray
+from granvid.types import Frame, as_image, to_gray
 
-__all__ = ["TPESegmenter", "LDDSegmenter", "OpenCVSubtractor", "as_image"]
-
-
-def as_image(frame: Frame | np.ndarray) -> np.ndarray:
-    """The RGB (or gray) array of a :class:`Frame` or an array."""
-    img = frame.image if isinstance(frame, Frame) else np.asarray(frame)
-    if img.ndim not in (2, 3) or img.size == 0:
-        raise ParameterError(f"expected an H×W or H×W×3 image, got shape {img.shape}")
-    return img
+__all__ = ["TPESegmenter", "LDDSegmenter", "OpenCVSubtractor"]
 
 
 class TPESegmenter:

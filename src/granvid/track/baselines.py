@@ -25,8 +25,7 @@ import cv2
 import numpy as np
 
 from granvid.errors import GranvidError, ParameterError, check_choice
-from granvid.segment.temporal import as_image
-from granvid.types import Box, Frame, Track, TrackState
+from granvid.types import Box, Frame, Track, TrackState, as_image
 
 __all__ = [
     "NorfairTracker",

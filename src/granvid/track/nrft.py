@@ -114,8 +114,7 @@ from granvid.errors import ParameterError, check_choice
 from granvid.granules import SpatioColor
 from granvid.granules import _kernels as K
 from granvid.segment.granular import ThreePointModel, open_close
-from granvid.segment.temporal import as_image
-from granvid.types import Approximation, Box, Frame, Track, TrackState, iou_matrix
+from granvid.types import Approximation, Box, Frame, Track, TrackState, as_image, iou_matrix
 
 __all__ = ["NRFTConfig", "NRFTTracker", "intuitionistic_entropy"]
 

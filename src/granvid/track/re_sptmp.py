@@ -71,8 +71,8 @@ import numpy as np
 from granvid.errors import ParameterError, check_choice
 from granvid.segment.granular import ThreePointModel
 from granvid.segment.spatial import RESegmenter
-from granvid.segment.temporal import TPESegmenter, as_image
-from granvid.types import Approximation, Box, Frame, Track, TrackState
+from granvid.segment.temporal import TPESegmenter
+from granvid.types import Approximation, Box, Frame, Track, TrackState, as_image
 
 __all__ = ["RESpTmpConfig", "RESpTmpTracker"]
 

@@ -24,8 +24,7 @@ import numpy as np
 
 from granvid.errors import ParameterError
 from granvid.metrics.trust import b_index, region_pixels
-from granvid.segment.temporal import as_image
-from granvid.types import Box, Frame, Track
+from granvid.types import Box, Frame, Track, as_image
 
 __all__ = ["SelfCorrecting", "RESPTMP_ALTERNATIVES"]
 
