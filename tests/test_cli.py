@@ -1,4 +1,5 @@
 import json
+import os
 import subprocess
 import sys
 
@@ -29,7 +30,7 @@ def test_synth_then_info(tmp_path, capsys):
         str(out),
         "--scenario",
         "occlusion",
-        "--frames",
+        "--length",
         "20",
         "--seed",
         "1",
@@ -51,7 +52,8 @@ def test_synth_then_info(tmp_path, capsys):
         (["synth", "OUT", "--size=-3x4"], 2, "size"),
         (["synth", "OUT", "--fps", "0"], 2, "fps"),
         (["synth", "OUT", "--scenario", "bogus"], 2, "unknown scenario"),
-        (["synth", "OUT", "--frames", "0"], 2, "frames"),
+        (["synth", "OUT", "--length", "0"], 2, "length"),
+        (["synth", "OUT", "--frames", "20"], 2, "use --length 20"),
         (["bench", "nosuchsuite"], 2, "unknown benchmark suite"),
     ],
 )
@@ -80,7 +82,7 @@ def test_usage_error_exit_2(capsys):
 
 
 def test_demo(tmp_path, capsys):
-    rc, out, err = run(capsys, "demo", "-o", str(tmp_path / "d"), "--frames", "90")
+    rc, out, err = run(capsys, "demo", "-o", str(tmp_path / "d"), "--length", "90")
     assert rc == 0, err
     d = tmp_path / "d"
     s = json.loads((d / "summary.json").read_text())
@@ -258,8 +260,23 @@ def test_track_bad_input(walker, tmp_path, capsys):
         "-o",
         str(tmp_path / "a"),
     )
-    assert rc == 2 and "shorter than the video" in err
-    assert (tmp_path / "a" / "tracks.txt").exists()  # partial results are kept
+    # ground truth shorter than the video: said before tracking, the boxed frames evaluated
+    assert rc == 0 and "has 10 boxes but the video runs to frame" in err, err
+    s = json.loads((tmp_path / "a" / "summary.json").read_text())
+    assert s["evaluated_frames"] == 10 and 0 <= s["mean_iou"] <= 1
+    long = tmp_path / "long.txt"
+    long.write_text(gt.read_text() * 2)
+    rc, _, err = run(capsys, "track", str(walker), "--init-gt", str(gt), "--gt", str(long),
+                     "--frames", "0:20", "-o", str(tmp_path / "l"))  # fmt: skip
+    assert rc == 0 and "the run covered frames up to 19 only" in err, err
+    # a reused output folder is refused, --force replaces the earlier run's files
+    rc, _, err = run(capsys, "track", str(walker), "--init-gt", str(gt), "-o", str(tmp_path / "a"))
+    assert rc == 2 and "holds another run's results" in err and "--force" in err
+    rc, _, err = run(capsys, "track", str(walker), "--init-gt", str(gt), "-o", str(tmp_path / "a"),
+                     "--force", "--format", "json")  # fmt: skip
+    assert rc == 0, err
+    assert not (tmp_path / "a" / "tracks.txt").exists() and not (tmp_path / "a" / "otb.json").exists()
+    assert (tmp_path / "a" / "tracks.jsonl").exists()
     rc, _, err = run(capsys, "track", str(walker), "--init-box", "1,2,3", "-o", str(tmp_path))
     assert rc == 2 and "4 numbers" in err
     # no method and no box: every moving object, unsupervised (nrft), not a failure for a box
@@ -336,8 +353,8 @@ def test_files_hold_the_sources_pixels_whatever_the_height(tmp_path, capsys):
     assert again["MOTA"] == pytest.approx(made["MOTA"]) and again["IDF1"] == pytest.approx(
         made["IDF1"]
     )
-    assert run(capsys, *argv, "--format", "json", "-o", str(j))[0] == 0
-    first = json.loads((j / "tracks.jsonl").read_text().splitlines()[0])
+    assert run(capsys, *argv, "--format", "json", "-o", str(j / "json"))[0] == 0
+    first = json.loads((j / "json" / "tracks.jsonl").read_text().splitlines()[0])
     row = (a / "tracks.txt").read_text().splitlines()[0].split(",")
     assert [float(v) for v in row[2:6]] == pytest.approx(
         [first["box"][0] + 1, first["box"][1] + 1, *first["box"][2:]], abs=0.01
@@ -400,7 +417,7 @@ def test_track_says_why_nrft_confirmed_nothing(tmp_path, capsys):
     assert rc == 0 and "0 track ids" in out
     assert "moving regions in 18 of 20 frames but confirmed no track" in err
     assert "--preset crowd" in err
-    rc, _, err = run(capsys, *argv, "--preset", "crowd")
+    rc, _, err = run(capsys, *argv, "--preset", "crowd", "--force")
     assert rc == 0 and "confirmed no track" in err and "try --preset crowd" not in err
     # a real mover is confirmed: no note
     from granvid.synth import make_scene
@@ -790,10 +807,17 @@ def test_an_output_folder_that_cannot_be_made_is_one_line(tmp_path, capsys):
     make_scene("single", frames=6, seed=0).write(make_scene_dir)
     afile = tmp_path / "afile"
     afile.write_text("x")
-    for out, why in ((afile, "File exists"), (afile / "sub", "Not a directory")):
-        rc, _, err = run(capsys, "track", str(make_scene_dir), "-o", str(out))
-        assert rc == 1 and why in err and str(out) in err
-        assert err.count("\n") == 1 and "Traceback" not in err
+    ro = tmp_path / "ro"
+    ro.mkdir()
+    ro.chmod(0o500)
+    cases = [(afile, "exists and is not a folder"), (afile / "sub", "Not a directory")]
+    if os.geteuid() != 0:  # root writes anywhere
+        cases.append((ro / "x", "Permission denied"))
+    for out, why in cases:  # checked before any frame is read, whatever the verb
+        for verb in ("track", "segment", "analyze", "conceptualize"):
+            rc, _, err = run(capsys, verb, str(make_scene_dir), "-o", str(out))
+            assert rc == 2 and why in err and str(out) in err, err
+            assert err.count("\n") == 1 and "Traceback" not in err
 
 
 @pytest.mark.slow

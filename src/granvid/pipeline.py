@@ -25,7 +25,7 @@ from granvid.concept import Conceptualizer, FrameConcept
 from granvid.metrics.trust import TrustScorer
 from granvid.types import Frame, FrameResult, Track, iou_matrix
 
-__all__ = ["Analyzer", "AnalysisFrame", "analyze"]
+__all__ = ["Analyzer", "AnalysisFrame", "Tracking", "analyze"]
 
 
 @dataclass
@@ -35,6 +35,26 @@ class AnalysisFrame(FrameResult):
 
     concept: FrameConcept | None = None
     trust: list[dict[str, Any]] = field(default_factory=list)
+
+
+class Tracking:
+    """A tracker as a stage of :func:`granvid.run.run`: ``tracking(frame)`` gives an
+    :class:`AnalysisFrame` with the tracks (their ``track`` seconds in ``timings``) and, with
+    ``trust`` (a :class:`TrustScorer`), the trust rows of the visible tracks."""
+
+    def __init__(self, tracker: Any, trust: TrustScorer | None = None) -> None:
+        self.tracker, self.trust = tracker, trust
+
+    def __call__(self, frame: Frame) -> AnalysisFrame:
+        t0 = time.perf_counter()
+        tracks: list[Track] = self.tracker.update(frame)
+        timings = {"track": time.perf_counter() - t0}
+        rows: list[dict[str, Any]] = []
+        if self.trust is not None:
+            visible = {t.id: t.box for t in tracks if t.state.value != "occluded"}
+            rows = self.trust.update(frame.image, visible)
+            timings["trust"] = time.perf_counter() - t0 - timings["track"]
+        return AnalysisFrame(frame.index, frame.timestamp, tracks, [], timings, trust=rows)
 
 
 class Analyzer:
@@ -54,6 +74,9 @@ class Analyzer:
         self.concept = conceptualizer if conceptualizer is not None else Conceptualizer()
         self.trust = trust if trust is not None else TrustScorer()
         self.class_iou = class_iou
+
+    def __call__(self, frame: Frame) -> AnalysisFrame:
+        return self.update(frame)
 
     def update(self, frame: Frame) -> AnalysisFrame:
         t0 = time.perf_counter()

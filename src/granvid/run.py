@@ -115,8 +115,9 @@ def run_frames(
     """Push every frame through ``stage`` and hand each :class:`Step` to every output, in
     order; close every output whatever happens (see the module docstring). A
     :class:`KeyboardInterrupt` is caught and marked (``interrupted``); any other exception is
-    recorded (``error``) and re-raised after the outputs are closed."""
-    stats = RunStats()
+    recorded (``error``) and re-raised after the outputs are closed. ``stats``: fill this one
+    (so a caller sees the counts also when an exception goes on)."""
+    stats = RunStats() if stats is None else stats
     t0 = time.perf_counter()
     it: Iterator[Frame] = (
         progress(frames, total=total, desc=desc) if show_progress else iter(frames)
@@ -267,9 +268,9 @@ def prepare_output(path: str | Path, *, force: bool = False) -> Path:
             else:
                 target.unlink(missing_ok=True)
         old.unlink(missing_ok=True)
-    out.mkdir(parents=True, exist_ok=True)
     probe = out / ".granvid-write-test"
     try:
+        out.mkdir(parents=True, exist_ok=True)
         probe.write_bytes(b"")
         probe.unlink()
     except OSError as exc:

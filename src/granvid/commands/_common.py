@@ -1,27 +1,14 @@
-"""Helpers shared by the CLI verbs: common flags, progress bars, parsing of small values."""
+"""Helpers shared by the CLI verbs: common flags, parsing of small values, the notes a verb
+prints when a result is empty (the loop itself is :mod:`granvid.run`)."""
 
 from __future__ import annotations
 
 import argparse
 import sys
-from collections.abc import Iterable, Iterator, Mapping
-from typing import TYPE_CHECKING, TypeVar
+from collections.abc import Iterable, Mapping
+from pathlib import Path
 
 from granvid.errors import ParameterError
-
-if TYPE_CHECKING:
-    from granvid.types import Track
-
-T = TypeVar("T")
-
-
-def progress(it: Iterable[T], *, total: int | None = None, desc: str = "") -> Iterator[T]:
-    """tqdm progress bar on a terminal, silent when stderr is piped."""
-    from tqdm import tqdm
-
-    return iter(
-        tqdm(it, total=total, desc=desc, unit="frame", disable=not sys.stderr.isatty(), leave=False)
-    )
 
 
 def parse_size(text: str) -> tuple[int, int]:
@@ -83,25 +70,15 @@ def parse_params(config: type | Mapping[str, object], items: Iterable[str] | Non
     return out
 
 
-def mot_rows(tracks: Iterable[Track], scale: tuple[float, float]) -> list:
-    """``(id, box, conf)`` rows for :class:`~granvid.io.writers.MOTWriter`: MOTChallenge's
-    1-based pixels, in the source's coordinates (:func:`granvid.io.sources.to_source`)."""
-    from granvid.io.sources import to_source
-    from granvid.types import Box
-
-    rows = []
-    for t in tracks:
-        b = to_source(t.box, scale)
-        rows.append((t.id, Box(b.x + 1, b.y + 1, b.w, b.h), 1.0))
-    return rows
-
-
 def add_source_args(p: argparse.ArgumentParser, *, height: int | None = None) -> None:
     """SOURCE plus the frame-selection flags every reading verb shares. ``height``: the verb's
     default processing height (None: the source's own); ``--height 0`` asks for the source's
     own size."""
     p.add_argument("source", help="video file, frame folder, camera index or rtsp:// URL")
-    p.add_argument("--frames", metavar="A:B", help="frame range (0-based, B exclusive)")
+    p.add_argument(
+        "--frames", metavar="A:B", help="frame range (0-based, B exclusive; either side may be "
+        "empty: 100: from frame 100 on)"
+    )  # fmt: skip
     p.add_argument("--step", type=int, default=1, help="use every STEP-th frame")
     if height is None:
         p.add_argument("--height", type=int, help="processing height in pixels (keeps aspect)")
@@ -116,25 +93,77 @@ def add_source_args(p: argparse.ArgumentParser, *, height: int | None = None) ->
         )
 
 
-def add_tracker_args(p: argparse.ArgumentParser) -> None:
-    """``--preset`` and ``--param``, the same for every verb that tracks
-    (:func:`granvid.track.registry.make_tracker`)."""
+def add_tracker_args(p: argparse.ArgumentParser, *, from_box: bool = False) -> None:
+    """``--method``, ``--preset`` and ``--param``, the same for every verb that tracks
+    (:func:`granvid.track.registry.make_tracker`); with ``from_box`` also the from-box methods
+    and their ``--init-box`` / ``--init-gt``, ``--stabilize`` and ``--self-correct``."""
+    from granvid.track.registry import FROM_BOX, METHODS, PRESETS, UNSUPERVISED
+
+    if from_box:
+        p.add_argument(
+            "--method", choices=METHODS, default=None,
+            help=f"unsupervised: {', '.join(UNSUPERVISED)}; from a box: {', '.join(FROM_BOX)} "
+            "(default: re-sptmp when a box is given, else nrft)",
+        )  # fmt: skip
+        p.add_argument("--init-box", metavar="X,Y,W,H",
+                       help="the target on the first frame (source pixels)")  # fmt: skip
+        p.add_argument("--init-gt", metavar="FILE",
+                       help="OTB ground truth whose box for the first frame starts the tracker")
+    else:
+        p.add_argument("--method", choices=UNSUPERVISED, default="nrft", help="the tracker")
     p.add_argument(
-        "--param",
-        action="append",
-        metavar="KEY=VALUE",
+        "--param", action="append", metavar="KEY=VALUE",
         help="set one parameter of the method (a field of NRFTConfig / RESpTmpConfig, or a "
         "baseline's keyword such as min_area); repeatable",
-    )
-    from granvid.track.registry import PRESETS
-
+    )  # fmt: skip
     p.add_argument(
         "--preset",
         choices=sorted({name for names in PRESETS.values() for name in names}),
         default="book",
-        help="book (default): every method's defaults (the book's method with the documented "
+        help="book: every method's defaults (the book's method with the documented "
         "decisions); crowd: nrft's setting for pedestrian crowds (NRFTConfig.crowd, chosen on "
         "TUD-Campus); literal: re-sptmp's steps as printed (RESpTmpConfig.literal)",
+    )
+    if not from_box:
+        return
+    p.add_argument(
+        "--stabilize",
+        action="store_true",
+        help="register every frame onto the first (camera motion from sparse features + "
+        "RANSAC) before tracking, boxes mapped back to the frame; without it a moving camera "
+        "is only reported (camera_motion_frames in summary.json)",
+    )
+    p.add_argument(
+        "--self-correct", type=float, metavar="B_MAX",
+        help="re-sptmp: re-track frames whose b-index exceeds B_MAX (book Fig. 5.3)",
+    )  # fmt: skip
+
+
+def open_tracking(args: argparse.Namespace):  # noqa: ANN201 - (VideoSource, tracker, bool)
+    """Open the source of a tracking verb and build its tracker from the flags of
+    :func:`add_source_args` and :func:`add_tracker_args`: ``(source, tracker, from_box)``.
+    The tracker is wrapped in :class:`~granvid.segment.camera.Stabilized`, which measures the
+    camera's motion and, with ``--stabilize``, registers the frames."""
+    from granvid.io import open_source
+    from granvid.segment.camera import Stabilized
+    from granvid.track.registry import make_tracker, needs_box, param_defaults
+
+    box = getattr(args, "init_box", None) or getattr(args, "init_gt", None)
+    if args.method is None:  # a box means one target from it; no box, every moving object
+        args.method = "re-sptmp" if box else "nrft"
+    params = parse_params(param_defaults(args.method), args.param)
+    start, stop = parse_frames(args.frames)
+    height = args.height or None  # 0: the source's own size
+    src = open_source(args.source, start=start, stop=stop, step=args.step, height=height)
+    try:
+        init = init_box(args, src.scale, start) if box else None
+        tracker = make_tracker(args.method, args.preset, params, init,
+                               self_correct=getattr(args, "self_correct", None))  # fmt: skip
+    except BaseException:
+        src.close()
+        raise
+    return src, Stabilized(tracker, register=getattr(args, "stabilize", False)), needs_box(
+        args.method
     )
 
 
@@ -168,20 +197,6 @@ def init_box(args: argparse.Namespace, scale: tuple[float, float], start: int = 
     return parse_box(args.init_box).scale(*scale) if args.init_box else None
 
 
-def tracker_summary(tracker, method: str) -> dict:
-    """The ``summary.json`` keys of a verb that tracks: ``method``, ``config`` (every field of
-    the tracker's config dataclass) and ``camera_motion_frames`` (a
-    :class:`~granvid.segment.camera.Stabilized` tracker's)."""
-    import dataclasses
-
-    out: dict = {"method": method}
-    config = getattr(tracker, "config", None)
-    if dataclasses.is_dataclass(config):
-        out["config"] = dataclasses.asdict(config)
-    out["camera_motion_frames"] = list(getattr(tracker, "camera_motion_frames", []))
-    return out
-
-
 def camera_note(verb: str, moved: list[int], frames: int, advice: str) -> None:
     """The stderr note of a run whose camera moved (the book's methods assume it does not)."""
     if moved:
@@ -193,41 +208,71 @@ def camera_note(verb: str, moved: list[int], frames: int, advice: str) -> None:
         )
 
 
-def base_summary(
-    command: str,
-    source: str,
-    frames: int,
-    seconds: float,
-    t0: float,
-    size: tuple[int, int],
-    files: dict,
-    interrupted: bool,
-    expected: int | None = None,
-) -> dict:
-    """The ``summary.json`` keys every frame-processing verb writes (README, "summary.json"):
-    ``frames``, ``fps`` (processing rate, wall clock of the method alone), ``seconds`` (whole
-    run), ``size``, ``files``, and ``interrupted`` when the run stopped early. ``expected``:
-    the frames the source announced (``VideoSource.frame_count``); a run that was not
-    interrupted yet got fewer — a video truncated or corrupt mid-file — is marked
-    ``truncated`` with ``frames_expected``, and a warning names both counts on stderr."""
-    import time
+def add_output_args(p: argparse.ArgumentParser, *, required: bool = True) -> None:
+    """``-o/--output DIR`` and ``--force`` (replace another run's results there)."""
+    p.add_argument(
+        "-o", "--output", required=required, metavar="DIR",
+        help="output folder (made if missing; summary.json and the files go there)",
+    )  # fmt: skip
+    p.add_argument(
+        "--force",
+        action="store_true",
+        help="the output folder holds another run's results: remove them first (without it "
+        "the run is refused, so stale files never mix with new ones)",
+    )
 
-    out: dict = {
-        "command": command,
-        "source": str(source),
-        "frames": frames,
-        "fps": round(frames / seconds, 2) if seconds > 0 else None,
-        "seconds": round(time.perf_counter() - t0, 3),
-        "size": list(size),
-        "files": files,
-    }
-    if interrupted:
-        out["interrupted"] = True
-    elif expected and frames < expected and sys.exc_info()[1] is None:  # an error says why
-        out["truncated"], out["frames_expected"] = True, int(expected)
-        print(
-            f"granvid {command}: warning: {source}: {frames} of the {expected} frames its "
-            "container announces could be read (truncated or corrupt); the results cover those",
-            file=sys.stderr,
+
+def output_folder(args: argparse.Namespace) -> Path:
+    """Check and make ``-o`` before any work (:func:`granvid.run.prepare_output`)."""
+    from granvid.run import prepare_output
+
+    return prepare_output(args.output, force=args.force)
+
+
+def add_length_arg(p: argparse.ArgumentParser, default: int | None, what: str) -> None:
+    """``--length N`` (a count of frames; ``--frames`` is always a range A:B). A ``--frames N``
+    of older habits gets a one-line pointer to ``--length``."""
+    p.add_argument("--length", type=int, default=default, metavar="N", help=what)
+    p.add_argument("--frames", dest="_old_frames", help=argparse.SUPPRESS)
+
+
+def check_length(args: argparse.Namespace) -> None:
+    if getattr(args, "_old_frames", None) is not None:
+        raise ParameterError(
+            f"--frames is a frame range (A:B) in granvid; for a count use --length "
+            f"{args._old_frames}"
         )
-    return out
+    if args.length is not None and args.length < 1:
+        raise ParameterError(f"--length must be >= 1, got {args.length}")
+
+
+def track_notes(method: str, preset: str, frames: int, ids: int, moving: int, need: int) -> None:
+    """Say on stderr why an unsupervised run made no track (too few frames, nothing moves,
+    things move but nrft confirmed nothing)."""
+    if frames < need:
+        note = (f"{frames} frame(s) read; {method} needs at least {need} to label an object, "
+                "so no track could be made")  # fmt: skip
+    elif method == "nrft" and not ids and moving:
+        hint = "" if preset == "crowd" else "; for pedestrian crowds try --preset crowd"
+        note = (
+            f"nrft saw moving regions in {moving} of {frames} frames but confirmed no track "
+            f"(no region's corners moved consistently for P frames: see docs/results/ch4.md)"
+            f"{hint}"
+        )
+    elif not ids and not moving:
+        note = (f"nothing moves in the {frames} frames ({method} found no moving region), so "
+                "there is no track")  # fmt: skip
+    else:
+        return
+    print(f"granvid track: note: {note}", file=sys.stderr)
+
+
+def headline(prefix: str, summary: Mapping, keys: Iterable[str]) -> str:
+    """``prefix`` and ``KEY=value`` for each of ``keys`` the summary has (the verb's last
+    line on stdout)."""
+    line = prefix
+    for k in keys:
+        v = summary.get(k)
+        if v is not None:
+            line += f"  {k}={v:.3f}" if isinstance(v, float) else f"  {k}={v}"
+    return line

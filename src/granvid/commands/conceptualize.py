@@ -13,101 +13,57 @@ granules (:mod:`granvid.concept`). Writes ``events.jsonl``, ``frames.csv``, ``ob
 from __future__ import annotations
 
 import argparse
-import time
 
 from granvid.cli import command
 
 
 @command("conceptualize", "classify motion, flag probable events and highlight frames (ch. 7)")
 def configure(p: argparse.ArgumentParser) -> None:
-    from granvid.commands._common import add_source_args
+    from granvid.commands import _common as c
 
-    add_source_args(p)
-    p.add_argument("-o", "--output", required=True, help="output folder")
+    c.add_source_args(p)
+    c.add_output_args(p)
     p.add_argument("--save-video", action="store_true", help="write concept.mp4")
     p.add_argument("--report", action="store_true", help="write report.html")
-    p.add_argument("--P", type=int, default=6, dest="P_max", help="frames of history (P_max)")
+    p.add_argument("--P", type=int, default=6, dest="P_max",
+                   help="frames of history P_max (book §7.2.1)")  # fmt: skip
 
 
 def run(args: argparse.Namespace) -> int:
+    import sys
     from pathlib import Path
 
-    from granvid.commands._common import base_summary, parse_frames, progress
+    from granvid import outputs as o
+    from granvid.commands import _common as c
     from granvid.concept import Conceptualizer
-    from granvid.concept.record import ConceptRecorder
     from granvid.io import open_source
-    from granvid.io.report import write_report
-    from granvid.io.writers import VideoWriter, annotate, write_summary
+    from granvid.io.writers import annotate
+    from granvid.run import run as run_loop
 
-    t0 = time.perf_counter()
-    start, stop = parse_frames(args.frames)
-    src = open_source(args.source, start=start, stop=stop, step=args.step, height=args.height)
-    out = Path(args.output)
+    out = c.output_folder(args)
     cz = Conceptualizer(P_max=args.P_max)
-    rec = ConceptRecorder(out, scale=src.scale)
-    files = rec.files
-    video = None
-    interrupted = False
-    last = None
-    try:
-        for f in progress(src, total=src.frame_count, desc="conceptualize"):
-            fc = cz.update(f)
-            last = f
-            shown = None
-            if args.save_video or fc.events:
-                shown = annotate(
-                    f.image, fc.objects, frame_index=f.index, color_by="class",
-                    label="EVENT" if any(e.type == "new" for e in fc.events) else None,
-                )  # fmt: skip
-            rec.add(f, fc, shown)
-            if args.save_video:
-                if video is None:
-                    video = VideoWriter(out / "concept.mp4", src.fps, src.size)
-                    files["video"] = str(out / "concept.mp4")
-                video.write(shown)
-    except KeyboardInterrupt:
-        interrupted = True
-    finally:
-        src.close()
-        if last is not None:
-            rec.add_end_events(cz.close(), last.index, last.timestamp)
-        rec.close()
-        if video is not None:
-            video.close()
-        files.update(rec.files)
-        summary = base_summary(
-            "conceptualize", args.source, rec.n, rec.seconds, t0, src.size, files, interrupted,
-            src.frame_count,
-        )  # fmt: skip
-        summary.update(rec.summary())
-        if args.report and rec.n:
-            path = write_report(
-                out / "report.html",
-                f"granvid conceptualize — {Path(str(args.source)).name}",
-                {
-                    "frames": rec.n,
-                    "events": rec.event_count,
-                    "highlight frames": rec.highlights,
-                    "no further processing": f"{100 * summary['reduction']:.1f} %",
-                    "fps": summary["fps"],
-                },
-                rec.report_sections(summary["fps"]),
-                footer=f"Source: {args.source}",
-            )
-            summary["files"]["report"] = str(path)
-        write_summary(out, summary)
-    if interrupted:
-        raise KeyboardInterrupt
-    if rec.n < 4:
-        import sys
+    start, stop = c.parse_frames(args.frames)
+    src = open_source(args.source, start=start, stop=stop, step=args.step, height=args.height)
 
-        print(
-            f"granvid conceptualize: note: {rec.n} frame(s) read; motion granules need at "
-            f"least 4, so nothing could be classified",
-            file=sys.stderr,
-        )
+    def draw(s):  # noqa: ANN001, ANN202
+        event = any(e.type == "new" for e in s.result.events)
+        return annotate(s.frame.image, s.result.objects, frame_index=s.frame.index,
+                        color_by="class", label="EVENT" if event else None)  # fmt: skip
+
+    concept = o.ConceptFiles(out, scale=src.scale, end=cz.close, draw=draw)
+    outs: list = [concept]
+    if args.save_video:
+        outs.append(o.AnnotatedVideo(out / "concept.mp4", src.fps, draw))
+    if args.report:
+        title = f"granvid conceptualize — {Path(str(args.source)).name}"
+        outs.append(o.Report(out / "report.html", title, [concept],
+                             footer=f"Source: {args.source}"))  # fmt: skip
+    s = run_loop(src, cz.update, outs, command="conceptualize", out=out, name=args.source)
+    if s["frames"] < 4:
+        print(f"granvid conceptualize: note: {s['frames']} frame(s) read; motion granules need "
+              "at least 4, so nothing could be classified", file=sys.stderr)  # fmt: skip
     print(
-        f"conceptualize: {rec.n} frames, {rec.event_count} events, {rec.highlights} highlight "
-        f"frames ({100 * (summary['reduction'] or 0):.1f} % need no further processing) -> {out}"
+        f"conceptualize: {s['frames']} frames, {s['events']} events, {s['highlights']} highlight "
+        f"frames ({100 * (s['reduction'] or 0):.1f} % need no further processing) -> {out}"
     )
     return 0

@@ -20,30 +20,39 @@ DEMO_SCENARIO = "occlusion+sudden-change"
 
 @command("demo", "generate a synthetic scene, run the main job on it, and show the report")
 def configure(p: argparse.ArgumentParser) -> None:
-    p.add_argument("-o", "--output", default="out/demo", help="output folder")
-    p.add_argument("--frames", type=int, default=150)
+    from granvid.commands._common import add_length_arg
+
+    p.add_argument("-o", "--output", default="out/demo",
+                   help="output folder (an earlier demo there is replaced)")  # fmt: skip
+    add_length_arg(p, 150, "frames of the demo scene")
     # the combined occlusion + sudden-change scene is ch. 7's hardest case: the car stops half
     # behind the pillar, which reads as occlusion, and only the walker's turn is found on most
     # seeds (docs/results/ch7.md has the rates); seed 0 shows that and tracks well
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--seed", type=int, default=0, help="the scene's random seed")
 
 
 def run(args: argparse.Namespace) -> int:
+    from granvid.cli import build_parser
     from granvid.commands import analyze
+    from granvid.commands._common import check_length
+    from granvid.errors import ParameterError
     from granvid.io.writers import write_summary
+    from granvid.run import prepare_output
     from granvid.synth import make_scene
     from granvid.synth.overlay import write_videos
 
+    check_length(args)
     out = Path(args.output)
-    scene = make_scene(DEMO_SCENARIO, frames=args.frames, seed=args.seed)
+    old = out / "summary.json"
+    if old.exists() and json.loads(old.read_text()).get("command") != "demo":
+        raise ParameterError(f"-o {out}: holds another command's results; choose a new folder")
+    prepare_output(out, force=True)  # an earlier demo's files go
+    scene = make_scene(DEMO_SCENARIO, frames=args.length, seed=args.seed)
     scene_dir = scene.write(out / "scene")
     videos = write_videos(scene, out)
-    ns = argparse.Namespace(
-        source=str(scene_dir), frames=None, step=1, height=None, output=str(out), report=True,
-        gt=str(scene_dir / "gt" / "gt.txt"), no_video=False, method="nrft", preset="book",
-        param=None,
-    )  # fmt: skip
-    analyze.run(ns)
+    gt = str(scene_dir / "gt" / "gt.txt")
+    analyze.run(build_parser().parse_args(
+        ["analyze", str(scene_dir), "-o", str(out), "--report", "--gt", gt]))
     summary = json.loads((out / "summary.json").read_text())
     labelled = sorted({e["frame"] for e in scene.sudden_events})
     found = summary["event_frames"]

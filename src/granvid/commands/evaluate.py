@@ -32,17 +32,22 @@ def configure(p: argparse.ArgumentParser) -> None:
         action="store_true",
         help="MOT17 preprocessing (distractor classes, consider flag) as TrackEval",
     )
-    p.add_argument("--frames", type=int, help="sequence length (default: last gt frame)")
-    p.add_argument("-o", "--output", help="output folder")
+    from granvid.commands._common import add_length_arg, add_output_args
+
+    add_length_arg(p, None, "sequence length in frames (default: the last frame in gt or pred)")
+    add_output_args(p, required=False)
 
 
 def run(args: argparse.Namespace) -> int:
     import csv
     import json
 
+    from granvid.commands._common import check_length, output_folder
     from granvid.io.writers import write_summary
 
     t0 = time.perf_counter()
+    check_length(args)
+    out = output_folder(args) if args.output else None
     if args.format == "mot":
         metrics, headline = _mot(args)
     elif args.format == "otb":
@@ -52,9 +57,7 @@ def run(args: argparse.Namespace) -> int:
     width = max(len(k) for k in metrics)
     for k, v in metrics.items():
         print(f"{k:>{width}}  {v:.6g}" if isinstance(v, float) else f"{k:>{width}}  {v}")
-    if args.output:
-        out = Path(args.output)
-        out.mkdir(parents=True, exist_ok=True)
+    if out is not None:
         (out / "metrics.json").write_text(json.dumps(metrics, indent=2, default=float) + "\n")
         with open(out / "metrics.csv", "w", newline="") as fh:
             w = csv.writer(fh)
@@ -83,7 +86,7 @@ def _mot(args: argparse.Namespace):
 
     gt = read_mot(args.gt)
     pred = read_mot(args.pred)
-    n = args.frames or int(max(gt.frame.max(initial=0), pred.frame.max(initial=0)))
+    n = args.length or int(max(gt.frame.max(initial=0), pred.frame.max(initial=0)))
     if args.mot17:
         frames = mot_preprocess(gt, pred, n)
     else:

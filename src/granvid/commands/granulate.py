@@ -3,8 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import time
-from pathlib import Path
 
 from granvid.cli import command
 
@@ -13,8 +11,10 @@ METHODS = ("windows", "quadtree", "spatio-color", "spatio-temporal")
 
 @command("granulate", "draw the granules of an image or video frames")
 def configure(p: argparse.ArgumentParser) -> None:
+    from granvid.commands._common import add_output_args
+
     p.add_argument("source", help="image file, video file, frame folder")
-    p.add_argument("--method", choices=METHODS, default="spatio-color")
+    p.add_argument("--method", choices=METHODS, default="spatio-color", help="the granulation")
     p.add_argument(
         "--thr",
         default="30",
@@ -23,21 +23,15 @@ def configure(p: argparse.ArgumentParser) -> None:
         "'auto' = the method's own rule (quadtree, spatio-temporal)",
     )
     p.add_argument("--overlap", action="store_true", help="overlapping spatio-color granules")
-    p.add_argument("--connectivity", type=int, choices=(4, 8), default=4)
+    p.add_argument("--connectivity", type=int, choices=(4, 8), default=4,
+                   help="pixel connectivity of spatio-color and spatio-temporal granules")
     p.add_argument("--P", type=int, default=6, help="previous frames for spatio-temporal")
-    p.add_argument(
-        "--frames",
-        metavar="A:B",
-        default="0:1",
-        help="frames to draw (0-based, B exclusive); default the first",
-    )
+    p.add_argument("--frames", metavar="A:B", default="0:1",
+                   help="frame range to draw (0-based, B exclusive)")  # fmt: skip
     p.add_argument("--height", type=int, help="processing height in pixels")
-    p.add_argument("-o", "--output", required=True, help="output folder")
-    p.add_argument(
-        "--save-video",
-        action="store_true",
-        help="also write granules.mp4 (first threshold) over the selected frames",
-    )
+    add_output_args(p)
+    p.add_argument("--save-video", action="store_true",
+                   help="also write granules.mp4 (first threshold) over the selected frames")
 
 
 def _thresholds(text: str) -> list[float | None]:
@@ -59,46 +53,11 @@ def _thresholds(text: str) -> list[float | None]:
     return out
 
 
-def run(args: argparse.Namespace) -> int:
-    import cv2
-
-    from granvid.commands._common import parse_frames, progress
-    from granvid.errors import ParameterError, SourceError
+def _makers(args: argparse.Namespace, thrs: list[float | None]) -> list:
+    """One granulator per threshold."""
     from granvid.granules import Quadtree, SpatioColor, SpatioTemporal, windows
-    from granvid.granules.draw import draw_granules, panel
-    from granvid.io import open_source
-    from granvid.io.sources import IMAGE_EXTENSIONS
-    from granvid.io.writers import CSVWriter, VideoWriter, write_summary
     from granvid.types import to_gray
 
-    t0 = time.perf_counter()
-    thrs = _thresholds(args.thr)
-    if args.method in ("windows", "spatio-color") and None in thrs:
-        raise ParameterError(f"--thr auto is not defined for {args.method}")
-    start, stop = parse_frames(args.frames)
-    src_path = Path(args.source)
-    if src_path.suffix.lower() in IMAGE_EXTENSIONS and src_path.is_file():
-        if args.method == "spatio-temporal":
-            raise ParameterError("spatio-temporal granules need a video, not one image")
-        bgr = cv2.imread(str(src_path), cv2.IMREAD_COLOR)
-        if bgr is None:
-            raise SourceError(f"{src_path}: cannot read image")
-        img = cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)
-        if args.height:
-            w = max(1, round(img.shape[1] * args.height / img.shape[0]))
-            img = cv2.resize(img, (w, args.height), interpolation=cv2.INTER_AREA)
-        frames = [(0, img)]
-    else:
-        need = args.P if args.method == "spatio-temporal" else 0
-        with open_source(
-            args.source, start=max(0, start - need), stop=stop, height=args.height
-        ) as src:
-            frames = [(f.index, f.image) for f in progress(src, desc="read")]
-        if not frames:
-            raise SourceError(f"{args.source}: no frames in the range {args.frames}")
-
-    out = Path(args.output)
-    out.mkdir(parents=True, exist_ok=True)
     makers = []
     for t in thrs:
         if args.method == "windows":
@@ -110,55 +69,90 @@ def run(args: argparse.Namespace) -> int:
             makers.append(SpatioColor(t, connectivity=args.connectivity, overlap=args.overlap))
         else:
             makers.append(SpatioTemporal(args.P, thr_t=t, connectivity=args.connectivity))
-    counts = CSVWriter(out / "granules.csv", ["frame", "thr", "granules", "ms"])
-    video = None
-    files: dict[str, str] = {"table": str(out / "granules.csv")}
-    written = 0
-    for idx, img in progress(frames, total=len(frames), desc="granulate"):
-        pics, titles = [], []
-        for t, make in zip(thrs, makers):
+    return makers
+
+
+class _Panels:
+    """The stage: every threshold's granules of the frame, drawn (``None`` for a frame before
+    the range, which spatio-temporal granules only remember). Result: the panel strip, the
+    first panel, and a ``granules.csv`` row per threshold."""
+
+    def __init__(self, args: argparse.Namespace, thrs: list[float | None], start: int) -> None:
+        self.method, self.thrs, self.start = args.method, thrs, start
+        self.makers = _makers(args, thrs)
+
+    def __call__(self, f):  # noqa: ANN001, ANN204
+        import time
+
+        from granvid.granules.draw import draw_granules, panel
+
+        pics, titles, rows = [], [], []
+        for t, make in zip(self.thrs, self.makers):
             t1 = time.perf_counter()
-            if args.method == "spatio-temporal":
-                g = make.update(img)
+            if self.method == "spatio-temporal":
+                g = make.update(f.image)
                 if g is None:
                     continue
                 shown = g.params["thr_t"]
-                pic = draw_granules(img, g, moving=g.mean[:, 0] >= shown)
+                pic = draw_granules(f.image, g, moving=g.mean[:, 0] >= shown)
             else:
-                g = make(img)
-                pic = draw_granules(img, g)
+                g = make(f.image)
+                pic = draw_granules(f.image, g)
                 shown = g.params.get("threshold", t)  # quadtree's GrTh may come from its rule
             ms = 1000 * (time.perf_counter() - t1)
-            label = f"{args.method} {shown:.4g}: {g.n} granules"
-            counts.write({"frame": idx, "thr": shown, "granules": g.n, "ms": ms})
+            rows.append({"frame": f.index, "thr": shown, "granules": g.n, "ms": ms})
             pics.append(pic)
-            titles.append(label)
-        if not pics:
-            continue
-        strip = panel([img] + pics, ["input"] + titles)
-        p = out / f"granules_{idx:06d}.png"
-        cv2.imwrite(str(p), cv2.cvtColor(strip, cv2.COLOR_RGB2BGR))
-        written += 1
-        files.setdefault("first_picture", str(p))
-        if args.save_video:
-            if video is None:
-                video = VideoWriter(
-                    out / "granules.mp4", 10.0, (pics[0].shape[1], pics[0].shape[0])
-                )
-                files["video"] = str(out / "granules.mp4")
-            video.write(pics[0])
-    counts.close()
-    if video is not None:
-        video.close()
-    write_summary(
-        out,
-        {
-            "command": "granulate",
-            "source": str(args.source),
-            "frames": written,
-            "seconds": round(time.perf_counter() - t0, 3),
-            "files": files,
-        },
-    )
-    print(f"wrote {written} picture(s) to {out}")
-    return 0 if written else 1
+            titles.append(f"{self.method} {shown:.4g}: {g.n} granules")
+        if not pics or f.index < self.start:
+            return None
+        return panel([f.image] + pics, ["input"] + titles), pics[0], rows
+
+
+class _Pictures:
+    """``granules_%06d.png``, the panel strip of each drawn frame."""
+
+    def __init__(self, out) -> None:  # noqa: ANN001
+        self.out, self.first, self.n = out, None, 0
+
+    def write(self, step) -> None:  # noqa: ANN001
+        import cv2
+
+        if step.result is None:
+            return
+        p = self.out / f"granules_{step.frame.index:06d}.png"
+        cv2.imwrite(str(p), cv2.cvtColor(step.result[0], cv2.COLOR_RGB2BGR))
+        self.first, self.n = self.first or p, self.n + 1
+
+    def close(self) -> dict:
+        return {"files": {"first_picture": str(self.first)}} if self.first else {}
+
+
+def run(args: argparse.Namespace) -> int:
+    from granvid import outputs as o
+    from granvid.commands._common import output_folder, parse_frames
+    from granvid.errors import ParameterError, SourceError
+    from granvid.io import open_source
+    from granvid.run import run as run_loop
+
+    thrs = _thresholds(args.thr)
+    if args.method in ("windows", "spatio-color") and None in thrs:
+        raise ParameterError(f"--thr auto is not defined for {args.method}")
+    start, stop = parse_frames(args.frames)
+    need = args.P if args.method == "spatio-temporal" else 0  # the frames before it remembers
+    src = open_source(args.source, start=max(0, start - need), stop=stop, height=args.height)
+    if args.method == "spatio-temporal" and src.frame_count == 1:
+        src.close()
+        raise ParameterError("spatio-temporal granules need a video, not one image")
+    out = output_folder(args)
+    pictures = _Pictures(out)
+    outs = [o.Table(out / "granules.csv", ["frame", "thr", "granules", "ms"],
+                    lambda s: s.result[2] if s.result else None, key="table"), pictures]
+    if args.save_video:
+        outs.append(o.AnnotatedVideo(out / "granules.mp4", 10.0,
+                                     lambda s: s.result[1] if s.result else None))
+    run_loop(src, _Panels(args, thrs, start), outs, command="granulate", out=out,
+             name=args.source)  # fmt: skip
+    if not pictures.n:
+        raise SourceError(f"{args.source}: no frame to draw in the range {args.frames}")
+    print(f"wrote {pictures.n} picture(s) to {out}")
+    return 0

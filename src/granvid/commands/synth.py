@@ -16,7 +16,9 @@ def configure(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--scenario", default="single", help="one of " + ", ".join(SCENARIOS) + "; combine with '+'"
     )
-    p.add_argument("--frames", type=int, default=150)
+    from granvid.commands._common import add_length_arg
+
+    add_length_arg(p, 150, "frames to render")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--size", default="320x240", help="WIDTHxHEIGHT")
     p.add_argument("--fps", type=float, default=15.0)
@@ -27,17 +29,22 @@ def configure(p: argparse.ArgumentParser) -> None:
         action="store_true",
         help="also write video.mp4 and the ground-truth overlay gt_overlay.mp4",
     )
+    p.add_argument("--force", action="store_true",
+                   help="replace the scene already in the output folder")  # fmt: skip
 
 
 def run(args: argparse.Namespace) -> int:
-    from granvid.commands._common import parse_size
+    from granvid.commands._common import check_length, parse_size
     from granvid.io.writers import write_summary
+    from granvid.run import prepare_output
     from granvid.synth import make_scene
 
     t0 = time.perf_counter()
+    check_length(args)
+    prepare_output(args.output, force=args.force)
     scene = make_scene(
         args.scenario,
-        frames=args.frames,
+        frames=args.length,
         size=parse_size(args.size),
         fps=args.fps,
         seed=args.seed,

@@ -15,110 +15,72 @@ means and flags), ``trust.png`` (the three curves) and ``summary.json``.
 from __future__ import annotations
 
 import argparse
-import time
-from pathlib import Path
 
 from granvid.cli import command
 
 
 @command("trust", "score tracks without ground truth (k, f, b indices, book ch. 5)")
 def configure(p: argparse.ArgumentParser) -> None:
+    from granvid.commands import _common as c
+
     p.add_argument("source", help="the video the tracks were made on")
     p.add_argument("--tracks", required=True, help="MOTChallenge track file (1-based)")
-    p.add_argument(
-        "--height",
-        type=int,
-        help="processing height (tracks are read in the source's pixels, as granvid writes them)",
-    )
-    p.add_argument("-o", "--output", required=True, help="output folder")
-    p.add_argument(
-        "--depth", help="paired depth video/folder: adds the ED and ℵI indices (book §5.3.2)"
-    )
-    p.add_argument(
-        "--depth-convention",
-        choices=("kinect", "ir"),
-        default="kinect",
-        help="kinect: nearer is darker; ir: nearer is brighter",
-    )
-    p.add_argument("--k-min", type=float, default=0.7)
-    p.add_argument("--f-max", type=float, default=25.0)
-    p.add_argument("--b-max", type=float, default=0.5)
+    p.add_argument("--height", type=int,
+                   help="processing height (tracks are read in the source's pixels, as granvid "
+                   "writes them)")  # fmt: skip
+    c.add_output_args(p)
+    p.add_argument("--depth", help="paired depth video/folder: adds the ED and ℵI indices "
+                   "(book §5.3.2)")  # fmt: skip
+    p.add_argument("--depth-convention", choices=("kinect", "ir"), default="kinect",
+                   help="kinect: nearer is darker; ir: nearer is brighter")  # fmt: skip
+    p.add_argument("--k-min", type=float, default=0.7, help="flag a track with k below (0..1)")
+    p.add_argument("--f-max", type=float, default=25.0, help="flag a track with f above (≥ 0)")
+    p.add_argument("--b-max", type=float, default=0.5, help="flag a track with b above (0..1)")
+
+
+class _Scoring:
+    """The stage: the frame's boxes from the track file, scored (and the depth indices)."""
+
+    def __init__(self, tracks, scorer, args: argparse.Namespace) -> None:  # noqa: ANN001
+        self.tracks, self.scorer, self.args = tracks, scorer, args
+        self.depths: list = []
+
+    def __call__(self, f):  # noqa: ANN001, ANN204
+        from types import SimpleNamespace
+
+        from granvid.types import Box
+
+        ids, boxes = self.tracks.at(f.index + 1)
+        bx = {int(i): Box(*b) for i, b in zip(ids, boxes)}
+        rows = self.scorer.update(f.image, bx)
+        extra = _depth_indices(f, bx, rows, self.depths, self.args) if self.args.depth else {}
+        return SimpleNamespace(trust=rows, frame_values={k: v for k, v in extra.items()
+                                                         if k == "aleph_i"})  # fmt: skip
 
 
 def run(args: argparse.Namespace) -> int:
-    import numpy as np
-
-    from granvid.commands._common import base_summary, progress
+    from granvid import outputs as o
+    from granvid.commands import _common as c
+    from granvid.errors import ParameterError
     from granvid.io import open_source
     from granvid.io.groundtruth import read_mot
-    from granvid.io.writers import CSVWriter, write_summary
     from granvid.metrics.trust import TrustScorer
-    from granvid.types import Box
+    from granvid.run import run as run_loop
 
-    t0 = time.perf_counter()
+    if not 0 <= args.k_min <= 1 or not 0 <= args.b_max <= 1 or args.f_max < 0:
+        raise ParameterError("--k-min and --b-max lie in 0..1 and --f-max is >= 0; got "
+                             f"{args.k_min}, {args.b_max}, {args.f_max}")  # fmt: skip
+    out = c.output_folder(args)
     tracks = read_mot(args.tracks, zero_based=True)
-    out = Path(args.output)
-    out.mkdir(parents=True, exist_ok=True)
-    dcols = ["ed"] if args.depth else []
-    per = CSVWriter(out / "trust.csv", ["frame", "id", "k", "f", "b", *dcols])
-    fr = CSVWriter(
-        out / "frames.csv",
-        ["frame", "tracks", "k", "f", "b", *(["ed", "aleph_i"] if args.depth else []), "flagged"],
-    )
-    depths: list[np.ndarray] = []
-    files = {"per_track": str(out / "trust.csv"), "per_frame": str(out / "frames.csv")}
     scorer = TrustScorer(k_min=args.k_min, f_max=args.f_max, b_max=args.b_max)
-    series: list[tuple[int, float, float, float, bool]] = []
-    n = 0
-    seconds = 0.0
-    interrupted = False
     src = open_source(args.source, height=args.height, depth=args.depth)
-    tracks = tracks.scaled(*src.scale)
-    try:
-        for f in progress(src, total=src.frame_count, desc="trust"):
-            t1 = time.perf_counter()
-            ids, boxes = tracks.at(f.index + 1)
-            bx = {int(i): Box(*b) for i, b in zip(ids, boxes)}
-            rows = scorer.update(f.image, bx)
-            extra = _depth_indices(f, bx, rows, depths, args) if args.depth else {}
-            seconds += time.perf_counter() - t1
-            n += 1
-            for r in rows:
-                per.write({"frame": f.index, **{c: r[c] for c in ("id", "k", "f", "b", *dcols)}})
-            if rows:
-                k = float(np.mean([r["k"] for r in rows]))
-                fv = float(np.mean([r["f"] for r in rows]))
-                b = float(np.mean([r["b"] for r in rows]))
-                flag = any(r["flagged"] for r in rows)
-                series.append((f.index, k, fv, b, flag))
-                fr.write(
-                    {
-                        "frame": f.index,
-                        "tracks": len(rows),
-                        "k": k,
-                        "f": fv,
-                        "b": b,
-                        **extra,
-                        "flagged": int(flag),
-                    }
-                )
-    except KeyboardInterrupt:
-        interrupted = True
-    finally:
-        src.close()
-        per.close()
-        fr.close()
-        if series:
-            files["plot"] = str(_plot(series, out / "trust.png", args))
-        summary = base_summary(
-            "trust", args.source, n, seconds, t0, src.size, files, interrupted, src.frame_count
-        )
-        summary["flagged_frames"] = [s[0] for s in series if s[4]]
-        write_summary(out, summary)
-    if interrupted:
-        raise KeyboardInterrupt
-    flagged = sum(s[4] for s in series)
-    print(f"trust: {n} frames, {len(series)} scored, {flagged} flagged -> {out}")
+    files = o.TrustFiles(out, columns=("ed",) if args.depth else (), per_frame=True,
+                         frame_columns=("aleph_i",) if args.depth else (),
+                         limits=(args.k_min, args.f_max, args.b_max))  # fmt: skip
+    stage = _Scoring(tracks.scaled(*src.scale), scorer, args)
+    s = run_loop(src, stage, [files], command="trust", out=out, name=args.source)
+    print(f"trust: {s['frames']} frames, {len(files.series)} scored, "
+          f"{len(s['flagged_frames'])} flagged -> {out}")  # fmt: skip
     return 0
 
 
@@ -150,32 +112,3 @@ def _depth_indices(f, boxes, rows, depths, args) -> dict[str, float]:
     except ParameterError:
         aleph = float("nan")
     return {"ed": float(np.nanmean([r["ed"] for r in rows])), "aleph_i": aleph}
-
-
-def _plot(series, path: Path, args: argparse.Namespace) -> Path:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    import numpy as np
-
-    s = np.array([(a, b, c, d) for a, b, c, d, _ in series], float)
-    flags = [a for a, *_, fl in series if fl]
-    fig, axes = plt.subplots(3, 1, figsize=(8, 6), sharex=True)
-    for ax, col, name, lim in zip(
-        axes,
-        (1, 2, 3),
-        ("k (higher is better)", "f (lower is better)", "b (lower is better)"),
-        (args.k_min, args.f_max, args.b_max),
-    ):
-        ax.plot(s[:, 0], s[:, col], lw=1.2)
-        ax.axhline(lim, color="r", ls="--", lw=0.8)
-        for x in flags:
-            ax.axvspan(x - 0.5, x + 0.5, color="r", alpha=0.12, lw=0)
-        ax.set_ylabel(name, fontsize=8)
-    axes[-1].set_xlabel("frame")
-    fig.suptitle("Trustability without ground truth (flagged frames shaded)", fontsize=10)
-    fig.tight_layout()
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
-    return path

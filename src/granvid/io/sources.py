@@ -10,7 +10,8 @@ to ground truth (see :func:`granvid.io.groundtruth.scale_boxes`).
 Frame folders are recognised in these layouts (first match wins):
 CDnet ``input/in%06d.jpg``, MOTChallenge ``img1/%06d.jpg``, OTB ``img/%04d.jpg``,
 VOT ``imgs/%08d.jpg`` (also VOT's flat ``%08d.jpg``), and a plain folder of PNG/JPG/BMP/TIF files.
-Files are sorted naturally (``2.png`` before ``10.png``).
+Files are sorted naturally (``2.png`` before ``10.png``). A single image file is a one-frame
+source.
 """
 
 from __future__ import annotations
@@ -76,6 +77,8 @@ def list_frame_files(folder: str | os.PathLike[str]) -> tuple[Path, list[Path]]:
     Raises :class:`SourceError` when no image is found.
     """
     root = Path(folder)
+    if root.is_file() and root.suffix.lower() in IMAGE_EXTENSIONS:  # one image: one frame
+        return root.parent, [root]
     if not root.is_dir():
         raise SourceError(f"{root}: not a folder")
     candidates = [root / sub for sub in _FOLDER_LAYOUTS if (root / sub).is_dir()] + [root]
@@ -171,6 +174,13 @@ class VideoSource(abc.ABC):
     def __exit__(self, *exc: object) -> None:
         self.close()
 
+    @property
+    def last_index(self) -> int | None:
+        """The source index of the last frame the selection gives (None when unknown)."""
+        if not self.frame_count:
+            return None
+        return self._start + (self.frame_count - 1) * self._step
+
     def __len__(self) -> int:
         if self.frame_count is None:
             raise TypeError(f"{self.description}: frame count is unknown")
@@ -188,6 +198,11 @@ class VideoSource(abc.ABC):
         start, stop, step, height = sel.start, sel.stop, sel.step, sel.height
         self.native_size = native_size
         self._start, self._step = start, step
+        if native_count and start >= native_count:
+            raise ParameterError(
+                f"{self.description}: the frame range starts at {start} but the source has "
+                f"{native_count} frames (0..{native_count - 1})"
+            )
         self._stop = stop if native_count is None else min(stop or native_count, native_count)
         if self._stop is None:
             self.frame_count = None
@@ -220,7 +235,7 @@ class FolderSource(VideoSource):
         h, w = first.shape[:2]
         if fps is None:
             fps = _seqinfo_fps(Path(path)) or _DEFAULT_FOLDER_FPS
-        self.description = str(self._dir)
+        self.description = str(self._dir if Path(path).is_dir() else path)
         self.codec = self._files[0].suffix.lower().lstrip(".")
         self._setup((w, h), fps, len(self._files), sel)
 
@@ -410,7 +425,7 @@ def _open_one(spec: str | int | os.PathLike[str], sel: _Selection) -> VideoSourc
     if path.stat().st_size == 0:
         raise SourceError(f"{path}: file is empty")
     if path.suffix.lower() in IMAGE_EXTENSIONS:
-        raise SourceError(f"{path}: is a single image; pass the folder of frames instead")
+        return FolderSource(path, sel)  # a single image is a one-frame source
     if _opencv_decodes(path):
         src: VideoSource = CaptureSource(str(path), str(path), is_file=True, sel=sel)
         if src.frame_count is not None and _looks_vfr(path):

@@ -1,7 +1,7 @@
 """Writing conceptualization results as they come (``granvid conceptualize`` / ``analyze``).
 
-:class:`ConceptRecorder` takes one :class:`~granvid.concept.FrameConcept` per frame and writes,
-flushed per frame so a killed run keeps what it made:
+:class:`ConceptFiles` takes one :class:`~granvid.concept.FrameConcept` per frame (the step's
+result, or its ``concept``) and writes, flushed per frame so a killed run keeps what it made:
 
 * ``events.jsonl`` — one line per event message (``type`` new / update / end, ``event_id``,
   ``object_id``, ``frame``, ``change_frame``, ``timecode``, ``box``, ``class``, ``ME``);
@@ -9,7 +9,11 @@ flushed per frame so a killed run keeps what it made:
   counts, the largest ME, highlight flag and the time the conceptualizer took;
 * ``objects.csv`` — per frame and object: id, class, ME, VR, AR, box;
 * ``highlights/`` — JPEG of every highlight frame (ME > 0.9) and ``highlights.csv`` with
-  timecodes (HH:MM:SS.mmm).
+  timecodes (HH:MM:SS.mmm);
+* at ``close`` the ``end`` messages of the events still open (``end``: the conceptualizer's
+  :meth:`~granvid.concept.Conceptualizer.close`).
+
+Event thumbnails and highlight JPEGs show ``draw(step)`` (the annotated frame) when given.
 
 It keeps only what the report needs (per-frame maxima and a bounded number of thumbnails).
 Boxes are written in the source video's pixels: ``scale`` is the source's
@@ -18,6 +22,7 @@ Boxes are written in the source video's pixels: ``scale`` is the source's
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -29,24 +34,29 @@ from granvid.concept.entropy import CONT_MOV, RND_MOV, SUDD_CHNG
 from granvid.io.report import figure_img, jpeg_img, table_html, timecode
 from granvid.io.sources import to_source
 from granvid.io.writers import CSVWriter, JSONLinesWriter
-from granvid.types import Frame
+from granvid.run import Step
+from granvid.types import Event, Frame
 
-__all__ = ["ConceptRecorder"]
+__all__ = ["ConceptFiles"]
 
 
-class ConceptRecorder:
-    """See the module docstring. ``thumbs`` bounds the event thumbnails kept for the report."""
+class ConceptFiles:
+    """See the module docstring. ``thumbs`` bounds the event thumbnails kept for the report;
+    ``scale``: the source's :attr:`~granvid.io.VideoSource.scale`."""
 
     def __init__(
         self,
         out: str | Path,
         *,
+        scale: tuple[float, float] = (1.0, 1.0),
+        end: Callable[[int, float], list[Event]] | None = None,
+        draw: Callable[[Step], np.ndarray] | None = None,
         thumbs: int = 24,
         highlight_jpegs: bool = True,
-        scale: tuple[float, float] = (1.0, 1.0),
     ) -> None:
         self.out = Path(out)
-        self.scale = scale
+        self.scale, self.end, self.draw = scale, end, draw
+        self.last: Frame | None = None
         self.out.mkdir(parents=True, exist_ok=True)
         self.events = JSONLinesWriter(self.out / "events.jsonl")
         self.frames = CSVWriter(
@@ -78,9 +88,19 @@ class ConceptRecorder:
         }
         if self._hl is not None:
             f["highlights"] = str(self.out / "highlights.csv")
+            f["highlight_frames"] = str(self.out / "highlights")
         return f
 
+    def write(self, step: Step) -> None:
+        fc = getattr(step.result, "concept", step.result)
+        image = None
+        if self.draw is not None and (fc.events or fc.highlight):
+            image = self.draw(step)
+        self.add(step.frame, fc, image)
+
     def add(self, frame: Frame, fc: FrameConcept, annotated: np.ndarray | None = None) -> None:
+        """Record one frame's concept (``annotated``: the picture for thumbnails/JPEGs)."""
+        self.last = frame
         tc = timecode(frame.timestamp)
         counts = fc.counts()
         self.n += 1
@@ -144,10 +164,13 @@ class ConceptRecorder:
                     {"frame": fc.index, "timecode": tc, "max_me": fc.max_me, "file": name}
                 )
 
-    def add_end_events(self, events: list, frame_index: int, timestamp: float) -> None:
-        """Write the ``end`` messages of :meth:`Conceptualizer.close`."""
-        for e in events:
-            self.events.write(_record(e, frame_index, timecode(timestamp), timestamp, self.scale))
+    def _end_events(self) -> None:
+        """Write the ``end`` messages of the events still open."""
+        if self.end is None or self.last is None:
+            return
+        i, ts = self.last.index, self.last.timestamp
+        for e in self.end(i, ts):
+            self.events.write(_record(e, i, timecode(ts), ts, self.scale))
 
     def summary(self) -> dict[str, Any]:
         """``events``, ``event_frames``, ``highlights``, ``reduction`` (README keys)."""
@@ -158,14 +181,20 @@ class ConceptRecorder:
             "reduction": round(1.0 - self.highlights / self.n, 4) if self.n else None,
         }
 
-    def close(self) -> None:
-        for w in (self.events, self.frames, self.objects, self._hl):
-            if w is not None:
-                w.close()
+    def close(self) -> dict[str, Any]:
+        """End the open events, close the files; the summary keys and files."""
+        try:
+            self._end_events()
+        finally:
+            for w in (self.events, self.frames, self.objects, self._hl):
+                if w is not None:
+                    w.close()
+        return {"files": self.files, **self.summary()}
 
     # -- report ----------------------------------------------------------------------------------
-    def report_sections(self, fps: float | None) -> list[tuple[str, str]]:
+    def report_sections(self, summary: dict[str, Any]) -> list[tuple[str, str]]:
         """HTML sections: ME timeline, events, Table 7.4-style reduction, timing."""
+        fps = summary.get("fps")
         import matplotlib
 
         matplotlib.use("Agg")
