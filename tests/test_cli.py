@@ -275,7 +275,7 @@ def test_track_bad_input(walker, tmp_path, capsys):
     rc, _, err = run(capsys, "track", str(walker), "--init-gt", str(gt), "-o", str(tmp_path / "a"),
                      "--force", "--format", "json")  # fmt: skip
     assert rc == 0, err
-    assert not (tmp_path / "a" / "tracks.txt").exists() and not (tmp_path / "a" / "otb.json").exists()
+    assert not any((tmp_path / "a" / n).exists() for n in ("tracks.txt", "otb.json"))
     assert (tmp_path / "a" / "tracks.jsonl").exists()
     rc, _, err = run(capsys, "track", str(walker), "--init-box", "1,2,3", "-o", str(tmp_path))
     assert rc == 2 and "4 numbers" in err

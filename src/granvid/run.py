@@ -235,12 +235,14 @@ def _summary(command: str, name: str, source: Any, stats: RunStats, t0: float) -
     return out
 
 
-def prepare_output(path: str | Path, *, force: bool = False) -> Path:
+def prepare_output(path: str | Path, *, force: bool = False, reuse: bool = False) -> Path:
     """Make the output folder before any work, so a bad ``-o`` fails in one line at once.
 
     A folder holding another run's results (its ``summary.json``) is refused — stale files of
     an earlier run would mix with the new ones — unless ``force``: then the files that run
     listed in its summary (inside the folder) and the summary itself are removed first.
+    ``reuse``: the folder may hold an earlier run's summary, which the run replaces (``watch``,
+    a service restarted in place, writes only its summary there).
     """
     import json
 
@@ -248,7 +250,7 @@ def prepare_output(path: str | Path, *, force: bool = False) -> Path:
     if out.exists() and not out.is_dir():
         raise ParameterError(f"-o {out}: exists and is not a folder")
     old = out / "summary.json"
-    if old.exists():
+    if old.exists() and not reuse:
         if not force:
             raise ParameterError(
                 f"-o {out}: holds another run's results (summary.json); choose a new folder "

@@ -1,8 +1,10 @@
 import json
+import os
 import re
 import shutil
 import socket
 import subprocess
+import sys
 import threading
 import time
 from http.server import BaseHTTPRequestHandler, HTTPServer
@@ -246,8 +248,8 @@ def test_refused_broker_and_bad_sources_do_not_crash(video, tmp_path):
     sink = MQTTSink(f"mqtt://127.0.0.1:{port}/granvid", max_backoff=1)
     res = _run(video, [sink], speed=8.0)
     assert res["frames"] > 0 and res["events"] >= 1 and len(sink.queue) >= 1
-    with pytest.raises(SourceError):
-        LiveRunner(WatchConfig("7")).run()  # no such camera
+    with pytest.raises(SourceError, match="gave up after 2 retries"):  # no such camera
+        LiveRunner(WatchConfig("7", reconnect=2, retry_delay=0.01)).run()
     with pytest.raises(SourceError):
         LiveRunner(WatchConfig(str(tmp_path / "missing.mp4"))).run()
 
@@ -318,6 +320,61 @@ class _FlakySource:
 
     def close(self):
         pass
+
+
+def test_a_camera_not_there_at_start_is_waited_for(monkeypatch):
+    """Frigate's habit: a camera that is not up yet when watch starts is retried with
+    back-off (forever by default) instead of ending the run; stop() ends the wait."""
+    from granvid.iot import runner as R
+    from granvid.types import Frame
+
+    img = np.full((120, 160, 3), 90, np.uint8)
+    tries = []
+
+    def fake_open(self):
+        tries.append(1)
+        if len(tries) <= 3:
+            raise SourceError("camera 0: cannot open")
+        return _FlakySource([Frame(i, i / 15, img) for i in range(5)], break_after=5)
+
+    monkeypatch.setattr(R.LiveRunner, "_open", fake_open)
+    monkeypatch.setattr(R, "is_live", lambda spec: True)
+    runner = LiveRunner(WatchConfig("0", reconnect=None, retry_delay=0.01, retry_max_delay=0.02))
+    stopper = threading.Thread(target=lambda: (_wait_for(lambda: runner.read >= 5), runner.stop()))
+    stopper.start()
+    res = runner.run()
+    stopper.join()
+    assert len(tries) >= 4 and res["reconnects"] >= 3 and res["read"] >= 5
+    # never there, stopped while waiting: an empty run, not an error
+    monkeypatch.setattr(R.LiveRunner, "_open", lambda self: (_ for _ in ()).throw(
+        SourceError("camera 0: cannot open")))  # fmt: skip
+    waiting = LiveRunner(WatchConfig("0", retry_delay=0.01, retry_max_delay=0.02))
+    threading.Timer(0.3, waiting.stop).start()
+    res = waiting.run()
+    assert res["frames"] == 0 and res["reconnects"] >= 3 and res["error"] is None
+
+
+def test_a_refused_mqtt_password_ends_watch_with_one_line(video, tmp_path):
+    """A broker that refuses the credentials cannot be fixed by retrying: watch stops and
+    exits 1 with one line naming the broker, instead of queueing alerts forever."""
+    b = Broker(tmp_path)
+    b.conf.write_text(f"listener {b.port} 127.0.0.1\nallow_anonymous false\n")
+    b.start()
+    try:
+        env = {**os.environ, "GRANVID_MQTT_PASSWORD": "wrong"}
+        p = subprocess.run(
+            [sys.executable, "-m", "granvid", "watch", str(video), "--mqtt",
+             f"mqtt://cam@127.0.0.1:{b.port}/granvid", "--every-frame", "--speed", "4",
+             "-o", str(tmp_path / "o")],
+            capture_output=True, text=True, env=env, timeout=120,
+        )  # fmt: skip
+    finally:
+        b.stop()
+    assert p.returncode == 1, p.stderr
+    last = p.stderr.strip().splitlines()[-1]
+    assert "refused the connection" in last and "GRANVID_MQTT_PASSWORD" in last
+    assert "Traceback" not in p.stderr
+    assert json.loads((tmp_path / "o" / "summary.json").read_text())["frames"] >= 1
 
 
 @pytest.mark.slow

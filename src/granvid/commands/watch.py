@@ -32,15 +32,23 @@ def configure(p: argparse.ArgumentParser) -> None:
         help="process every frame of a file (no drops; the replay slows down when processing "
         "cannot keep up); default: the newest frame wins and skipped frames are counted",
     )
-    p.add_argument("--duration", type=float, help="stop after this many seconds")
+    p.add_argument("--duration", type=float, help="stop after this many seconds (> 0)")
+    p.add_argument(
+        "--reconnect-max", type=int, default=None, metavar="N",
+        help="a camera or stream that is not there or drops is retried with back-off (1 s "
+        "doubling to 10 s), at start-up too; give up after N attempts in a row (default: "
+        "never give up)",
+    )  # fmt: skip
     p.add_argument("--gpio-pin", type=int, default=None, help="BCM pin of the LED (e.g. 18)")
     p.add_argument("--led-ms", type=int, default=None, help="LED on-time per event (ms)")
     p.add_argument("--mqtt", help="mqtt://[user@]host[:port]/prefix")
-    p.add_argument("--mqtt-password-env", default="GRANVID_MQTT_PASSWORD")
-    p.add_argument("--mqtt-client-id")
+    p.add_argument("--mqtt-password-env", default="GRANVID_MQTT_PASSWORD",
+                   help="environment variable holding the MQTT password")  # fmt: skip
+    p.add_argument("--mqtt-client-id", help="MQTT client id (default granvid-PID)")
     p.add_argument("--webhook", help="http(s):// URL to POST each event to")
     p.add_argument("--jsonl", help="append each event to this JSON-lines file")
-    p.add_argument("-o", "--output", help="folder for summary.json")
+    p.add_argument("-o", "--output", metavar="DIR",
+                   help="folder for summary.json (checked before the camera is opened)")
 
 
 def _settings(args: argparse.Namespace) -> dict:
@@ -65,14 +73,21 @@ def run(args: argparse.Namespace) -> int:
     import signal
     import sys
     import threading
-    from pathlib import Path
 
     from granvid.io.writers import write_summary
     from granvid.iot import JSONLSink, LEDSink, LiveRunner, MQTTSink, WatchConfig, WebhookSink
 
     logging.basicConfig(format="granvid watch: %(message)s", level=logging.INFO, stream=sys.stderr)
+    from granvid.errors import ParameterError
+    from granvid.run import prepare_output
+
     t0 = time.perf_counter()
     s = _settings(args)
+    if args.duration is not None and not args.duration > 0:
+        raise ParameterError(f"--duration must be > 0 seconds, got {args.duration}")
+    if args.reconnect_max is not None and args.reconnect_max < 0:
+        raise ParameterError(f"--reconnect-max must be >= 0, got {args.reconnect_max}")
+    out = prepare_output(args.output, reuse=True) if args.output else None
     sinks = []
     if s.get("gpio_pin") is not None:
         sinks.append(LEDSink(int(s["gpio_pin"]), int(s["led_ms"])))
@@ -93,6 +108,7 @@ def run(args: argparse.Namespace) -> int:
             fps=float(s["fps"]),
             speed=args.speed,
             every_frame=args.every_frame,
+            reconnect=args.reconnect_max,
         ),
         sinks,
     )
@@ -113,7 +129,7 @@ def run(args: argparse.Namespace) -> int:
             signal.signal(sig, h)
         if timer is not None:
             timer.cancel()
-    if args.output:
+    if out is not None:
         lat = result["latency_ms"]
         summary = {
             "command": "watch",
@@ -132,7 +148,7 @@ def run(args: argparse.Namespace) -> int:
             "latency_ms": lat,
             "files": {"jsonl": s["jsonl"]} if s.get("jsonl") else {},
         }
-        write_summary(Path(args.output), summary)
+        write_summary(out, summary)
     if result["error"]:
         print(f"granvid watch: {result['error']}", file=sys.stderr)
     print(

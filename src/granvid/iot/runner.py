@@ -5,7 +5,10 @@ Two threads. The *capture* thread reads the source — a camera, an RTSP/HTTP st
 replayed at its own frame rate (× ``speed``) — and keeps only the newest frame; the
 *processing* loop conceptualizes whatever frame is newest, so it never falls behind the
 camera: frames it had no time for are dropped and counted. A camera or stream that stops is
-reopened with doubling back-off (up to ``reconnect`` attempts); a file ends the run. Events go
+opened — at start-up too — and reopened with doubling back-off (``retry_delay`` s doubling up to
+``retry_max_delay``; ``reconnect`` attempts in a row, default forever, as Frigate and Motion
+do); a file ends the run. The processing is :func:`granvid.run.run_frames`, the loop of every
+verb, with the alerts as its output. Events go
 to every sink (:mod:`granvid.iot.sinks`) with the annotated frame as a JPEG snapshot on new
 events. ``stop()`` (SIGINT/SIGTERM in the CLI) ends the loop; open events are ended, sinks
 flushed and closed, and the run's numbers returned: frames read / processed / dropped, events,
@@ -54,7 +57,10 @@ class WatchConfig:
     height: int | None = 240
     fps: float = 15.0  # the rate a camera is read at (files keep their own rate)
     speed: float = 1.0  # replay speed of a file (1 = real time)
-    reconnect: int = 5
+    #: attempts in a row to (re)open a camera or stream before giving up; None: forever
+    reconnect: int | None = None
+    retry_delay: float = 1.0  # first back-off (s); doubles per attempt ...
+    retry_max_delay: float = 10.0  # ... up to this
     #: ``False`` (default): the newest frame wins — frames the processing had no time for are
     #: dropped and counted, so a live camera is never fallen behind. ``True``: every frame is
     #: processed — the capture waits until the previous frame was taken, so a file replays
@@ -67,8 +73,10 @@ class WatchConfig:
     def __post_init__(self) -> None:
         if not self.speed > 0 or not self.fps > 0:
             raise ParameterError("speed and fps must be > 0")
-        if self.reconnect < 0:
-            raise ParameterError("reconnect must be >= 0")
+        if self.reconnect is not None and self.reconnect < 0:
+            raise ParameterError("reconnect must be >= 0 (or None: forever)")
+        if not 0 < self.retry_delay <= self.retry_max_delay:
+            raise ParameterError("retry delays must satisfy 0 < retry_delay <= retry_max_delay")
 
 
 def event_message(e: Event, run_id: str, captured_at: float) -> dict[str, Any]:
@@ -216,6 +224,7 @@ class LiveRunner:
         self.event_frames: deque[int] = deque(maxlen=WINDOW)
         self.size: tuple[int, int] = (0, 0)
         self.source_fps: float | None = None
+        self._t_cap = 0.0  # capture time of the frame being processed (time.monotonic)
 
     def stop(self) -> None:
         self._stop.set()
@@ -226,6 +235,34 @@ class LiveRunner:
     def _open(self):
         c = self.config
         return open_source(c.source, height=c.height, fps=c.fps if is_live(c.source) else None)
+
+    def _backoff(self, attempts: int, why: object) -> bool:
+        """After a failed (re)open: False when ``reconnect`` attempts are spent; else wait the
+        back-off (True; :meth:`stop` cuts it short)."""
+        c = self.config
+        if c.reconnect is not None and attempts >= c.reconnect:
+            return False
+        delay = min(c.retry_delay * 2.0**attempts, c.retry_max_delay)
+        self.reconnects += 1
+        log.warning("%s; retrying in %.1f s (attempt %d)", why, delay, attempts + 1)
+        self._stop.wait(delay)
+        return True
+
+    def _open_at_start(self):  # noqa: ANN202 - VideoSource | None
+        """Open the source; a camera or stream that is not there yet is retried with the
+        back-off (a file is not: a missing file is a mistake). None when stopped meanwhile."""
+        attempts = 0
+        while True:
+            try:
+                return self._open()
+            except SourceError as e:
+                if not is_live(self.config.source):
+                    raise
+                if not self._backoff(attempts, e):
+                    raise SourceError(f"{e} (gave up after {attempts} retries)") from None
+                attempts += 1
+                if self._stop.is_set():
+                    return None
 
     def _capture(self, src) -> None:
         c = self.config
@@ -259,18 +296,15 @@ class LiveRunner:
                         return
                     raise SourceError(f"{src.description}: stream ended")
                 except SourceError as e:
-                    if not live or attempts >= c.reconnect:
-                        if live:
-                            self._error = SourceError(f"{e} (gave up after {attempts} reconnects)")
-                        else:
-                            self._error = e
+                    src.close()
+                    if not live:
+                        self._error = e
+                        return
+                    if not self._backoff(attempts, e):
+                        self._error = SourceError(f"{e} (gave up after {attempts} reconnects)")
                         return
                     attempts += 1
-                    self.reconnects += 1
-                    delay = min(2.0 ** (attempts - 1), 10.0)
-                    log.warning("%s; reconnecting in %.0f s (attempt %d)", e, delay, attempts)
-                    src.close()
-                    if self._stop.wait(delay):
+                    if self._stop.is_set():
                         return
                     try:
                         src = self._open()
@@ -308,10 +342,26 @@ class LiveRunner:
         for k in range(self.config.P_max + 2):
             cz.update(np.roll(img, 3 * k, axis=1))
 
-    def run(self) -> dict[str, Any]:
-        from granvid.io.writers import annotate
+    def _frames(self):  # noqa: ANN202 - Iterator[Frame]
+        """The newest frame each time the processing asks (the capture slot), until the source
+        ends or :meth:`stop`; its capture time is kept for the latencies."""
+        while True:
+            with self._cond:
+                while self._latest is None and not self._ended and not self._stop.is_set():
+                    self._cond.wait(0.5)
+                if self._latest is None:
+                    return
+                frame, self._t_cap = self._latest
+                self._latest = None
+                self._cond.notify_all()  # the capture may wait for the slot (every_frame)
+            yield frame
 
-        src = self._open()  # a camera that does not exist fails here, before any thread
+    def run(self) -> dict[str, Any]:
+        from granvid.run import run_frames
+
+        src = self._open_at_start()  # a missing file fails here, before any thread
+        if src is None:  # stopped while waiting for the camera
+            return self.summary(0.0, 0.0)
         self.size, self.source_fps = src.size, src.fps
         self._warm_up()
         for s in self.sinks:
@@ -321,45 +371,11 @@ class LiveRunner:
         )
         wall0, cpu0 = time.monotonic(), time.process_time()
         cap.start()
-        last: Frame | None = None
-        try:
-            while True:
-                with self._cond:
-                    while self._latest is None and not self._ended and not self._stop.is_set():
-                        self._cond.wait(0.5)
-                    if self._latest is None:
-                        break
-                    frame, t_cap = self._latest
-                    self._latest = None
-                    self._cond.notify_all()  # the capture may wait for the slot (every_frame)
-                fc = self.conceptualizer.update(frame)
-                self.processed += 1
-                last = frame
-                self.frame_latencies.append(time.monotonic() - t_cap)
-                snapshot = None
-                if any(e.type == "new" for e in fc.events):
-                    shown = annotate(
-                        frame.image,
-                        fc.objects,
-                        frame_index=frame.index,
-                        color_by="class",
-                        label="EVENT",
-                    )
-                    ok, buf = cv2.imencode(".jpg", cv2.cvtColor(shown, cv2.COLOR_RGB2BGR))
-                    snapshot = buf.tobytes() if ok else None
-                for e in fc.events:
-                    self._dispatch(e, t_cap, snapshot if e.type == "new" else None)
+        try:  # the one loop of every verb: the frames from the capture, alerts as the output
+            run_frames(self._frames(), self.conceptualizer.update, [_Alerts(self)], desc="watch")
         finally:
             self.stop()
             cap.join(5.0)
-            if last is not None:
-                for e in self.conceptualizer.close(last.index, last.timestamp):
-                    self._dispatch(e, time.monotonic(), None)
-            for s in self.sinks:
-                try:
-                    s.close()
-                except Exception as err:  # noqa: BLE001 - closing must reach every sink
-                    log.warning("%s sink: %s", s.name, err)
         wall = time.monotonic() - wall0
         cpu = time.process_time() - cpu0
         if self._error is not None and self.processed == 0:
@@ -389,6 +405,50 @@ class LiveRunner:
             "sink_dropped": {s.name: s.dropped for s in self.sinks if getattr(s, "dropped", 0)},
             "error": None if self._error is None else str(self._error),
         }
+
+
+class _Alerts:
+    """The live runner's output: every event to every sink (a JPEG snapshot of the annotated
+    frame with new events), the latencies; at the end the open events' ``end`` messages, then
+    every sink closed."""
+
+    def __init__(self, runner: LiveRunner) -> None:
+        self.r = runner
+        self.last: Frame | None = None
+
+    def write(self, step: Any) -> None:
+        from granvid.io.writers import annotate
+
+        r, fc, frame = self.r, step.result, step.frame
+        r.processed += 1
+        for s in r.sinks:  # a sink that can never work (the broker refused our password) ends
+            if getattr(s, "fatal", None) and r._error is None:  # the run, saying why
+                r._error = GranvidError(f"{s.name} sink: {s.fatal}")
+                r.stop()
+        self.last = frame
+        r.frame_latencies.append(time.monotonic() - r._t_cap)
+        snapshot = None
+        if any(e.type == "new" for e in fc.events):
+            shown = annotate(frame.image, fc.objects, frame_index=frame.index, color_by="class",
+                             label="EVENT")  # fmt: skip
+            ok, buf = cv2.imencode(".jpg", cv2.cvtColor(shown, cv2.COLOR_RGB2BGR))
+            snapshot = buf.tobytes() if ok else None
+        for e in fc.events:
+            r._dispatch(e, r._t_cap, snapshot if e.type == "new" else None)
+
+    def close(self) -> dict[str, Any]:
+        r = self.r
+        try:
+            if self.last is not None:
+                for e in r.conceptualizer.close(self.last.index, self.last.timestamp):
+                    r._dispatch(e, time.monotonic(), None)
+        finally:
+            for s in r.sinks:
+                try:
+                    s.close()
+                except Exception as err:  # noqa: BLE001 - closing must reach every sink
+                    log.warning("%s sink: %s", s.name, err)
+        return {}
 
 
 class _Broken:

@@ -180,6 +180,8 @@ class MQTTSink:
         self._lock = threading.Lock()
         self._client: Any = None
         self._last_error: str | None = None
+        #: set when the broker refuses our credentials: the runner stops with this line
+        self.fatal: str | None = None
 
     @property
     def topics(self) -> dict[str, str]:
@@ -209,6 +211,9 @@ class MQTTSink:
     def _on_connect(self, client: Any, userdata: Any, flags: Any, reason: Any, props: Any) -> None:
         if getattr(reason, "is_failure", False):
             msg = f"MQTT broker {self.target} refused the connection: {reason}"
+            if _refuses_credentials(reason):  # no retry can fix a wrong user or password
+                self.fatal = f"{msg} (check the user and ${self.password_env})"
+                client.disconnect()
             if msg != self._last_error:
                 log.warning(msg)
                 self._last_error = msg
@@ -264,6 +269,13 @@ class MQTTSink:
         self._client.disconnect()
         self._client.loop_stop()
         self._client = None
+
+
+def _refuses_credentials(reason: Any) -> bool:
+    """A CONNACK that no retry fixes: bad user name or password, not authorized (MQTT 3.1.1
+    codes 4 and 5, which paho maps to MQTT 5's 134 and 135)."""
+    value = getattr(reason, "value", reason)
+    return value in (4, 5, 134, 135)
 
 
 # -- webhook -------------------------------------------------------------------------------------
