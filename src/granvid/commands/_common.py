@@ -107,8 +107,11 @@ def add_tracker_args(p: argparse.ArgumentParser, *, from_box: bool = False) -> N
         )  # fmt: skip
         p.add_argument("--init-box", metavar="X,Y,W,H",
                        help="the target on the first frame (source pixels)")  # fmt: skip
-        p.add_argument("--init-gt", metavar="FILE",
-                       help="OTB ground truth whose box for the first frame starts the tracker")
+        p.add_argument(
+            "--init-gt",
+            metavar="FILE",
+            help="OTB ground truth whose box for the first frame starts the tracker",
+        )
     else:
         p.add_argument("--method", choices=UNSUPERVISED, default="nrft", help="the tracker")
     p.add_argument(
@@ -162,8 +165,10 @@ def open_tracking(args: argparse.Namespace):  # noqa: ANN201 - (VideoSource, tra
     except BaseException:
         src.close()
         raise
-    return src, Stabilized(tracker, register=getattr(args, "stabilize", False)), needs_box(
-        args.method
+    return (
+        src,
+        Stabilized(tracker, register=getattr(args, "stabilize", False)),
+        needs_box(args.method),
     )
 
 

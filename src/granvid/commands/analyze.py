@@ -61,8 +61,10 @@ def run(args: argparse.Namespace) -> int:
                              footer=f"Source: {args.source}"))  # fmt: skip
     s = run_loop(src, analyzer, outs, command="analyze", out=out, name=args.source,
                  extra=lambda: {"source_fps": src.fps})  # fmt: skip
-    line = (f"analyze: {s['frames']} frames, {s['tracks']} tracks, {s['events']} events, "
-            f"{s['highlights']} highlight frames, {len(s['flagged_frames'])} frames flagged")
+    line = (
+        f"analyze: {s['frames']} frames, {s['tracks']} tracks, {s['events']} events, "
+        f"{s['highlights']} highlight frames, {len(s['flagged_frames'])} frames flagged"
+    )
     print(c.headline(line, s, ("MOTA", "IDF1")) + f" -> {out}")  # fmt: skip
     c.camera_note("analyze", tracker.camera_motion_frames, s["frames"],
                   "granvid track --stabilize registers the frames")  # fmt: skip

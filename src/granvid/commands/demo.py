@@ -51,8 +51,11 @@ def run(args: argparse.Namespace) -> int:
     scene_dir = scene.write(out / "scene")
     videos = write_videos(scene, out)
     gt = str(scene_dir / "gt" / "gt.txt")
-    analyze.run(build_parser().parse_args(
-        ["analyze", str(scene_dir), "-o", str(out), "--report", "--gt", gt]))
+    analyze.run(
+        build_parser().parse_args(
+            ["analyze", str(scene_dir), "-o", str(out), "--report", "--gt", gt]
+        )
+    )
     summary = json.loads((out / "summary.json").read_text())
     labelled = sorted({e["frame"] for e in scene.sudden_events})
     found = summary["event_frames"]

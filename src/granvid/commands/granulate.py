@@ -23,15 +23,23 @@ def configure(p: argparse.ArgumentParser) -> None:
         "'auto' = the method's own rule (quadtree, spatio-temporal)",
     )
     p.add_argument("--overlap", action="store_true", help="overlapping spatio-color granules")
-    p.add_argument("--connectivity", type=int, choices=(4, 8), default=4,
-                   help="pixel connectivity of spatio-color and spatio-temporal granules")
+    p.add_argument(
+        "--connectivity",
+        type=int,
+        choices=(4, 8),
+        default=4,
+        help="pixel connectivity of spatio-color and spatio-temporal granules",
+    )
     p.add_argument("--P", type=int, default=6, help="previous frames for spatio-temporal")
     p.add_argument("--frames", metavar="A:B", default="0:1",
                    help="frame range to draw (0-based, B exclusive)")  # fmt: skip
     p.add_argument("--height", type=int, help="processing height in pixels")
     add_output_args(p)
-    p.add_argument("--save-video", action="store_true",
-                   help="also write granules.mp4 (first threshold) over the selected frames")
+    p.add_argument(
+        "--save-video",
+        action="store_true",
+        help="also write granules.mp4 (first threshold) over the selected frames",
+    )
 
 
 def _thresholds(text: str) -> list[float | None]:
@@ -145,11 +153,21 @@ def run(args: argparse.Namespace) -> int:
         raise ParameterError("spatio-temporal granules need a video, not one image")
     out = output_folder(args)
     pictures = _Pictures(out)
-    outs = [o.Table(out / "granules.csv", ["frame", "thr", "granules", "ms"],
-                    lambda s: s.result[2] if s.result else None, key="table"), pictures]
+    outs = [
+        o.Table(
+            out / "granules.csv",
+            ["frame", "thr", "granules", "ms"],
+            lambda s: s.result[2] if s.result else None,
+            key="table",
+        ),
+        pictures,
+    ]
     if args.save_video:
-        outs.append(o.AnnotatedVideo(out / "granules.mp4", 10.0,
-                                     lambda s: s.result[1] if s.result else None))
+        outs.append(
+            o.AnnotatedVideo(
+                out / "granules.mp4", 10.0, lambda s: s.result[1] if s.result else None
+            )
+        )
     run_loop(src, _Panels(args, thrs, start), outs, command="granulate", out=out,
              name=args.source)  # fmt: skip
     if not pictures.n:

@@ -39,16 +39,36 @@ def run(args: argparse.Namespace) -> int:
     src, tracker, single = c.open_tracking(args)
     out = c.output_folder(args)
     info = o.TrackerInfo(tracker, args.method)
-    outs = [o.TrackFile(out, src.scale, args.format), info,
-            o.Table(out / "frames.csv", ["frame", "tracks", "ms"], lambda s: {
-                "frame": s.frame.index, "tracks": len(s.result.tracks), "ms": 1000 * s.seconds})]
+    outs = [
+        o.TrackFile(out, src.scale, args.format),
+        info,
+        o.Table(
+            out / "frames.csv",
+            ["frame", "tracks", "ms"],
+            lambda s: {
+                "frame": s.frame.index,
+                "tracks": len(s.result.tracks),
+                "ms": 1000 * s.seconds,
+            },
+        ),
+    ]
     if args.gt:
-        outs.append(o.OTBMeasures(args.gt, src.scale, out, last_index=src.last_index)
-                    if single else o.MOTMeasures(args.gt, src.scale, out))
+        outs.append(
+            o.OTBMeasures(args.gt, src.scale, out, last_index=src.last_index)
+            if single
+            else o.MOTMeasures(args.gt, src.scale, out)
+        )
     if args.save_video:
         by = "state" if single else "id"
-        outs.append(o.AnnotatedVideo(out / "tracks.mp4", src.fps, lambda s: annotate(
-            s.frame.image, s.result.tracks, frame_index=s.frame.index, color_by=by)))
+        outs.append(
+            o.AnnotatedVideo(
+                out / "tracks.mp4",
+                src.fps,
+                lambda s: annotate(
+                    s.frame.image, s.result.tracks, frame_index=s.frame.index, color_by=by
+                ),
+            )
+        )
     summary = run_loop(src, Tracking(tracker), outs, command="track", out=out,
                        name=args.source, desc=args.method,
                        extra=lambda: {"stabilized": bool(args.stabilize)})  # fmt: skip

@@ -47,8 +47,12 @@ def configure(p: argparse.ArgumentParser) -> None:
     p.add_argument("--mqtt-client-id", help="MQTT client id (default granvid-PID)")
     p.add_argument("--webhook", help="http(s):// URL to POST each event to")
     p.add_argument("--jsonl", help="append each event to this JSON-lines file")
-    p.add_argument("-o", "--output", metavar="DIR",
-                   help="folder for summary.json (checked before the camera is opened)")
+    p.add_argument(
+        "-o",
+        "--output",
+        metavar="DIR",
+        help="folder for summary.json (checked before the camera is opened)",
+    )
 
 
 def _settings(args: argparse.Namespace) -> dict:
