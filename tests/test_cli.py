@@ -876,3 +876,22 @@ def test_a_video_cut_short_is_reported_as_truncated(tmp_path, capsys):
     assert f"{summ['frames']} of the {summ['frames_expected']} frames" in err
     rc, _, err = run(capsys, "track", str(tmp_path / "s" / "video.mp4"), "-o", str(tmp_path / "w"))
     assert rc == 0 and "truncated" not in json.loads((tmp_path / "w" / "summary.json").read_text())
+
+
+def test_every_option_is_explained_with_its_default():
+    """``granvid VERB --help`` explains every option and shows each default."""
+    import argparse
+
+    from granvid.cli import build_parser
+
+    parser = build_parser()
+    sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    for verb, p in sub.choices.items():
+        text = p.format_help()
+        for a in p._actions:
+            if a.help == argparse.SUPPRESS or isinstance(a, argparse._HelpAction):
+                continue
+            assert a.help, f"granvid {verb} {a.option_strings or a.dest}: no help text"
+            if a.option_strings and a.default not in (None, False):
+                shown = str(a.default)
+                assert shown in text, f"granvid {verb} {a.option_strings}: default {shown} hidden"

@@ -76,6 +76,18 @@ def _terminate(signum, frame) -> None:  # noqa: ANN001, ARG001
     raise Terminated
 
 
+class _Help(argparse.HelpFormatter):
+    """Every option's default in its help (``(default: 240)``), unless the text already says
+    it or there is none to show (no value, a flag that is off)."""
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        text = action.help or ""
+        d = action.default
+        if d in (None, False, argparse.SUPPRESS) or "default" in text or not action.option_strings:
+            return text
+        return f"{text} (default: %(default)s)"
+
+
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str) -> None:  # one line, exit 2, as argparse does, no usage dump
         self.exit(2, f"{self.prog}: error: {message}\n")
@@ -88,12 +100,26 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="verb", metavar="COMMAND", parser_class=_Parser)
     for name in sorted(_REGISTRY):
         c = _REGISTRY[name]
-        p = sub.add_parser(name, help=c.help, description=c.help)
+        p = sub.add_parser(name, help=c.help, description=c.help, formatter_class=_Help)
         c.configure(p)
     return parser
 
 
+def _quiet_decoders() -> None:
+    """OpenCV's and FFmpeg's own log lines (``[ERROR:0@1.2] global cap_ffmpeg_impl...``,
+    ``moov atom not found``) would come before granvid's one-line error and bury it; they are
+    silenced unless ``GRANVID_DEBUG`` is set (or the user set the variables). Must run before
+    cv2 is imported."""
+    if os.environ.get("GRANVID_DEBUG"):
+        return
+    os.environ.setdefault("OPENCV_LOG_LEVEL", "SILENT")
+    os.environ.setdefault("OPENCV_FFMPEG_LOGLEVEL", "-8")  # AV_LOG_QUIET
+    if "cv2" in sys.modules:  # imported already (a test, an embedding program)
+        sys.modules["cv2"].setLogLevel(0)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
+    _quiet_decoders()
     parser = build_parser()
     args = parser.parse_args(argv)
     if not args.verb:

@@ -123,7 +123,7 @@ def add_tracker_args(p: argparse.ArgumentParser, *, from_box: bool = False) -> N
         "--preset",
         choices=sorted({name for names in PRESETS.values() for name in names}),
         default="book",
-        help="book: every method's defaults (the book's method with the documented "
+        help="book (default): every method's own settings (the book's method with the documented "
         "decisions); crowd: nrft's setting for pedestrian crowds (NRFTConfig.crowd, chosen on "
         "TUD-Campus); literal: re-sptmp's steps as printed (RESpTmpConfig.literal)",
     )

@@ -26,7 +26,9 @@ from granvid.cli import command
 def configure(p: argparse.ArgumentParser) -> None:
     p.add_argument("--gt", required=True, help="ground truth (file or CDnet folder)")
     p.add_argument("--pred", required=True, help="predictions (file or mask folder)")
-    p.add_argument("--format", choices=("mot", "otb", "masks"), default="mot")
+    p.add_argument("--format", choices=("mot", "otb", "masks"), default="mot",
+                   help="mot: MOTChallenge files; otb: one-object rectangles; masks: a CDnet "
+                   "ground-truth folder and a folder of predicted masks")  # fmt: skip
     p.add_argument(
         "--mot17",
         action="store_true",
@@ -136,6 +138,7 @@ def _masks(args: argparse.Namespace):
 
     from granvid.errors import SourceError
     from granvid.io.groundtruth import CDnetGroundTruth
+    from granvid.io.sources import read_image
     from granvid.metrics import CDnetAccumulator
 
     gt = CDnetGroundTruth(args.gt)
@@ -149,7 +152,7 @@ def _masks(args: argparse.Namespace):
         if not p.is_file():
             missing.append(f)
             continue
-        m = cv2.imread(str(p), cv2.IMREAD_GRAYSCALE)
+        m = read_image(p, cv2.IMREAD_GRAYSCALE)
         if m is None:
             raise SourceError(f"{p}: cannot read mask")
         acc.update(m > 127, gt.labels(f))

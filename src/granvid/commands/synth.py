@@ -19,11 +19,16 @@ def configure(p: argparse.ArgumentParser) -> None:
     from granvid.commands._common import add_length_arg
 
     add_length_arg(p, 150, "frames to render")
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--seed", type=int, default=0, help="random seed (same seed, same scene)")
     p.add_argument("--size", default="320x240", help="WIDTHxHEIGHT")
-    p.add_argument("--fps", type=float, default=15.0)
+    p.add_argument("--fps", type=float, default=15.0, help="frame rate of the scene")
     p.add_argument("--noise", type=float, help="sensor noise sigma (gray levels)")
-    p.add_argument("--depth-mode", choices=("kinect", "ir"), default="kinect")
+    p.add_argument(
+        "--depth-mode",
+        choices=("kinect", "ir"),
+        default="kinect",
+        help="depth convention: kinect (nearer is darker) or ir (nearer is brighter)",
+    )
     p.add_argument(
         "--save-video",
         action="store_true",

@@ -27,6 +27,7 @@ import cv2
 import numpy as np
 
 from granvid.errors import FormatError, SourceError
+from granvid.io.sources import read_image
 
 __all__ = [
     "MOTTable",
@@ -59,27 +60,38 @@ def _require_file(path: str | os.PathLike[str]) -> Path:
     return p
 
 
+def _read_text(path: Path) -> str:
+    """The file as text; bytes that are not UTF-8 (a binary file given by mistake) are a
+    :class:`FormatError` naming the file and the byte."""
+    data = path.read_bytes()
+    try:
+        return data.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise FormatError(
+            f"{path}: not a text file (byte {exc.start} is not UTF-8); expected a ground-truth "
+            "text file"
+        ) from None
+
+
 def _parse_numbers(path: Path, *, min_fields: int, what: str) -> list[tuple[int, list[float]]]:
     """Numbers of each non-empty line as ``(line_number, values)``; errors name the line."""
     rows: list[tuple[int, list[float]]] = []
-    with open(path, encoding="utf-8-sig") as fh:
-        for lineno, line in enumerate(fh, 1):
-            text = line.strip()
-            if not text or text.startswith("#"):
-                continue
-            parts = [t for t in _SPLIT.split(text) if t]
-            try:
-                vals = [float(t) for t in parts]
-            except ValueError:
-                raise FormatError(f"{path}:{lineno}: expected {what}, got {text[:60]!r}") from None
-            if len(vals) < min_fields:
-                raise FormatError(
-                    f"{path}:{lineno}: expected at least {min_fields} numbers ({what}), "
-                    f"got {len(vals)}"
-                )
-            if not all(np.isfinite(vals)):
-                raise FormatError(f"{path}:{lineno}: non-finite number in {text[:60]!r}")
-            rows.append((lineno, vals))
+    for lineno, line in enumerate(_read_text(path).splitlines(), 1):
+        text = line.strip()
+        if not text or text.startswith("#"):
+            continue
+        parts = [t for t in _SPLIT.split(text) if t]
+        try:
+            vals = [float(t) for t in parts]
+        except ValueError:
+            raise FormatError(f"{path}:{lineno}: expected {what}, got {text[:60]!r}") from None
+        if len(vals) < min_fields:
+            raise FormatError(
+                f"{path}:{lineno}: expected at least {min_fields} numbers ({what}), got {len(vals)}"
+            )
+        if not all(np.isfinite(vals)):
+            raise FormatError(f"{path}:{lineno}: non-finite number in {text[:60]!r}")
+        rows.append((lineno, vals))
     return rows
 
 
@@ -90,7 +102,7 @@ def _parse_table(path: Path, *, min_fields: int, what: str) -> tuple[np.ndarray,
     one vectorized conversion. Anything else, or a conversion error, goes through
     :func:`_parse_numbers`, whose messages name the offending line.
     """
-    text = path.read_text(encoding="utf-8-sig")
+    text = _read_text(path)
     lines = text.splitlines()
     keep = [i for i, t in enumerate(lines) if t.strip() and not t.lstrip().startswith("#")]
     body = [lines[i].strip().rstrip(",") for i in keep]
@@ -320,7 +332,7 @@ class CDnetGroundTruth:
         roi_bmp = self.root / "ROI.bmp"
         self.roi: np.ndarray | None = None
         if roi_bmp.is_file():
-            img = cv2.imread(str(roi_bmp), cv2.IMREAD_GRAYSCALE)
+            img = read_image(roi_bmp, cv2.IMREAD_GRAYSCALE)
             if img is None:
                 raise SourceError(f"{roi_bmp}: cannot read image")
             self.roi = img > 0
@@ -342,7 +354,7 @@ class CDnetGroundTruth:
             p = self._masks[frame]
         except KeyError:
             raise SourceError(f"{self.root}: no ground-truth mask for frame {frame}") from None
-        img = cv2.imread(str(p), cv2.IMREAD_GRAYSCALE)
+        img = read_image(p, cv2.IMREAD_GRAYSCALE)
         if img is None:
             raise SourceError(f"{p}: cannot read mask")
         return img
@@ -386,7 +398,7 @@ class SynthGroundTruth:
     def instance_mask(self, index: int) -> np.ndarray:
         """Instance-id mask of frame ``index`` (0 = background, else object id)."""
         p = self.root / "instances" / f"{index + 1:06d}.png"
-        img = cv2.imread(str(p), cv2.IMREAD_UNCHANGED)
+        img = read_image(p, cv2.IMREAD_UNCHANGED)
         if img is None:
             raise SourceError(f"{p}: cannot read instance mask")
         return img
@@ -405,7 +417,7 @@ def read_synth(root: str | os.PathLike[str]) -> SynthGroundTruth:
     r = Path(root)
     p = _require_file(r / "gt.json")
     try:
-        data = json.loads(p.read_text(encoding="utf-8"))
+        data = json.loads(_read_text(p))
     except json.JSONDecodeError as exc:
         raise FormatError(f"{p}:{exc.lineno}: invalid JSON ({exc.msg})") from None
     try:

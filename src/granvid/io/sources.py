@@ -27,7 +27,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from granvid.errors import ParameterError, SourceError
+from granvid.errors import GranvidError, ParameterError, SourceError
 from granvid.types import Box, Frame
 
 __all__ = [
@@ -68,6 +68,27 @@ def to_source(box: Box, scale: tuple[float, float]) -> Box:
 def natural_key(name: str) -> list[object]:
     """Sort key that orders embedded numbers numerically (``f2`` < ``f10``)."""
     return [int(t) if t.isdigit() else t.lower() for t in re.split(r"(\d+)", name)]
+
+
+def read_image(path: str | os.PathLike[str], flag: int = cv2.IMREAD_COLOR) -> np.ndarray | None:
+    """``cv2.imread`` that reads any path (the bytes are read by Python, so a name that is not
+    UTF-8 works) and returns None for a file it cannot decode (a crafted header included)."""
+    try:
+        data = np.fromfile(os.fspath(path), np.uint8)
+        return cv2.imdecode(data, flag) if data.size else None
+    except (OSError, cv2.error, ValueError):
+        return None
+
+
+def _utf8_path(path: Path) -> None:
+    """OpenCV and FFmpeg take paths as UTF-8 (a name that is not may crash them)."""
+    try:
+        os.fspath(path).encode("utf-8")
+    except UnicodeEncodeError:
+        raise SourceError(
+            f"{os.fsencode(path)!r}: the file name is not valid UTF-8, which the video decoders "
+            "cannot open; rename the file"
+        ) from None
 
 
 def list_frame_files(folder: str | os.PathLike[str]) -> tuple[Path, list[Path]]:
@@ -142,7 +163,7 @@ class VideoSource(abc.ABC):
         if self._closed:
             raise SourceError(f"{self.description}: source is closed")
         depth_iter = self._depth._raw_frames() if self._depth is not None else None
-        for index, ts, rgb in self._raw_frames():
+        for index, ts, rgb in self._guarded_frames():
             depth = None
             if depth_iter is not None:
                 try:
@@ -160,6 +181,23 @@ class VideoSource(abc.ABC):
                 if self.size != self.native_size:
                     depth = cv2.resize(depth, self.size, interpolation=cv2.INTER_NEAREST)
             yield Frame(index=index, timestamp=ts, image=self._resize(rgb), depth=depth)
+
+    def _guarded_frames(self) -> Iterator[tuple[int, float, np.ndarray]]:
+        """:meth:`_raw_frames`, a decoder's own exception turned into one :class:`SourceError`
+        naming the source."""
+        raw = self._raw_frames()
+        while True:
+            try:
+                item = next(raw)
+            except StopIteration:
+                return
+            except GranvidError:
+                raise
+            except Exception as exc:
+                raise SourceError(
+                    f"{self.description}: reading failed ({type(exc).__name__}: {exc})"
+                ) from None
+            yield item
 
     def close(self) -> None:
         if not self._closed:
@@ -241,7 +279,7 @@ class FolderSource(VideoSource):
 
     def _read(self, p: Path) -> np.ndarray:
         flag = cv2.IMREAD_UNCHANGED if self._grayscale else cv2.IMREAD_COLOR
-        img = cv2.imread(str(p), flag)
+        img = read_image(p, flag)
         if img is None:
             raise SourceError(f"{p}: cannot read image (corrupt or unsupported format)")
         if self._grayscale:
@@ -349,16 +387,22 @@ class PyAVSource(VideoSource):
         fps = sel.fps
         try:
             self._container = av.open(str(path))
-        except (av.error.FFmpegError, OSError) as exc:
+        except Exception as exc:  # FFmpeg's errors, and metadata that is not UTF-8
             raise SourceError(f"{path}: cannot decode video ({exc.__class__.__name__})") from None
-        if not self._container.streams.video:
+        try:
+            stream = self._container.streams.video[0]
+            ctx = stream.codec_context
+            w, h = (ctx.width, ctx.height) if ctx is not None else (0, 0)
+            rate = fps or (float(stream.average_rate) if stream.average_rate else 30.0)
+            count = stream.frames or None
+        except Exception:  # no video stream, a codec FFmpeg does not know, a 0/0 rate
+            w = h = 0
+        if w <= 0 or h <= 0:
             self._container.close()
-            raise SourceError(f"{path}: no video stream")
-        stream = self._container.streams.video[0]
+            raise SourceError(f"{path}: no decodable video stream")
+        if not np.isfinite(rate) or not 0 < rate <= 1000:
+            rate = 30.0
         self._stream = stream
-        w, h = stream.codec_context.width, stream.codec_context.height
-        rate = fps or (float(stream.average_rate) if stream.average_rate else 30.0)
-        count = stream.frames or None
         self.description = str(path)
         self.codec = stream.codec_context.name
         self._setup((w, h), rate, count, sel)
@@ -376,7 +420,7 @@ class PyAVSource(VideoSource):
                     fmt = "gray" if self._grayscale else "rgb24"
                     yield index, ts, frame.to_ndarray(format=fmt)
                 index += 1
-        except av.error.FFmpegError as exc:
+        except (av.error.FFmpegError, ValueError, UnicodeDecodeError) as exc:
             raise SourceError(f"{self._path}: decoding failed at frame {index}: {exc}") from None
 
     def _release(self) -> None:
@@ -426,6 +470,7 @@ def _open_one(spec: str | int | os.PathLike[str], sel: _Selection) -> VideoSourc
         raise SourceError(f"{path}: file is empty")
     if path.suffix.lower() in IMAGE_EXTENSIONS:
         return FolderSource(path, sel)  # a single image is a one-frame source
+    _utf8_path(path)
     if _opencv_decodes(path):
         src: VideoSource = CaptureSource(str(path), str(path), is_file=True, sel=sel)
         if src.frame_count is not None and _looks_vfr(path):
@@ -433,6 +478,17 @@ def _open_one(spec: str | int | os.PathLike[str], sel: _Selection) -> VideoSourc
             return PyAVSource(path, sel)
         return src
     return PyAVSource(path, sel)
+
+
+def _guarded(open_one, spec, sel):  # noqa: ANN001, ANN202
+    """A decoder library's own exception (a crafted header: ``cv2.error``, ``ZeroDivisionError``,
+    ``AttributeError``) becomes a one-line :class:`SourceError`; granvid's errors pass."""
+    try:
+        return open_one(spec, sel)
+    except GranvidError:
+        raise
+    except Exception as exc:
+        raise SourceError(f"{spec}: cannot be read ({type(exc).__name__}: {exc})") from None
 
 
 def _looks_vfr(path: Path) -> bool:
@@ -502,10 +558,10 @@ def open_source(
     if fps is not None and not fps > 0:
         raise ParameterError(f"fps must be > 0, got {fps}")
     sel = _Selection(fps, start, stop, step, height)
-    src = _open_one(spec, sel)
+    src = _guarded(_open_one, spec, sel)
     if depth is not None:
         try:
-            dsrc = _open_one(depth, _Selection(fps, start, stop, step, None, grayscale=True))
+            dsrc = _guarded(_open_one, depth, _Selection(fps, start, stop, step, None, True))
         except Exception:
             src.close()
             raise
