@@ -690,8 +690,9 @@ def test_watch_cli_replays_a_file_and_rejects_bad_input(tmp_path, capsys):
     assert s["events"] >= 1 and s["frames"] + s["dropped"] == 100
     assert {"alert_p50", "alert_p95"} <= set(s["latency_ms"]) and s["cpu_share"] > 0
     assert (tmp_path / "ev.jsonl").read_text().count('"type":"new"') == s["events"]
-    rc, _, err = run(capsys, "watch", "9")
-    assert rc == 1 and len(err.strip().splitlines()) == 1  # no such camera: one line
+    # no such camera: retried forever by default (it may come up); --reconnect-max 0 gives up
+    rc, _, err = run(capsys, "watch", "9", "--reconnect-max", "0")
+    assert rc == 1 and len(err.strip().splitlines()) == 1 and "gave up" in err
     rc, _, err = run(capsys, "watch", str(tmp_path / "s" / "video.mp4"), "--mqtt", "mqtt://u:pw@h")
     assert rc == 2 and "password" in err
     rc, _, err = run(capsys, "watch")

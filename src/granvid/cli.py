@@ -115,7 +115,8 @@ def _quiet_decoders() -> None:
     os.environ.setdefault("OPENCV_LOG_LEVEL", "SILENT")
     os.environ.setdefault("OPENCV_FFMPEG_LOGLEVEL", "-8")  # AV_LOG_QUIET
     if "cv2" in sys.modules:  # imported already (a test, an embedding program)
-        sys.modules["cv2"].setLogLevel(0)
+        log = sys.modules["cv2"].utils.logging
+        log.setLogLevel(log.LOG_LEVEL_SILENT)
 
 
 def main(argv: Sequence[str] | None = None) -> int:

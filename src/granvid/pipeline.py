@@ -1,9 +1,12 @@
 """The main job in one pass: unsupervised tracking (NRFT, ch. 4), conceptualization (ch. 7) and
 the ground-truth-free trust indices (ch. 5) on every frame.
 
->>> from granvid.pipeline import analyze                                   # doctest: +SKIP
->>> for r in analyze("street.mp4", height=240):                            # doctest: +SKIP
-...     print(r.index, [(t.id, t.motion_class) for t in r.tracks], r.events)
+>>> import tempfile
+>>> from granvid.synth import make_scene
+>>> scene = make_scene("single", frames=30, seed=0).write(tempfile.mkdtemp())  # one walker
+>>> results = list(analyze(scene, height=240))          # a video file, folder, camera, URL
+>>> len(results), sorted({t.id for r in results for t in r.tracks})
+(30, [1])
 
 Each :class:`~granvid.types.FrameResult` holds the tracks — each with the motion class and
 motion entropy of the conceptualized object it overlaps most (IoU ≥ ``class_iou``) and its

@@ -85,6 +85,10 @@ def test_no_motion_no_tracks_and_bad_input():
         NRFTConfig(complement="maybe")
     with pytest.raises(ParameterError, match="object_map"):
         NRFTConfig(object_map="middle")
+    with pytest.raises(ParameterError, match="past"):  # a typo no longer changes the method
+        NRFTConfig(past="backgroud")
+    with pytest.raises(ParameterError, match="partial"):
+        NRFTConfig(partial=0)
     with pytest.raises(ParameterError, match="corners"):
         NRFTConfig(corners=5)
     with pytest.raises(ParameterError, match="border"):
@@ -101,7 +105,7 @@ def test_consistent_corners_count():
     # corners the steady ones' (all 5)
     from collections import deque
 
-    from granvid.track.nrft import _Track
+    from granvid.track.nrft.tracker import _Track
 
     steady = np.arange(6)[:, None] * 2.0
     jitter = np.array([0, 6, 0, 6, 0, 6], float)[:, None]
@@ -341,7 +345,7 @@ def test_objects_that_stop_while_hidden_and_walkers_that_pass_behind():
 
 def _moving_track(tr, x0=40.0, step=2.0, frames=6):
     """A confirmed track that moved ``step`` px/frame to the right for ``frames`` frames."""
-    from granvid.track.nrft import _Track
+    from granvid.track.nrft.tracker import _Track
 
     tr._frames.append(np.zeros((240, 320, 3), np.uint8))
     t = _Track(1, Box(x0 + step * (frames - 1), 100.0, 20.0, 40.0), None, confirmed=True)
@@ -383,7 +387,7 @@ def test_a_lone_one_frame_stop_before_coasting_is_undone():
 def test_a_stopped_piece_inside_a_larger_track_ends():
     # a stopped track inside (>= 90 %) a confirmed track at least twice its size is a piece of
     # that object; a hidden (occluded) one there, or one of the same size, is kept
-    from granvid.track.nrft import _Track
+    from granvid.track.nrft.tracker import _Track
 
     def track(i, box, state):
         return _Track(i, Box(*box), None, confirmed=True, state=state)

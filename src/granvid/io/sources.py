@@ -550,9 +550,15 @@ def open_source(
 
     Examples
     --------
-    >>> with open_source("video.mp4", height=240) as src:  # doctest: +SKIP
+    >>> import tempfile
+    >>> from granvid.synth import make_scene
+    >>> folder = make_scene("single", frames=3, seed=0).write(tempfile.mkdtemp())
+    >>> with open_source(folder, height=120) as src:      # 320×240 frames, read at 160×120
     ...     for frame in src:
     ...         print(frame.index, frame.image.shape)
+    0 (120, 160, 3)
+    1 (120, 160, 3)
+    2 (120, 160, 3)
     """
     _check_selection(start, stop, step, height)
     if fps is not None and not fps > 0:

@@ -81,7 +81,8 @@ class MOTAccumulator:
     """Feed frames, then :meth:`summary` (py-motmetrics' accumulator habit).
 
     >>> acc = MOTAccumulator()
-    >>> acc.update([1], [[0, 0, 10, 10]], [7], [[1, 0, 10, 10]])
+    >>> acc.update([1], [[0, 0, 10, 10]], [7], [[1, 0, 10, 10]])  # the frame's matches
+    {1: 7}
     >>> round(acc.summary()["MOTA"], 3)
     1.0
     """

@@ -111,7 +111,8 @@ class CDnetAccumulator:
     """Accumulate CDnet confusion counts frame by frame (py-motmetrics' accumulator habit).
 
     >>> acc = CDnetAccumulator(roi=None)
-    >>> acc.update(np.array([[1, 0]], bool), np.array([[255, 0]], np.uint8))
+    >>> acc.update(np.array([[1, 0]], bool), np.array([[255, 0]], np.uint8))  # the frame's
+    ConfusionCounts(tp=1, fp=0, fn=0, tn=1)
     >>> acc.summary()["F"]
     1.0
     """

@@ -1,102 +1,6 @@
-"""NRFT: neighborhood rough filter tracking (book ch. 4, SPEC §4) — unsupervised, through overlap
-and total occlusion.
-
-**Status: experimental** (``granvid track --method nrft``). Measured on the synthetic scenes
-(150 frames, seed 1, amodal ground truth, IoU 0.5): MOTA / IDF1 = ``occlusion`` 0.91 / 0.95
-(the walker is reported ``occluded`` while hidden and keeps its id, its corners within 3 px
-of the truth, on seeds 1–4), ``overlap`` 0.95 / 0.97 (no switch), ``appear`` 0.87 / 0.93
-(late objects labelled within ``P`` frames), ``stop-go`` 0.94 / 0.97, ``sudden-change``
-0.92 / 0.96, ``random-motion`` 0.92 / 0.96 (no track on a jittering distractor, seeds 0–3),
-``multi`` 0.38 / 0.57 (uniform cars are found in pieces) — MOTA above MOG2 + Norfair on every
-scene; CDnet highway MODA 0.27 (baseline −0.01). TUD-Campus: no track confirmed — at Thr 30 the
-object map's regions are groups of people and their trails, not persons (the book's labelling
-assumptions, §4.5.1: only 23 % of its person-frames have nobody near, and the walker who is
-alone longest shares ~half his granules with the background, so he is found in pieces);
-:meth:`NRFTConfig.crowd` (chosen on TUD-Campus) reaches MOTA −0.03 / IDF1 0.28 there (baseline
-−0.85 / 0.18) but fails two synthetic scenes and OTB Crossing (``docs/results/ch4.md``). A frame
-costs 4–6 ms at 320×240 (≈ 2.8× MOG2 in ``granvid bench track``).
-
-Per frame (Algorithm 3):
-
-1. **Granules and temporal inputs.** Spatio-color granules of the current frame (Eq. 3.1,
-   Thr = 30, non-overlapping **[decision]** for speed; ``overlap=True`` is a switch). A granule's
-   value in a frame is its mean colour over its pixels there (static camera). ``δ_c`` = granules
-   whose value changes by more than ``T1`` between consecutive frames ``t−c → t−c+1``;
-   ``δ_p`` = granules whose value in ``f_t`` differs by more than ``T2`` from ``f_{t−p}``;
-   ``δ_P = ∪_p δ_p`` (Eq. 4.1–4.2; L∞ over channels). **[decision]** ``δ_P`` also holds the
-   granules whose value differs by more than ``T2`` from the long-horizon three-point
-   background (:class:`~granvid.segment.granular.ThreePointModel`, ch. 2's TPE over the whole
-   stream, updated outside the object map): the granules of a uniformly coloured body change
-   little between frames, so without it only an object's edges would pass the filter
-   (``background=False`` gives the literal inputs).
-2. **NRS filter** (Eq. 4.3–4.6), for ``c = 1..P``: ``U_c = δ_P ∪ δ_c``, ``I_c = δ_P ∩ δ_c``;
-   ``low(O_c)`` = the granules of ``I_c``; ``upp(O_c)`` = the granules of ``U_c`` that meet
-   ``I_c`` (the book prints "= ∅"; "≠ ∅" is meant), taken as the connected regions of ``U_c``
-   that contain ``I_c`` pixels. All ``P`` maps are kept (:attr:`NRFTTracker.filter_maps`);
-   **[decision]** the current frame's object map is the union of the first ``object_maps``
-   (default 1: the change ``t−1 → t`` confirmed by ``δ_P``) — the union of all ``P`` maps
-   would also hold where the object was during the last ``P`` frames. Objects are split from
-   the upper maps (``object_map="upper"``, default: a uniformly coloured body changes only at
-   its edges, which are ``I_c``) or from the lower ones (``"lower"``: on crowded real video the
-   upper maps join everyone through large changed granules), or **[switch]** (``"granular"``)
-   from the granular segmenter's decision on this frame's granules — the variable-precision
-   (``κ ≥ beta``) lower approximation of the pixels off the long-horizon three-point
-   background (:mod:`granvid.segment.granular`, the project's best foreground on CDnet),
-   opened and closed as the foreground baselines do, the background then updated outside it
-   (measured on every dev sequence in ``docs/results/ch4.md``: it lifts CDnet highway, not
-   TUD-Campus, and loses the synthetic ``occlusion`` and ``random-motion`` scenes, so it is
-   not the default). **[decision]** (variable
-   precision, ``upper_share``, default 0.7) a granule of ``U_c`` outside ``I_c`` stays in
-   ``U_c`` only when at least that share of its pixels are off the background (the
-   three-point band test, Eq. 2.8): a large ground or façade granule that a walker's legs
-   crossed changes its mean and so enters ``δ_c`` and ``δ_P`` with a few changed pixels, and
-   chained every walker and trail into one region; an object's own granules are off the
-   background almost entirely. ``0`` is the literal Eq. 4.6.
-3. **Filter SNR** (Eq. 4.7) ``20·log10(|low| / (|upp| − |low|))`` and Algorithm 2: too few lower
-   pixels → ``T1 *= 0.8``; boundary share above ``max_noise`` → ``T2 *= 1.25``; otherwise an SNR
-   below ``snr_min`` → ``P += 2`` (up to ``P_max``). Logged per frame (:attr:`NRFTTracker.log`).
-4. **Objects and velocity/acceleration granules** (Eq. 4.8–4.12). The object map's connected
-   regions are the detections. Each track keeps its four box corners over the last ``P`` frames;
-   ``V = corner_c − corner_{c−1}``, ``A = V_c − V_{c−1}``; the velocity granule ``ℵ_V`` holds the
-   shifts within ``ThV`` of the latest one (``ℵ_A`` likewise with ``ThA``); each corner is
-   predicted to move by ``mean(ℵ_V) + mean(ℵ_A)``; **[decision]** an acceleration granule
-   of fewer than ``accel_min`` (default 2) members adds nothing: ``|ℵ_A| = 1`` — the latest
-   change of velocity agrees with no earlier one — is noise by the book's own rule for ``ℵ_V``
-   (a one-off jump of a corner would otherwise bend the prediction for the next frames —
-   on ``overlap`` seeds 0, 2, 3 MOTA 0.88 / 0.63 / 0.79 → 0.95 / 0.71 / 0.96; ``1`` is the
-   literal Eq. 4.12). A new region becomes a track once it has been
-   followed for ``P`` frames with ``|ℵ_V| > P/2`` (consistent mover) on ``corners`` of its four
-   corners (**[decision]** default 4, every corner; a walking person's feet corners jitter by
-   their stride, so 2 suits pedestrians). **[decision]** (``border="free"``, default) a
-   corner that lay on the frame's edge in that history is left out (of both counts below)
-   while at least one corner is free: an object entering the frame has the corners on the
-   entry side held by the edge, then moving once it is in, so on four corners it could not
-   show consistent shifts until ``P`` frames after it had fully entered; ``"all"`` counts
-   every corner. ``|ℵ_V| = 1`` marks a random (noise) mover:
-   **[decision]** a region that showed such a noise shift — ``|ℵ_V| = 1`` on all four corners
-   — within its last ``noise_window · P`` frames is not confirmed (a jittering distractor's
-   shifts agree by chance now and then, a mover's whole box never stops agreeing), and one
-   followed for ``2P`` frames without confirmation is dropped.
-5. **Roughness of the location estimate** (Eq. 4.13)
-   ``RÕ = 1 − |colorgran(L̃) ∩ colorgran(O_m)| / |colorgran(O_m)|`` over the colour granules
-   (Eq. 3.5) of the predicted region ``L̃`` and of the object model ``O_m``.
-6. **Intuitionistic entropy** (Eq. 4.14–4.22) when ``RÕ > Th_O`` or several tracks claim one
-   region: every granule of the region is resolved between the claiming tracks (and the
-   background) by ``EI = (NRE + e^NPE)/(e + 1)`` (SPEC §4.6), with ``NRE = −e·RO·ln RO``,
-   ``RO`` from the overlapping cardinality of the model, ``NPO = P'/P`` (share of the last ``P``
-   models containing the granule), ``NPR = NPO·|l̃ ∩ L̃|/|l̃|`` and ``NPE = −e·NPR·ln NPR``; a
-   granule joins the object when ``EI_B > EI_O`` (``complement="recompute"`` recomputes NRE/NPE
-   for the granule put in the background; ``"one-minus"`` uses ``1 − EI_O``).
-7. **Identities.** A track whose object is not seen while its predicted location is hidden is
-   ``occluded``: its box keeps moving with the prediction and it keeps its id; it ends after
-   ``max_missing`` frames without support (default 20: the demo scene's walkers are out of
-   sight for up to 17 frames behind its pillar). **[decision]** A moving track that "stops"
-   for one frame (no region, its last place still alike) and coasts on the next was missed
-   going behind something: that stop's zero step is replaced by the step predicted at it
-   (:meth:`NRFTTracker._undo_stop`), so it coasts at its own speed. A stopped track inside a
-   confirmed track twice its size is a piece of that object and ends
-   (:meth:`NRFTTracker._drop_fragments`).
-"""
+"""Steps 4–7 of NRFT: objects from the object map, their corner granules, the location's
+roughness, the entropy step for ambiguous granules, identities through occlusion
+(:mod:`granvid.track.nrft` states every reading)."""
 
 from __future__ import annotations
 
@@ -107,154 +11,18 @@ from dataclasses import dataclass, field
 
 import cv2
 import numpy as np
-from numba import njit
 from scipy.optimize import linear_sum_assignment
 
-from granvid.errors import ParameterError, check_choice
-from granvid.granules import SpatioColor
+from granvid.errors import ParameterError
 from granvid.granules import _kernels as K
 from granvid.segment.granular import ThreePointModel, open_close
+from granvid.track.nrft.config import NRFTConfig
+from granvid.track.nrft.entropy import granule_entropies
+from granvid.track.nrft.filter import NRSFilter
+from granvid.track.nrft.motion import ALL_CORNERS, free_corners, granule_shift, reach
 from granvid.types import Approximation, Box, Frame, Track, TrackState, as_image, iou_matrix
 
-__all__ = ["NRFTConfig", "NRFTTracker", "intuitionistic_entropy"]
-
-E = math.e
-_ALL_CORNERS = np.ones(4, bool)
-
-
-@dataclass(frozen=True)
-class NRFTConfig:
-    """The book's parameters (ch. 4) and the decisions documented in the module docstring.
-
-    :meth:`crowd` is the setting measured on TUD-Campus (see ``docs/results/ch4.md``)."""
-
-    thr: float = 30.0
-    T1: float = 15.0
-    T2: float = 15.0
-    P: int = 4
-    P_max: int = 8
-    ThV: float = 2.0
-    ThA: float = 1.5
-    accel_min: int = 2
-    Th_O: float = 0.5
-    thr_c: float = 5.0
-    min_area: int = 40
-    min_low: int = 20
-    max_noise: float = 0.9
-    snr_min: float = -6.0
-    max_missing: int = 20
-    match_iou: float = 0.1
-    partial: float = 0.95
-    object_maps: int = 1
-    background: bool = True
-    join: int = 7
-    past: str = "background"
-    overlap: bool = False
-    complement: str = "recompute"
-    object_map: str = "upper"  # "upper" | "lower" | "granular" (module docstring, step 2)
-    upper_share: float = 0.7
-    corners: int = 4
-    border: str = "free"
-    noise_window: float = 1.0
-    beta: float = 0.5  # object_map="granular": the inclusion degree a granule needs
-    pace: float = 0.5  # confirmation: a net corner move of at least pace · ThV px per frame
-
-    @classmethod
-    def crowd(cls, **overrides) -> NRFTConfig:
-        """Pedestrians on real video: finer granules (Thr 15), objects from the lower maps,
-        ``ThV`` 4 px, two consistent corners, every corner counted (``border="all"``) and no
-        noise window (a walker's box jitters like a noise mover's). Chosen on TUD-Campus
-        itself — there MOTA −0.031 / IDF1 0.284 against the defaults' 0 / 0 and the mog2-norfair
-        baseline's −0.852 / 0.178 — it fails the synthetic ``occlusion`` and ``appear`` scenes
-        and OTB Crossing's walker, so it is not the default."""
-        base = {
-            "thr": 15.0,
-            "object_map": "lower",
-            "ThV": 4.0,
-            "corners": 2,
-            "border": "all",
-            "noise_window": 0.0,
-        }
-        return cls(**{**base, **overrides})
-
-    def __post_init__(self) -> None:
-        if self.P < 1 or self.P_max < self.P:
-            raise ParameterError(f"need 1 <= P <= P_max, got P={self.P}, P_max={self.P_max}")
-        if self.thr <= 0 or self.T1 <= 0 or self.T2 <= 0:
-            raise ParameterError("thr, T1 and T2 must be > 0")
-        check_choice("object_map", self.object_map, ("upper", "lower", "granular"))
-        if not 0.0 <= self.upper_share <= 1.0:
-            raise ParameterError(f"upper_share must be in [0, 1], got {self.upper_share}")
-        if self.accel_min < 1:
-            raise ParameterError(f"accel_min must be >= 1, got {self.accel_min}")
-        if not 1 <= self.corners <= 4:
-            raise ParameterError(f"corners must be 1..4, got {self.corners}")
-        check_choice("border", self.border, ("free", "all"))
-        if not 0 < self.beta <= 1 or not self.pace >= 0:
-            raise ParameterError(f"need 0 < beta <= 1 and pace >= 0, got {self.beta}, {self.pace}")
-        if not self.noise_window >= 0:
-            raise ParameterError(f"noise_window must be >= 0, got {self.noise_window}")
-        check_choice("complement", self.complement, ("recompute", "one-minus"))
-
-
-def _ent(x):
-    """``−e·x·ln x`` (0 at 0 and 1, maximum 1 at 1/e), elementwise."""
-    x = np.asarray(x, np.float64)
-    inside = (x > 0.0) & (x < 1.0)
-    safe = np.where(inside, x, 0.5)
-    return np.where(inside, -E * safe * np.log(safe), 0.0)
-
-
-def intuitionistic_entropy(ro, npr):
-    """``EI = (NRE + e^NPE)/(e + 1)`` with ``NRE = −e·RO·ln RO`` and ``NPE = −e·NPR·ln NPR``
-    (SPEC §4.6); ``EI ∈ [1/(e+1), 1]``. Scalars give a float, arrays an array."""
-    ei = (_ent(ro) + np.exp(_ent(npr))) / (E + 1.0)
-    return float(ei) if ei.ndim == 0 else ei
-
-
-@njit(cache=True)
-def _granule_shift(cs, ThV, ThA, acceleration, min_a):  # pragma: no cover - compiled
-    """Eq. 4.8–4.12 for the corner history ``cs`` (``k × 4 × 2``, ``k ≥ 2``): per corner the
-    velocity granule ``ℵ_V`` (shifts within ``ThV`` of the latest, L∞), the acceleration
-    granule ``ℵ_A`` likewise with ``ThA``; returns the predicted shift ``mean(ℵ_V)`` (+
-    ``mean(ℵ_A)`` when ``acceleration``, ``k ≥ 3`` and ``|ℵ_A| ≥ min_a``), ``4 × 2``, and the
-    four ``|ℵ_V|`` in corner order."""
-    k = cs.shape[0]
-    shift = np.zeros((4, 2))
-    counts = np.zeros(4, np.int64)
-    for q in range(4):
-        lx = cs[k - 1, q, 0] - cs[k - 2, q, 0]
-        ly = cs[k - 1, q, 1] - cs[k - 2, q, 1]
-        n = 0
-        sx = 0.0
-        sy = 0.0
-        for i in range(1, k):
-            vx = cs[i, q, 0] - cs[i - 1, q, 0]
-            vy = cs[i, q, 1] - cs[i - 1, q, 1]
-            if max(abs(vx - lx), abs(vy - ly)) <= ThV:
-                n += 1
-                sx += vx
-                sy += vy
-        shift[q, 0] = sx / n
-        shift[q, 1] = sy / n
-        counts[q] = n
-        if acceleration and k >= 3:
-            ax_l = lx - (cs[k - 2, q, 0] - cs[k - 3, q, 0])
-            ay_l = ly - (cs[k - 2, q, 1] - cs[k - 3, q, 1])
-            m = 0
-            sx = 0.0
-            sy = 0.0
-            for i in range(2, k):
-                ax = (cs[i, q, 0] - cs[i - 1, q, 0]) - (cs[i - 1, q, 0] - cs[i - 2, q, 0])
-                ay = (cs[i, q, 1] - cs[i - 1, q, 1]) - (cs[i - 1, q, 1] - cs[i - 2, q, 1])
-                if max(abs(ax - ax_l), abs(ay - ay_l)) <= ThA:
-                    m += 1
-                    sx += ax
-                    sy += ay
-            if m >= min_a:
-                shift[q, 0] += sx / m
-                shift[q, 1] += sy / m
-    return shift, counts
+__all__ = ["NRFTTracker"]
 
 
 @dataclass
@@ -286,15 +54,13 @@ class NRFTTracker:
     def __init__(self, config: NRFTConfig | None = None) -> None:
         self.config = config or NRFTConfig()
         c = self.config
-        self._granulator = SpatioColor(c.thr, overlap=c.overlap)
-        self._bg = ThreePointModel()
+        self.filter = NRSFilter(c)  # steps 1-3
         self._bg_pending: tuple[np.ndarray, np.ndarray] | None = None
         self._frames: deque[np.ndarray] = deque(maxlen=c.P_max + 1)
         self._step = max(1, int(c.thr_c))  # colour-granule bins (Eq. 3.5) and their scratch
         self._table = np.zeros((255 // self._step + 1) ** 3, np.int64)
         self._seen = np.zeros_like(self._table)  # cover test marks, by call number
         self._calls = 0
-        self.T1, self.T2, self.P = c.T1, c.T2, c.P
         self._tracks: list[_Track] = []
         self._next_id = 1
         self.log: list[dict] = []
@@ -302,124 +68,32 @@ class NRFTTracker:
         #: boxes (k × 4, x y w h) of the object map's regions in the last frame (step 4's input)
         self.detections = np.zeros((0, 4))
 
-    # -- steps 1-3 --------------------------------------------------------------------------------
-    def _filter(self, img: np.ndarray) -> tuple[np.ndarray, np.ndarray, dict]:
-        """Granule-level temporal inputs and the NRS filter; returns lower and upper masks."""
-        H, W = img.shape[:2]
-        gran = self._granulator(img)
-        P = min(self.P, len(self._frames) - 1)
-        frames = list(self._frames)[::-1][: P + 1]  # f_t, f_{t-1}, …
-        bands = self._bg.bands if self.config.background else None
-        if bands is not None and P >= 1 and gran.indptr is None and img.shape[2] == 3:
-            # the hot path: f_t, f_{t−1} and the background in one compiled pass
-            flat = [np.ascontiguousarray(f).reshape(H * W, 3) for f in frames[:2]]
-            m0, m1, bmean = K.mean_labels_tpe(gran.labels.ravel(), gran.n, *flat, *bands)
-            means = [m0, m1]
-        else:
-            means = gran.means(*frames[: min(self.config.object_maps + 1, P + 1)])
-            bmean = None if bands is None else gran.means(self._bg.mu.reshape(H, W, -1))[0]
-        if self.config.past != "background" and len(means) < P + 1:
-            means.extend(gran.means(*frames[len(means) : P + 1]))
-        cur = means[0]
-        dP = np.zeros(gran.n, bool)
-        if self.config.past != "background":
-            for p in range(1, P + 1):
-                dP |= np.abs(cur - means[p]).max(axis=1) > self.T2
-        if bmean is not None:
-            dP |= np.abs(cur - bmean).max(axis=1) > self.T2
-        low = np.zeros((H, W), bool)
-        upp = np.zeros((H, W), bool)
-        # the P filter outputs; those beyond the object map are computed when asked for
-        self._fm = (gran, frames, means, dP, self.T1, P)
-        # background shares of granules (variable-precision upper maps), filled as needed
-        self._share = np.full(gran.n, np.nan) if bands is not None else None
-        self._fm_cache: dict[int, tuple[np.ndarray, np.ndarray]] = {}
-        for c in range(1, min(self.config.object_maps, P) + 1):
-            lo_c, up_c = self._filter_map(c)
-            low |= lo_c
-            upp |= up_c
-        low, upp = low.ravel(), upp.ravel()
-        nl, nu = np.count_nonzero(low), np.count_nonzero(upp)
-        noise = nu - nl
-        snr = 20 * math.log10(nl / noise) if nl and noise else (math.inf if nl else -math.inf)
-        info = {
-            "frame": self.frame_index,
-            "granules": gran.n,
-            "P": P,
-            "T1": self.T1,
-            "T2": self.T2,
-            "low": nl,
-            "upp": nu,
-            "snr": snr,
-        }
-        # Algorithm 2: adapt for the next frame. **[decision]** the book gives no bounds; here
-        # T1 ∈ [T1₀/2, T1₀], T2 ∈ [T2₀, 2·T2₀], P ∈ [P₀, P_max], and each drifts back to its
-        # initial value when its condition no longer holds (else T2 runs away on scenes whose
-        # objects are mostly "boundary" by nature: uniform bodies changing only at their edges)
-        c = self.config
-        share = noise / nu if nu else 0.0
-        if nu and nl < c.min_low:
-            self.T1 = max(c.T1 / 2, self.T1 * 0.8)
-        else:
-            self.T1 = min(c.T1, self.T1 / 0.8)
-        if nu and share > c.max_noise:
-            self.T2 = min(2 * c.T2, self.T2 * 1.25)
-        else:
-            self.T2 = max(c.T2, self.T2 / 1.25)
-        if nu and nl >= c.min_low and share <= c.max_noise and snr < c.snr_min:
-            self.P = min(c.P_max, self.P + 2)
-        elif snr > c.snr_min + 6 and self.P > c.P:
-            self.P -= 1
-        info["noise_share"] = share
-        self._gran = gran
-        return low.reshape(H, W), upp.reshape(H, W), info
+    @property
+    def P(self) -> int:
+        """The filter's current ``P`` (Algorithm 2 adapts it)."""
+        return self.filter.P
 
-    def _filter_map(self, c: int) -> tuple[np.ndarray, np.ndarray]:
-        """``(low(O_c), upp(O_c))`` of the last frame (Eq. 4.3–4.6)."""
-        if c in self._fm_cache:
-            return self._fm_cache[c]
-        gran, frames, means, dP, T1, _ = self._fm
-        while len(means) <= c:
-            means.extend(gran.means(frames[len(means)]))
-        H, W = gran.shape
-        dc = np.abs(means[c - 1] - means[c]).max(axis=1) > T1
-        Ic = np.empty((H, W), np.bool_)
-        Uc = np.empty((H, W), np.uint8)
-        up_c = np.zeros((H, W), np.bool_)
-        low_in, upp_in = dP & dc, dP | dc
-        if self._share is not None and self.config.upper_share > 0:
-            # variable precision: outside I_c, U_c keeps the granules mostly off the background
-            loose = upp_in & ~low_in
-            upp_in &= low_in | (self._shares(loose) >= self.config.upper_share)
-        if K.lower_upper_inputs(gran.labels.ravel(), low_in, upp_in, Ic.ravel(), Uc.ravel()):
-            n, lab = cv2.connectedComponents(Uc, connectivity=8)
-            K.regions_meeting(lab.ravel(), Ic.ravel(), n, up_c.ravel())
-        self._fm_cache[c] = (Ic, up_c)
-        return self._fm_cache[c]
+    @property
+    def T1(self) -> float:
+        return self.filter.T1
 
-    def _shares(self, which: np.ndarray) -> np.ndarray:
-        """Each granule's share of pixels off the background (the three-point band test,
-        Eq. 2.8), computed for the granules of ``which`` not yet known; NaN for the others."""
-        need = which & np.isnan(self._share)
-        if need.any():
-            gran, frames = self._fm[0], self._fm[1]
-            img = np.ascontiguousarray(frames[0]).reshape(-1, 3)
-            bg = self._bg
-            if gran.indptr is None:
-                got = K.band_share(gran.labels.ravel(), need, img, *bg.bands, bg.E, bg.sigma_min)
-            else:  # overlapping granules: each granule's own pixels
-                off = bg.changed(img).reshape(gran.shape + (1,)).astype(np.float32)
-                got = gran.means(off)[0][:, 0]
-            self._share[need] = got[need]
-        return self._share
+    @property
+    def T2(self) -> float:
+        return self.filter.T2
+
+    @property
+    def _gran(self):  # noqa: ANN202 - the last frame's Granulation
+        return self.filter.gran
+
+    @property
+    def _bg(self) -> ThreePointModel:
+        return self.filter.bg
 
     @property
     def filter_maps(self) -> list[tuple[np.ndarray, np.ndarray]]:
         """The NRS filter's ``P`` outputs ``(low(O_c), upp(O_c))``, ``c = 1..P``, of the last
         frame (Eq. 4.3–4.6)."""
-        if not hasattr(self, "_fm"):
-            return []
-        return [self._filter_map(c) for c in range(1, self._fm[5] + 1)]
+        return self.filter.maps
 
     # -- step 4: velocity and acceleration granules ---------------------------------------------
     def _motion(self, t: _Track, *, acceleration: bool = True) -> tuple[np.ndarray, int]:
@@ -429,9 +103,7 @@ class NRFTTracker:
         return shift, self._reach(counts[free])
 
     def _reach(self, counts: np.ndarray) -> int:
-        """The ``|ℵ_V|`` that ``corners`` of the given corners reach (fewer if fewer count)."""
-        ranked = np.sort(counts)
-        return int(ranked[ranked.size - min(self.config.corners, ranked.size)])
+        return reach(counts, self.config.corners)
 
     def _granules(self, t: _Track, acceleration: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Predicted corner shift (4 × 2), the four corners' ``|ℵ_V|`` and which corners count
@@ -441,23 +113,16 @@ class NRFTTracker:
             return np.zeros((4, 2)), np.ones(4, np.int64), free
         cs = np.array(t.corners, np.float64)  # k × 4 × 2
         c = self.config
-        shift, counts = _granule_shift(cs, c.ThV, c.ThA, acceleration, c.accel_min)
+        shift, counts = granule_shift(cs, c.ThV, c.ThA, acceleration, c.accel_min)
         return shift, counts, free
 
     def _free_corners(self, t: _Track) -> np.ndarray:
-        """Which of the four corners carry the object's motion: with ``border="free"`` those
-        that did not lie on the frame's edge in the track's corner history (a corner held by
-        the edge moves with the frame, not the object), unless none is free; else all four."""
+        """Which of the four corners carry the object's motion (``border="free"``:
+        :func:`~granvid.track.nrft.motion.free_corners`); else all four."""
         if self.config.border != "free" or not t.corners or not self._frames:
-            return _ALL_CORNERS
+            return ALL_CORNERS
         H, W = self._frames[-1].shape[:2]
-        left = top = right = bottom = False
-        for c in t.corners:  # TL, TR, BR, BL: (x0, y0) first, (x1, y1) third
-            x0, y0, _, _, x1, y1, _, _ = c.ravel().tolist()
-            left, top = left or x0 <= 0.5, top or y0 <= 0.5
-            right, bottom = right or x1 >= W - 0.5, bottom or y1 >= H - 0.5
-        free = ~np.array([left or top, right or top, right or bottom, left or bottom], dtype=bool)
-        return free if free.any() else _ALL_CORNERS
+        return free_corners(t.corners, W, H)
 
     def _predict(self, t: _Track, W: int, H: int) -> Box:
         """Eq. 4.12 per corner; **[decision]** the four corner moves are averaged into one
@@ -509,39 +174,6 @@ class NRFTTracker:
         )
         return 1.0 - w / int(counts.sum())
 
-    # -- step 6: intuitionistic entropy -----------------------------------------------------------
-    def _ei(
-        self,
-        t: _Track,
-        ri: np.ndarray,
-        inv: np.ndarray,
-        size: np.ndarray,
-        W: int,
-        pred: Box,
-        shift: np.ndarray,
-        nm: int,
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """``EI_O`` and ``EI_B`` for track ``t`` of every granule of a region at once: ``ri`` its
-        flat pixel indices, ``inv`` each pixel's granule (0..G−1), ``size`` the granules'
-        pixel counts in the region; ``nm`` is the model's pixel count."""
-        G = size.size
-        inside = np.bincount(inv, t.mask.ravel()[ri], G) if t.mask is not None else np.zeros(G)
-        ro = 1.0 - (max(nm, 1) - inside) / max(nm, 1)  # RO = 1 − ‖O_m − ℵ‖/‖O_m‖
-        npo = np.zeros(G)
-        for m in t.models:  # P': the models holding most of the granule
-            npo += np.bincount(inv, m.ravel()[ri], G) * 2 > size
-        npo /= max(len(t.models), 1)
-        ys, xs = np.divmod(ri, W)
-        d = shift.mean(axis=0)
-        xs2, ys2 = xs + d[0], ys + d[1]
-        hit = (xs2 >= pred.x) & (xs2 < pred.x1) & (ys2 >= pred.y) & (ys2 < pred.y1)
-        frac = np.bincount(inv, hit, G) / size  # |l̃ ∩ L̃| / |l̃|
-        npr = npo * frac
-        ei_o = intuitionistic_entropy(ro, npr)
-        if self.config.complement == "one-minus":
-            return ei_o, 1.0 - ei_o
-        return ei_o, intuitionistic_entropy(1.0 - ro, (1.0 - npo) * (1.0 - frac))
-
     # -- the per-frame algorithm ------------------------------------------------------------------
     def update(self, frame: Frame | np.ndarray) -> list[Track]:
         """Process one frame; returns the confirmed tracks (moving, stopped or occluded)."""
@@ -566,7 +198,7 @@ class NRFTTracker:
             prev, fg = self._bg_pending
             self._bg.update(np.ascontiguousarray(prev).reshape(-1, 3), fg)
             self._bg_pending = None
-        low, upp, info = self._filter(img)
+        low, upp, info = self.filter(img, self._frames, self.frame_index)
         gfg = None
         if self.config.object_map == "granular":
             # the granular segmenter's decision (segment/granular.py) on this frame's granules:
@@ -758,7 +390,10 @@ class NRFTTracker:
         scores = np.empty((len(ts), size.size))
         for k, t in enumerate(ts):
             nm = np.count_nonzero(t.mask) if t.mask is not None else 0
-            ei_o, ei_b = self._ei(t, ri, inv, size, W, t.predicted or t.box, self._motion(t)[0], nm)
+            ei_o, ei_b = granule_entropies(
+                t.mask, list(t.models), ri, inv, size, W, t.predicted or t.box,
+                self._motion(t)[0], nm, self.config.complement,
+            )  # fmt: skip
             scores[k] = ei_b - ei_o
             t.diag["ei_o"], t.diag["ei_b"] = float(ei_o.mean()), float(ei_b.mean())
         best = np.argmax(scores, axis=0)  # the first of equal scores, as a loop would keep

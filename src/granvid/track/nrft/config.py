@@ -1,0 +1,167 @@
+"""NRFT's parameters: the book's (ch. 4, SPEC §4) and the documented decisions."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from granvid.errors import ParameterError, check_choice
+
+__all__ = ["NRFTConfig"]
+
+
+@dataclass(frozen=True)
+class NRFTConfig:
+    """Every parameter of :class:`~granvid.track.nrft.NRFTTracker`; the steps named are those
+    of the package docstring (:mod:`granvid.track.nrft`). Pixel values are at the processing
+    size (``granvid track`` and ``analyze`` process at 240 px height).
+
+    Attributes
+    ----------
+    thr : float, default 30
+        ``Thr`` of the spatio-color granules (Eq. 3.1), gray levels (step 1).
+    T1, T2 : float, default 15
+        Granule change thresholds of ``δ_c`` (consecutive frames) and ``δ_P`` (against
+        ``f_{t−p}`` and the background), Eq. 4.1–4.2; adapted per frame by Algorithm 2 within
+        ``[T1/2, T1]`` and ``[T2, 2·T2]`` (step 3).
+    P, P_max : int, default 4, 8
+        Frames of history of the filter and the corner granules (Eq. 4.3–4.12); Algorithm 2
+        raises ``P`` by 2 up to ``P_max`` when the filter's SNR is low.
+    ThV, ThA : float, default 2, 1.5
+        Velocity and acceleration granule widths, px (L∞), Eq. 4.8–4.11 (step 4).
+    accel_min : int, default 2
+        **[decision]** members an acceleration granule needs to add to the prediction; 1 is the
+        literal Eq. 4.12.
+    Th_O : float, default 0.5
+        Location roughness ``RÕ`` above which the intuitionistic-entropy step runs (Eq. 4.13,
+        steps 5–6).
+    thr_c : float, default 5
+        Colour-granule bin width per channel (Eq. 3.5) of ``RÕ``.
+    min_area : int, default 40
+        Smallest object-map region taken as a detection, px.
+    min_low : int, default 20
+        Algorithm 2: fewer lower-approximation pixels than this lowers ``T1``.
+    max_noise : float, default 0.9
+        Algorithm 2: a boundary share above this raises ``T2``.
+    snr_min : float, default −6
+        Algorithm 2: a filter SNR (Eq. 4.7, dB) below this raises ``P``.
+    max_missing : int, default 20
+        Frames a confirmed track coasts without support before it ends (step 7).
+    match_iou : float, default 0.1
+        IoU between a track's prediction and a region for the region to support it.
+    partial : float, default 0.95
+        A region below ``partial`` × the model's median area (or above its inverse) raises an
+        occlusion (merge) suspicion (step 5).
+    object_maps : int, default 1
+        **[decision]** how many of the ``P`` filter maps form the object map (1: the change
+        ``t−1 → t`` confirmed by ``δ_P``).
+    background : bool, default True
+        **[decision]** ``δ_P`` also holds the granules off the long-horizon three-point
+        background (step 1); False gives the literal inputs.
+    join : int, default 7
+        **[decision]** object-map regions closer than this many px are one object.
+    past : {"background", "frames"}, default "background"
+        ``δ_P`` against the background only, or also against each of the last ``P`` frames
+        (the literal Eq. 4.2).
+    overlap : bool, default False
+        Overlapping spatio-color granules (**[decision]** non-overlapping for speed).
+    complement : {"recompute", "one-minus"}, default "recompute"
+        ``EI_B`` recomputed for the granule put in the background, or ``1 − EI_O`` (step 6).
+    object_map : {"upper", "lower", "granular"}, default "upper"
+        Objects split from the upper or the lower filter maps, or **[switch]** from the
+        granular segmenter's decision on this frame's granules (step 2).
+    upper_share : float, default 0.7
+        **[decision]** variable precision of the upper maps: a granule of ``U_c`` outside
+        ``I_c`` stays when at least this share of its pixels is off the background; 0 is the
+        literal Eq. 4.6.
+    corners : int, default 4
+        **[decision]** of the four box corners, how many must show consistent shifts to confirm
+        a track (2 suits pedestrians).
+    border : {"free", "all"}, default "free"
+        **[decision]** corners held by the frame's edge are left out of the counts, or all count.
+    noise_window : float, default 1
+        **[decision]** a noise shift (``|ℵ_V| = 1`` on every corner) in the last
+        ``noise_window · P`` frames blocks confirmation.
+    beta : float, default 0.5
+        ``object_map="granular"``: the inclusion degree a granule needs.
+    pace : float, default 0.5
+        **[decision]** confirmation needs a net corner move of at least ``pace · ThV`` px per
+        frame (a jittering distractor's shifts cancel out).
+
+    :meth:`crowd` is the setting measured on TUD-Campus (``docs/results/ch4.md``). String
+    fields are checked: a typo is a :class:`~granvid.errors.ParameterError`, never a silent
+    change of method.
+    """
+
+    thr: float = 30.0
+    T1: float = 15.0
+    T2: float = 15.0
+    P: int = 4
+    P_max: int = 8
+    ThV: float = 2.0
+    ThA: float = 1.5
+    accel_min: int = 2
+    Th_O: float = 0.5
+    thr_c: float = 5.0
+    min_area: int = 40
+    min_low: int = 20
+    max_noise: float = 0.9
+    snr_min: float = -6.0
+    max_missing: int = 20
+    match_iou: float = 0.1
+    partial: float = 0.95
+    object_maps: int = 1
+    background: bool = True
+    join: int = 7
+    past: str = "background"
+    overlap: bool = False
+    complement: str = "recompute"
+    object_map: str = "upper"
+    upper_share: float = 0.7
+    corners: int = 4
+    border: str = "free"
+    noise_window: float = 1.0
+    beta: float = 0.5
+    pace: float = 0.5
+
+    @classmethod
+    def crowd(cls, **overrides) -> NRFTConfig:
+        """Pedestrians on real video: finer granules (Thr 15), objects from the lower maps,
+        ``ThV`` 4 px, two consistent corners, every corner counted (``border="all"``) and no
+        noise window (a walker's box jitters like a noise mover's). Chosen on TUD-Campus
+        itself, it fails synthetic scenes and OTB Crossing's walker, so it is not the default
+        (the numbers: ``docs/results/ch4.md``)."""
+        base = {
+            "thr": 15.0,
+            "object_map": "lower",
+            "ThV": 4.0,
+            "corners": 2,
+            "border": "all",
+            "noise_window": 0.0,
+        }
+        return cls(**{**base, **overrides})
+
+    def __post_init__(self) -> None:
+        if self.P < 1 or self.P_max < self.P:
+            raise ParameterError(f"need 1 <= P <= P_max, got P={self.P}, P_max={self.P_max}")
+        if self.thr <= 0 or self.T1 <= 0 or self.T2 <= 0:
+            raise ParameterError("thr, T1 and T2 must be > 0")
+        check_choice("object_map", self.object_map, ("upper", "lower", "granular"))
+        check_choice("past", self.past, ("background", "frames"))
+        check_choice("border", self.border, ("free", "all"))
+        check_choice("complement", self.complement, ("recompute", "one-minus"))
+        if not 0.0 <= self.upper_share <= 1.0:
+            raise ParameterError(f"upper_share must be in [0, 1], got {self.upper_share}")
+        if self.accel_min < 1:
+            raise ParameterError(f"accel_min must be >= 1, got {self.accel_min}")
+        if not 1 <= self.corners <= 4:
+            raise ParameterError(f"corners must be 1..4, got {self.corners}")
+        if not 0 < self.beta <= 1 or not self.pace >= 0:
+            raise ParameterError(f"need 0 < beta <= 1 and pace >= 0, got {self.beta}, {self.pace}")
+        if not self.noise_window >= 0:
+            raise ParameterError(f"noise_window must be >= 0, got {self.noise_window}")
+        if self.object_maps < 1 or self.join < 0 or self.min_area < 1 or self.max_missing < 0:
+            raise ParameterError(
+                "need object_maps >= 1, join >= 0, min_area >= 1 and max_missing >= 0"
+            )
+        if not 0 < self.partial <= 1 or not 0 <= self.match_iou <= 1 or self.thr_c < 1:
+            raise ParameterError("need 0 < partial <= 1, 0 <= match_iou <= 1 and thr_c >= 1")

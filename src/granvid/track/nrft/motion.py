@@ -1,0 +1,74 @@
+"""Step 4: velocity and acceleration granules of a track's box corners (Eq. 4.8–4.12)."""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+__all__ = ["granule_shift", "free_corners", "reach"]
+
+ALL_CORNERS = np.ones(4, bool)
+
+
+@njit(cache=True)
+def granule_shift(cs, ThV, ThA, acceleration, min_a):  # pragma: no cover - compiled
+    """Eq. 4.8–4.12 for the corner history ``cs`` (``k × 4 × 2``, ``k ≥ 2``): per corner the
+    velocity granule ``ℵ_V`` (shifts within ``ThV`` of the latest, L∞), the acceleration
+    granule ``ℵ_A`` likewise with ``ThA``; returns the predicted shift ``mean(ℵ_V)`` (+
+    ``mean(ℵ_A)`` when ``acceleration``, ``k ≥ 3`` and ``|ℵ_A| ≥ min_a``), ``4 × 2``, and the
+    four ``|ℵ_V|`` in corner order."""
+    k = cs.shape[0]
+    shift = np.zeros((4, 2))
+    counts = np.zeros(4, np.int64)
+    for q in range(4):
+        lx = cs[k - 1, q, 0] - cs[k - 2, q, 0]
+        ly = cs[k - 1, q, 1] - cs[k - 2, q, 1]
+        n = 0
+        sx = 0.0
+        sy = 0.0
+        for i in range(1, k):
+            vx = cs[i, q, 0] - cs[i - 1, q, 0]
+            vy = cs[i, q, 1] - cs[i - 1, q, 1]
+            if max(abs(vx - lx), abs(vy - ly)) <= ThV:
+                n += 1
+                sx += vx
+                sy += vy
+        shift[q, 0] = sx / n
+        shift[q, 1] = sy / n
+        counts[q] = n
+        if acceleration and k >= 3:
+            ax_l = lx - (cs[k - 2, q, 0] - cs[k - 3, q, 0])
+            ay_l = ly - (cs[k - 2, q, 1] - cs[k - 3, q, 1])
+            m = 0
+            sx = 0.0
+            sy = 0.0
+            for i in range(2, k):
+                ax = (cs[i, q, 0] - cs[i - 1, q, 0]) - (cs[i - 1, q, 0] - cs[i - 2, q, 0])
+                ay = (cs[i, q, 1] - cs[i - 1, q, 1]) - (cs[i - 1, q, 1] - cs[i - 2, q, 1])
+                if max(abs(ax - ax_l), abs(ay - ay_l)) <= ThA:
+                    m += 1
+                    sx += ax
+                    sy += ay
+            if m >= min_a:
+                shift[q, 0] += sx / m
+                shift[q, 1] += sy / m
+    return shift, counts
+
+
+def reach(counts: np.ndarray, corners: int) -> int:
+    """The ``|ℵ_V|`` that ``corners`` of the given corners reach (fewer if fewer count)."""
+    ranked = np.sort(counts)
+    return int(ranked[ranked.size - min(corners, ranked.size)])
+
+
+def free_corners(history, W: int, H: int) -> np.ndarray:  # noqa: ANN001 - corner arrays
+    """Which of the four corners (TL, TR, BR, BL) carry the object's motion: those that did not
+    lie on the frame's edge anywhere in the corner ``history`` (a corner held by the edge moves
+    with the frame, not the object); all four when none is free."""
+    left = top = right = bottom = False
+    for c in history:  # TL, TR, BR, BL: (x0, y0) first, (x1, y1) third
+        x0, y0, _, _, x1, y1, _, _ = c.ravel().tolist()
+        left, top = left or x0 <= 0.5, top or y0 <= 0.5
+        right, bottom = right or x1 >= W - 0.5, bottom or y1 >= H - 0.5
+    free = ~np.array([left or top, right or top, right or bottom, left or bottom], dtype=bool)
+    return free if free.any() else ALL_CORNERS

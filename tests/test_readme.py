@@ -1,0 +1,86 @@
+"""The README's snippets are tests: a newcomer who follows it top to bottom hits no error and
+no silent empty result.
+
+Every ```python block runs, in order, in one namespace, in a fresh folder (the first one makes
+the scene the others read), and each must print something. Every ``granvid`` line of the
+"Command line" block runs through the CLI in the same folder, in order, and must exit 0; the
+lines on ``../shared/data`` run when the real sequences are there (linked in, never copied).
+"""
+
+import contextlib
+import io
+import os
+import re
+import shlex
+from pathlib import Path
+
+import pytest
+
+from granvid.cli import main
+
+ROOT = Path(__file__).resolve().parents[1]
+README = (ROOT / "README.md").read_text(encoding="utf-8")
+DATA = ROOT.parent / "shared" / "data"
+
+
+def _blocks(lang: str, after: str = "") -> list[str]:
+    text = README[README.index(after) :] if after else README
+    return re.findall(rf"```{lang}\n(.*?)```", text, flags=re.S)
+
+
+@pytest.fixture
+def in_tmp(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    return tmp_path
+
+
+@pytest.mark.slow
+def test_the_python_snippets_run_and_show_something(in_tmp):
+    blocks = _blocks("python")
+    assert len(blocks) >= 3
+    namespace: dict = {}
+    for k, code in enumerate(blocks, 1):
+        out = io.StringIO()
+        with contextlib.redirect_stdout(out):
+            exec(compile(code, f"README.md python block {k}", "exec"), namespace)  # noqa: S102
+        assert out.getvalue().strip(), f"README python block {k} prints nothing:\n{code}"
+    # the ch. 7 block finds the scene's labelled events, not nothing
+    assert "new" in out.getvalue() or "update" in out.getvalue()
+
+
+def _commands() -> list[list[str]]:
+    block = _blocks("sh", after="## Command line")[0]
+    lines = block.replace("\\\n", " ").splitlines()
+    cmds = []
+    for line in lines:
+        line = line.split("  #")[0].strip()
+        if line.startswith("granvid "):
+            cmds.append(shlex.split(line)[1:])
+    return cmds
+
+
+@pytest.mark.slow
+def test_the_command_line_examples_run_in_order(in_tmp, capsys):
+    cmds = _commands()
+    assert len(cmds) >= 12
+    if DATA.is_dir():  # the README's relative ../shared/data, as a user's checkout has it
+        (in_tmp.parent / "shared").mkdir(exist_ok=True)
+        link = in_tmp.parent / "shared" / "data"
+        if not link.exists():
+            os.symlink(DATA, link)
+    ran = 0
+    for argv in cmds:
+        if any("../shared/data" in a for a in argv) and not DATA.is_dir():
+            continue  # reported by the skip below
+        if argv[0] == "segment" and any("shared/data" in a for a in argv):
+            argv = [*argv, "--frames", "470:520"]  # the measured part is slow: a stretch
+        if argv[0] == "track" and any("Crossing" in a for a in argv):
+            argv = [*argv, "--frames", "0:40"]
+        rc = main(argv)
+        err = capsys.readouterr().err
+        assert rc == 0, f"granvid {' '.join(argv)} -> {rc}: {err}"
+        assert "Traceback" not in err
+        ran += 1
+    assert (in_tmp / "out" / "a" / "report.html").is_file()
+    if not DATA.is_dir():
+        pytest.skip(f"ran {ran} lines; the ../shared/data lines need {DATA}")
