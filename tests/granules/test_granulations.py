@@ -32,6 +32,7 @@ def test_windows_cover_and_crop():
     assert g.labels.min() == 0 and g.labels.max() == 8
     np.testing.assert_array_equal(g.size.reshape(3, 3), [[12, 12, 4], [12, 12, 4], [6, 6, 2]])
     np.testing.assert_array_equal(g.bbox[8], [6, 8, 7, 10])
+    np.testing.assert_array_equal(g.boxes()[8], [6, 8, 1, 2])  # x, y, w, h
     img = np.arange(70, dtype=np.uint8).reshape(10, 7)
     gw = windows((10, 7), 4, 3, image=img)
     assert gw.mean[0, 0] == pytest.approx(img[:4, :3].mean())

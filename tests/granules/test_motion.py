@@ -31,8 +31,10 @@ def test_one_moving_square_is_one_motion_granule_with_its_velocity():
     # change jitters; the conceptualizer's default reference, the extent, is exact: see
     # tests/concept)
     assert np.all(d[:, 1] > 0) and np.all(np.abs(d[:, 0]) <= 1)
-    x0, y0, x1, y1 = g.box[big]
+    x0, y0, x1, y1 = g.extents[big]
     assert y0 >= 20 and y1 <= 32 and x1 <= 5 + 3 * 9 + 12
+    b = g.boxes()[big]  # the public convention: x, y, w, h
+    assert (b.x, b.y, b.x1, b.y1) == (x0, y0, x1, y1)
 
 
 def test_second_layer_joins_overlapping_pairs_only():

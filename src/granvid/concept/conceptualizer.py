@@ -186,7 +186,7 @@ class Conceptualizer:
             return []
         order = np.argsort(-g.size, kind="stable")
         label = _group_boxes(
-            g.box[order].astype(np.float64), axes[order].astype(np.int64),
+            g.extents[order].astype(np.float64), axes[order].astype(np.int64),
             float(self.config.near), float(self.config.near_scale),
         )  # fmt: skip
         return [order[label == k] for k in range(int(label.max()) + 1)]
@@ -203,7 +203,7 @@ class Conceptualizer:
         prev = np.array(list(self._prev.values()), float)  # xyxy
         owner = []
         for gr in groups:
-            bb = g.box[gr]
+            bb = g.extents[gr]
             b = np.r_[bb[:, :2].min(0), bb[:, 2:].max(0)].astype(float)
             iw = np.clip(np.minimum(b[2], prev[:, 2]) - np.maximum(b[0], prev[:, 0]), 0, None)
             ih = np.clip(np.minimum(b[3], prev[:, 3]) - np.maximum(b[1], prev[:, 1]), 0, None)
@@ -212,7 +212,7 @@ class Conceptualizer:
             owner.append(k if share[k] >= 0.5 else -1 - len(owner))
         merged: dict[int, list[tuple[list[np.ndarray], np.ndarray, int]]] = {}
         for k, gr in zip(owner, groups):
-            bb = g.box[gr]
+            bb = g.extents[gr]
             b = np.r_[bb[:, :2].min(0), bb[:, 2:].max(0)]
             ax = int(axis[gr[np.argmax(g.size[gr])]])
             for members in merged.setdefault(k, []):
@@ -268,7 +268,7 @@ class Conceptualizer:
         all_boxes, now_boxes, parts = [], [], []
         for gr in groups:
             cnt = g.count[gr]  # members × P
-            bb = g.box[gr]
+            bb = g.extents[gr]
             all_boxes.append(np.r_[bb[:, :2].min(0), bb[:, 2:].max(0)])
             ext = np.full((g.P, 2), np.nan)
             cen = None
@@ -279,7 +279,7 @@ class Conceptualizer:
                 with np.errstate(invalid="ignore", divide="ignore"):
                     cen = (np.nan_to_num(g.centroid[gr]) * cnt[..., None]).sum(0) / tot[:, None]
                 cen[tot == 0] = np.nan
-            cur = g.bbox[gr][cnt[:, 0] > 0, 0]
+            cur = g.slice_extents[gr][cnt[:, 0] > 0, 0]
             now_boxes.append(
                 np.r_[cur[:, :2].min(0), cur[:, 2:].max(0)] if cur.size else all_boxes[-1]
             )

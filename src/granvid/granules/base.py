@@ -82,9 +82,17 @@ class Granulation:
             return np.diff(self.indptr)
         return np.bincount(self.labels.ravel(), minlength=self.n)
 
+    def boxes(self) -> np.ndarray:
+        """``n × 4`` float ``x, y, w, h`` of each granule (the box convention of
+        :class:`~granvid.types.Box`)."""
+        b = self.bbox.astype(np.float64)
+        b[:, 2:] -= b[:, :2]
+        return b
+
     @property
     def bbox(self) -> np.ndarray:
-        """``n × 4`` int32 ``x0, y0, x1, y1`` (exclusive) of each granule (spatial extent)."""
+        """``n × 4`` int32 ``x0, y0, x1, y1`` (exclusive) of each granule: the spatial extent
+        the kernels work on; :meth:`boxes` gives the public ``x, y, w, h``."""
         if self._bbox is None:
             H, W = self.shape[-2:]
             if self.indptr is not None:

@@ -45,7 +45,7 @@ import numpy as np
 
 from granvid.errors import ParameterError
 from granvid.granules import _kernels as K
-from granvid.types import to_gray
+from granvid.types import Box, to_gray
 
 __all__ = ["MotionGranules", "MotionGranulator", "displacements", "choose_P"]
 
@@ -54,10 +54,13 @@ __all__ = ["MotionGranules", "MotionGranulator", "displacements", "choose_P"]
 class MotionGranules:
     """The motion granules of one frame.
 
-    ``count[m, p]``, ``centroid[m, p]`` (``y, x``, NaN for an empty slice) and ``bbox[m, p]``
-    (``x0, y0, x1, y1``) describe slice ``p`` (pair ``p + 1`` of Eq. 7.1) of granule ``m``;
-    ``size[m]`` is its pixel count over all slices and ``box[m]`` its bounding box over all
-    slices. ``labels`` (``P × H × W`` int32, −1 outside) are the first-layer granules and
+    ``count[m, p]``, ``centroid[m, p]`` (``y, x``, NaN for an empty slice) and
+    ``slice_extents[m, p]`` describe slice ``p`` (pair ``p + 1`` of Eq. 7.1) of granule ``m``;
+    ``size[m]`` is its pixel count over all slices and ``extents[m]`` its extent over all
+    slices. Extents are the kernels' ``[x0, y0, x1, y1)`` pixel ranges (``x1``, ``y1``
+    exclusive, as :attr:`granvid.granules.Granulation.bbox`); :meth:`boxes` gives them in the
+    box convention of every public result (``x, y, w, h``, :class:`~granvid.types.Box`).
+    ``labels`` (``P × H × W`` int32, −1 outside) are the first-layer granules and
     ``motion_of[g]`` their motion granule (−1 for a dropped one); ``tau`` the binarized maps.
     """
 
@@ -65,9 +68,9 @@ class MotionGranules:
     thr_t: float
     count: np.ndarray
     centroid: np.ndarray
-    bbox: np.ndarray
+    slice_extents: np.ndarray
     size: np.ndarray
-    box: np.ndarray
+    extents: np.ndarray
     labels: np.ndarray
     motion_of: np.ndarray
     tau: np.ndarray | None = None  # P × H × W binarized TV (τ_p), when computed by update()
@@ -75,6 +78,10 @@ class MotionGranules:
 
     def __len__(self) -> int:
         return int(self.size.size)
+
+    def boxes(self) -> list[Box]:
+        """Each granule's extent over all slices as a :class:`~granvid.types.Box`."""
+        return [Box(x0, y0, x1 - x0, y1 - y0) for x0, y0, x1, y1 in self.extents.tolist()]
 
     def mask(self, m: int | np.ndarray, p: int | None = None) -> np.ndarray:
         """Pixels of granule(s) ``m`` in slice ``p`` (all slices when ``None``), H × W bool."""
