@@ -28,7 +28,7 @@ from granvid.concept import Conceptualizer, FrameConcept
 from granvid.metrics.trust import TrustScorer
 from granvid.types import Frame, FrameResult, Track, iou_matrix
 
-__all__ = ["Analyzer", "AnalysisFrame", "Tracking", "analyze"]
+__all__ = ["Analyzer", "AnalysisFrame", "Scoring", "Tracking", "analyze"]
 
 
 @dataclass
@@ -38,6 +38,7 @@ class AnalysisFrame(FrameResult):
 
     concept: FrameConcept | None = None
     trust: list[dict[str, Any]] = field(default_factory=list)
+    frame_values: dict[str, float] = field(default_factory=dict)  # a frame's own indices (ℵI)
 
 
 class Tracking:
@@ -58,6 +59,57 @@ class Tracking:
             rows = self.trust.update(frame.image, visible)
             timings["trust"] = time.perf_counter() - t0 - timings["track"]
         return AnalysisFrame(frame.index, frame.timestamp, tracks, [], timings, trust=rows)
+
+
+class Scoring:
+    """A stage of :func:`granvid.run.run` that scores given tracks (``granvid trust``): each
+    frame's boxes from ``tracks`` (a :class:`~granvid.io.groundtruth.MOTTable`, 0-based, at the
+    processing size) scored by ``scorer``; with ``depth`` (a depth convention, ``"kinect"`` or
+    ``"ir"``; frames carry depth maps) every row also gets ED (Eq. 5.7–5.8, its box as the
+    segment) and the frame ℵI (Eq. 5.9–5.11, the union of its boxes over the last three depth
+    maps), NaN where a segment is degenerate. The result carries ``trust`` (the rows) and
+    ``frame_values`` (``aleph_i``)."""
+
+    def __init__(self, tracks: Any, scorer: TrustScorer, *, depth: str | None = None) -> None:
+        self.tracks, self.scorer, self.depth = tracks, scorer, depth
+        self.depths: list[np.ndarray] = []
+
+    def __call__(self, frame: Frame) -> AnalysisFrame:
+        from granvid.types import Box
+
+        ids, boxes = self.tracks.at(frame.index + 1)
+        bx = {int(i): Box(*b) for i, b in zip(ids, boxes)}
+        rows = self.scorer.update(frame.image, bx)
+        out = AnalysisFrame(frame.index, frame.timestamp, trust=rows)
+        if self.depth is not None and rows:
+            out.frame_values = {"aleph_i": self._depth_indices(frame, bx, rows)}
+        elif self.depth is not None:
+            self._depth_indices(frame, bx, rows)
+        return out
+
+    def _depth_indices(self, f: Frame, boxes: dict, rows: list[dict]) -> float:
+        from granvid.errors import ParameterError
+        from granvid.metrics.trust import aleph_i_index, ed_index
+
+        d = np.asarray(f.depth, np.float64)
+        self.depths.append(d)
+        del self.depths[:-3]
+        union = np.zeros(d.shape, bool)
+        for r in rows:
+            seg = np.zeros(d.shape, bool)
+            rs, cs = boxes[r["id"]].pixel_slices(d.shape[1], d.shape[0])
+            seg[rs, cs] = True
+            union |= seg
+            try:
+                r["ed"] = ed_index(d, seg, convention=self.depth)
+            except ParameterError:
+                r["ed"] = float("nan")
+        if len(self.depths) < 2 or not rows:
+            return float("nan")
+        try:
+            return float(aleph_i_index(self.depths, union))
+        except ParameterError:
+            return float("nan")
 
 
 class Analyzer:

@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import argparse
 import time
-from pathlib import Path
 
 from granvid.cli import command
 
@@ -50,12 +49,14 @@ def run(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     check_length(args)
     out = output_folder(args) if args.output else None
+    from granvid.evaluate import evaluate_masks, evaluate_mot, evaluate_otb
+
     if args.format == "mot":
-        metrics, headline = _mot(args)
+        metrics, headline = evaluate_mot(args.gt, args.pred, length=args.length, mot17=args.mot17)
     elif args.format == "otb":
-        metrics, headline = _otb(args)
+        metrics, headline = evaluate_otb(args.gt, args.pred)
     else:
-        metrics, headline = _masks(args)
+        metrics, headline = evaluate_masks(args.gt, args.pred)
     width = max(len(k) for k in metrics)
     for k, v in metrics.items():
         print(f"{k:>{width}}  {v:.6g}" if isinstance(v, float) else f"{k:>{width}}  {v}")
@@ -77,87 +78,3 @@ def run(args: argparse.Namespace) -> int:
             },
         )
     return 0
-
-
-def _mot(args: argparse.Namespace):
-    import numpy as np
-
-    from granvid.io.groundtruth import read_mot
-    from granvid.metrics.hota import HOTAAccumulator, mot_preprocess
-    from granvid.metrics.mot import MOTAccumulator
-
-    gt = read_mot(args.gt)
-    pred = read_mot(args.pred)
-    n = args.length or int(max(gt.frame.max(initial=0), pred.frame.max(initial=0)))
-    if args.mot17:
-        frames = mot_preprocess(gt, pred, n)
-    else:
-        g = gt.select(gt.conf != 0)
-        frames = []
-        for t in range(1, n + 1):
-            gi, gb = g.at(t)
-            pi, pb = pred.at(t)
-            frames.append((gi, gb, pi, pb))
-    acc, hacc = MOTAccumulator(), HOTAAccumulator()
-    for gi, gb, pi, pb in frames:
-        acc.update(gi, gb, pi, pb)
-        hacc.update(gi, gb, pi, pb)
-    m = acc.summary()
-    h = hacc.summary()
-    out = {k: (float(v) if isinstance(v, float | np.floating) else int(v)) for k, v in m.items()}
-    for k in ("HOTA", "DetA", "AssA", "DetRe", "DetPr", "AssRe", "AssPr", "LocA"):
-        out[k] = float(h[f"{k}_AUC"])
-    headline = {
-        "MOTA": out["MOTA"],
-        "IDF1": out["IDF1"],
-        "IDSW": out["IDSW"],
-        "HOTA": out["HOTA"],
-        "frames": n,
-        "tracks": len(set(pred.id.tolist())),
-    }
-    return out, headline
-
-
-def _otb(args: argparse.Namespace):
-    from granvid.errors import ParameterError
-    from granvid.io.groundtruth import read_otb
-    from granvid.metrics.tracking import otb_ope
-
-    gt, pred = read_otb(args.gt), read_otb(args.pred)
-    if len(pred) != len(gt):
-        raise ParameterError(
-            f"{args.pred} has {len(pred)} boxes, {args.gt} has {len(gt)}; "
-            "OTB compares the same frames"
-        )
-    s = otb_ope(pred, gt).summary()
-    return s, {k: s[k] for k in ("mean_iou", "success_auc", "precision_20")} | {"frames": len(gt)}
-
-
-def _masks(args: argparse.Namespace):
-    import cv2
-
-    from granvid.errors import SourceError
-    from granvid.io.groundtruth import CDnetGroundTruth
-    from granvid.io.sources import read_image
-    from granvid.metrics import CDnetAccumulator
-
-    gt = CDnetGroundTruth(args.gt)
-    pred_dir = Path(args.pred)
-    if not pred_dir.is_dir():
-        raise SourceError(f"{pred_dir}: not a folder of predicted masks")
-    acc = CDnetAccumulator(gt.roi)
-    missing = []
-    for f in gt.evaluable_frames():
-        p = pred_dir / f"bin{f:06d}.png"
-        if not p.is_file():
-            missing.append(f)
-            continue
-        m = read_image(p, cv2.IMREAD_GRAYSCALE)
-        if m is None:
-            raise SourceError(f"{p}: cannot read mask")
-        acc.update(m > 127, gt.labels(f))
-    if not acc.per_frame:
-        raise SourceError(f"{pred_dir}: no bin%06d.png mask for any evaluated frame")
-    s = acc.summary()
-    s["frames_missing"] = len(missing)
-    return s, {k: float(s[k]) for k in ("F", "Re", "Pr", "PWC")} | {"frames": len(acc.per_frame)}

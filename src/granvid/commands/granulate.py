@@ -5,8 +5,7 @@ from __future__ import annotations
 import argparse
 
 from granvid.cli import command
-
-METHODS = ("windows", "quadtree", "spatio-color", "spatio-temporal")
+from granvid.granules.draw import METHODS
 
 
 @command("granulate", "draw the granules of an image or video frames")
@@ -61,84 +60,11 @@ def _thresholds(text: str) -> list[float | None]:
     return out
 
 
-def _makers(args: argparse.Namespace, thrs: list[float | None]) -> list:
-    """One granulator per threshold."""
-    from granvid.granules import Quadtree, SpatioColor, SpatioTemporal, windows
-    from granvid.types import to_gray
-
-    makers = []
-    for t in thrs:
-        if args.method == "windows":
-            makers.append(lambda im, t=int(t): windows(im.shape[:2], t, image=im))
-        elif args.method == "quadtree":
-            q = Quadtree(threshold=t)
-            makers.append(lambda im, q=q: q(to_gray(im)))
-        elif args.method == "spatio-color":
-            makers.append(SpatioColor(t, connectivity=args.connectivity, overlap=args.overlap))
-        else:
-            makers.append(SpatioTemporal(args.P, thr_t=t, connectivity=args.connectivity))
-    return makers
-
-
-class _Panels:
-    """The stage: every threshold's granules of the frame, drawn (``None`` for a frame before
-    the range, which spatio-temporal granules only remember). Result: the panel strip, the
-    first panel, and a ``granules.csv`` row per threshold."""
-
-    def __init__(self, args: argparse.Namespace, thrs: list[float | None], start: int) -> None:
-        self.method, self.thrs, self.start = args.method, thrs, start
-        self.makers = _makers(args, thrs)
-
-    def __call__(self, f):  # noqa: ANN001, ANN204
-        import time
-
-        from granvid.granules.draw import draw_granules, panel
-
-        pics, titles, rows = [], [], []
-        for t, make in zip(self.thrs, self.makers):
-            t1 = time.perf_counter()
-            if self.method == "spatio-temporal":
-                g = make.update(f.image)
-                if g is None:
-                    continue
-                shown = g.params["thr_t"]
-                pic = draw_granules(f.image, g, moving=g.mean[:, 0] >= shown)
-            else:
-                g = make(f.image)
-                pic = draw_granules(f.image, g)
-                shown = g.params.get("threshold", t)  # quadtree's GrTh may come from its rule
-            ms = 1000 * (time.perf_counter() - t1)
-            rows.append({"frame": f.index, "thr": shown, "granules": g.n, "ms": ms})
-            pics.append(pic)
-            titles.append(f"{self.method} {shown:.4g}: {g.n} granules")
-        if not pics or f.index < self.start:
-            return None
-        return panel([f.image] + pics, ["input"] + titles), pics[0], rows
-
-
-class _Pictures:
-    """``granules_%06d.png``, the panel strip of each drawn frame."""
-
-    def __init__(self, out) -> None:  # noqa: ANN001
-        self.out, self.first, self.n = out, None, 0
-
-    def write(self, step) -> None:  # noqa: ANN001
-        import cv2
-
-        if step.result is None:
-            return
-        p = self.out / f"granules_{step.frame.index:06d}.png"
-        cv2.imwrite(str(p), cv2.cvtColor(step.result[0], cv2.COLOR_RGB2BGR))
-        self.first, self.n = self.first or p, self.n + 1
-
-    def close(self) -> dict:
-        return {"files": {"first_picture": str(self.first)}} if self.first else {}
-
-
 def run(args: argparse.Namespace) -> int:
     from granvid import outputs as o
     from granvid.commands._common import output_folder, parse_frames
     from granvid.errors import ParameterError, SourceError
+    from granvid.granules.draw import GranulePanels
     from granvid.io import open_source
     from granvid.run import run as run_loop
 
@@ -152,23 +78,18 @@ def run(args: argparse.Namespace) -> int:
         src.close()
         raise ParameterError("spatio-temporal granules need a video, not one image")
     out = output_folder(args)
-    pictures = _Pictures(out)
+    pictures = o.PictureFiles(out, lambda s: s.result and s.result[0], prefix="granules_")
     outs = [
-        o.Table(
-            out / "granules.csv",
-            ["frame", "thr", "granules", "ms"],
-            lambda s: s.result[2] if s.result else None,
-            key="table",
-        ),
+        o.Table(out / "granules.csv", ["frame", "thr", "granules", "ms"],
+                lambda s: s.result and s.result[2], key="table"),
         pictures,
-    ]
+    ]  # fmt: skip
     if args.save_video:
-        outs.append(
-            o.AnnotatedVideo(
-                out / "granules.mp4", 10.0, lambda s: s.result[1] if s.result else None
-            )
-        )
-    run_loop(src, _Panels(args, thrs, start), outs, command="granulate", out=out,
+        video = o.AnnotatedVideo(out / "granules.mp4", 10.0, lambda s: s.result and s.result[1])
+        outs.append(video)
+    stage = GranulePanels(args.method, thrs, start=start, connectivity=args.connectivity,
+                          overlap=args.overlap, P=args.P)  # fmt: skip
+    run_loop(src, stage, outs, command="granulate", out=out,
              name=args.source)  # fmt: skip
     if not pictures.n:
         raise SourceError(f"{args.source}: no frame to draw in the range {args.frames}")

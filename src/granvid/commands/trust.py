@@ -38,26 +38,6 @@ def configure(p: argparse.ArgumentParser) -> None:
     p.add_argument("--b-max", type=float, default=0.5, help="flag a track with b above (0..1)")
 
 
-class _Scoring:
-    """The stage: the frame's boxes from the track file, scored (and the depth indices)."""
-
-    def __init__(self, tracks, scorer, args: argparse.Namespace) -> None:  # noqa: ANN001
-        self.tracks, self.scorer, self.args = tracks, scorer, args
-        self.depths: list = []
-
-    def __call__(self, f):  # noqa: ANN001, ANN204
-        from types import SimpleNamespace
-
-        from granvid.types import Box
-
-        ids, boxes = self.tracks.at(f.index + 1)
-        bx = {int(i): Box(*b) for i, b in zip(ids, boxes)}
-        rows = self.scorer.update(f.image, bx)
-        extra = _depth_indices(f, bx, rows, self.depths, self.args) if self.args.depth else {}
-        return SimpleNamespace(trust=rows, frame_values={k: v for k, v in extra.items()
-                                                         if k == "aleph_i"})  # fmt: skip
-
-
 def run(args: argparse.Namespace) -> int:
     from granvid import outputs as o
     from granvid.commands import _common as c
@@ -65,6 +45,7 @@ def run(args: argparse.Namespace) -> int:
     from granvid.io import open_source
     from granvid.io.groundtruth import read_mot
     from granvid.metrics.trust import TrustScorer
+    from granvid.pipeline import Scoring
     from granvid.run import run as run_loop
 
     if not 0 <= args.k_min <= 1 or not 0 <= args.b_max <= 1 or args.f_max < 0:
@@ -77,38 +58,9 @@ def run(args: argparse.Namespace) -> int:
     files = o.TrustFiles(out, columns=("ed",) if args.depth else (), per_frame=True,
                          frame_columns=("aleph_i",) if args.depth else (),
                          limits=(args.k_min, args.f_max, args.b_max))  # fmt: skip
-    stage = _Scoring(tracks.scaled(*src.scale), scorer, args)
+    depth = args.depth_convention if args.depth else None
+    stage = Scoring(tracks.scaled(*src.scale), scorer, depth=depth)
     s = run_loop(src, stage, [files], command="trust", out=out, name=args.source)
     print(f"trust: {s['frames']} frames, {len(files.series)} scored, "
           f"{len(s['flagged_frames'])} flagged -> {out}")  # fmt: skip
     return 0
-
-
-def _depth_indices(f, boxes, rows, depths, args) -> dict[str, float]:
-    """ED per scored track (its box as the foreground segment) and ℵI of the frame (the union
-    of the boxes over the last three depth maps); NaN where a segment is degenerate."""
-    import numpy as np
-
-    from granvid.errors import ParameterError
-    from granvid.metrics.trust import aleph_i_index, ed_index
-
-    d = np.asarray(f.depth, np.float64)
-    depths.append(d)
-    del depths[:-3]
-    union = np.zeros(d.shape, bool)
-    for r in rows:
-        seg = np.zeros(d.shape, bool)
-        rs, cs = boxes[r["id"]].pixel_slices(d.shape[1], d.shape[0])
-        seg[rs, cs] = True
-        union |= seg
-        try:
-            r["ed"] = ed_index(d, seg, convention=args.depth_convention)
-        except ParameterError:
-            r["ed"] = float("nan")
-    if not rows:
-        return {}
-    try:
-        aleph = aleph_i_index(depths, union) if len(depths) >= 2 else float("nan")
-    except ParameterError:
-        aleph = float("nan")
-    return {"ed": float(np.nanmean([r["ed"] for r in rows])), "aleph_i": aleph}

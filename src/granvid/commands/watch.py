@@ -79,7 +79,7 @@ def run(args: argparse.Namespace) -> int:
     import threading
 
     from granvid.io.writers import write_summary
-    from granvid.iot import JSONLSink, LEDSink, LiveRunner, MQTTSink, WatchConfig, WebhookSink
+    from granvid.iot import LiveRunner, WatchConfig, make_sinks
 
     logging.basicConfig(format="granvid watch: %(message)s", level=logging.INFO, stream=sys.stderr)
     from granvid.errors import ParameterError
@@ -92,19 +92,7 @@ def run(args: argparse.Namespace) -> int:
     if args.reconnect_max is not None and args.reconnect_max < 0:
         raise ParameterError(f"--reconnect-max must be >= 0, got {args.reconnect_max}")
     out = prepare_output(args.output, reuse=True) if args.output else None
-    sinks = []
-    if s.get("gpio_pin") is not None:
-        sinks.append(LEDSink(int(s["gpio_pin"]), int(s["led_ms"])))
-    if s.get("mqtt"):
-        sinks.append(
-            MQTTSink(
-                s["mqtt"], password_env=args.mqtt_password_env, client_id=s.get("mqtt_client_id")
-            )
-        )
-    if s.get("webhook"):
-        sinks.append(WebhookSink(s["webhook"]))
-    if s.get("jsonl"):
-        sinks.append(JSONLSink(s["jsonl"]))
+    sinks = make_sinks(s, password_env=args.mqtt_password_env)
     runner = LiveRunner(
         WatchConfig(
             str(s["source"]),
@@ -134,24 +122,8 @@ def run(args: argparse.Namespace) -> int:
         if timer is not None:
             timer.cancel()
     if out is not None:
-        lat = result["latency_ms"]
-        summary = {
-            "command": "watch",
-            "source": str(s["source"]),
-            "frames": result["frames"],
-            "fps": result["fps"],
-            "seconds": round(time.perf_counter() - t0, 3),
-            "size": list(runner.size),
-            "source_fps": runner.source_fps,
-            "events": result["events"],
-            "event_frames": result["event_frames"],
-            "dropped": result["dropped"],
-            "sink_failures": result["sink_failures"],
-            "sink_dropped": result["sink_dropped"],
-            "cpu_share": result["cpu_share"],
-            "latency_ms": lat,
-            "files": {"jsonl": s["jsonl"]} if s.get("jsonl") else {},
-        }
+        files = {"jsonl": s["jsonl"]} if s.get("jsonl") else {}
+        summary = runner.summary_json(result, seconds=time.perf_counter() - t0, files=files)
         write_summary(out, summary)
     if result["error"]:
         print(f"granvid watch: {result['error']}", file=sys.stderr)

@@ -1,7 +1,14 @@
 """Live runner and alert sinks (book ch. 7 IoT): GPIO LED, MQTT, webhook, JSON lines."""
 
 from granvid.iot.runner import LiveRunner, WatchConfig, event_message, is_live, load_config
-from granvid.iot.sinks import JSONLSink, LEDSink, MQTTSink, WebhookSink, parse_mqtt_url
+from granvid.iot.sinks import (
+    JSONLSink,
+    LEDSink,
+    MQTTSink,
+    WebhookSink,
+    make_sinks,
+    parse_mqtt_url,
+)
 
 __all__ = [
     "LiveRunner",
@@ -13,5 +20,6 @@ __all__ = [
     "MQTTSink",
     "WebhookSink",
     "JSONLSink",
+    "make_sinks",
     "parse_mqtt_url",
 ]

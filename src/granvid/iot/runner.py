@@ -382,6 +382,20 @@ class LiveRunner:
             raise self._error
         return self.summary(wall, cpu)
 
+    def summary_json(self, result: dict[str, Any], *, seconds: float, files: dict) -> dict:
+        """``summary.json`` of a watch run (README, "summary.json") from :meth:`run`'s result."""
+        keys = ("frames", "fps", "events", "event_frames", "dropped", "sink_failures",
+                "sink_dropped", "cpu_share", "latency_ms")  # fmt: skip
+        return {
+            "command": "watch",
+            "source": str(self.config.source),
+            **{k: result[k] for k in keys},
+            "seconds": round(seconds, 3),
+            "size": list(self.size),
+            "source_fps": self.source_fps,
+            "files": files,
+        }
+
     def summary(self, wall: float, cpu: float) -> dict[str, Any]:
         lat = np.array(self.latencies) * 1000
         flat = np.array(self.frame_latencies) * 1000

@@ -401,3 +401,22 @@ class JSONLSink:
         if self._writer is not None:
             self._writer.close()
             self._writer = None
+
+
+def make_sinks(settings: dict[str, Any], *, password_env: str = "GRANVID_MQTT_PASSWORD") -> list:
+    """The sinks ``granvid watch``'s settings ask for (flags and YAML merged, the flat names of
+    :func:`~granvid.iot.load_config`): ``gpio_pin`` (+ ``led_ms``), ``mqtt`` (+
+    ``mqtt_client_id``; the password from ``password_env``), ``webhook``, ``jsonl``."""
+    s = settings
+    sinks: list = []
+    if s.get("gpio_pin") is not None:
+        sinks.append(LEDSink(int(s["gpio_pin"]), int(s.get("led_ms") or 500)))
+    if s.get("mqtt"):
+        sinks.append(
+            MQTTSink(s["mqtt"], password_env=password_env, client_id=s.get("mqtt_client_id"))
+        )
+    if s.get("webhook"):
+        sinks.append(WebhookSink(s["webhook"]))
+    if s.get("jsonl"):
+        sinks.append(JSONLSink(s["jsonl"]))
+    return sinks

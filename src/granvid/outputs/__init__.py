@@ -16,7 +16,7 @@ Compute packages never write files; everything that does lives here, in :mod:`gr
 (the low-level writers) or in :mod:`granvid.iot` (alert sinks).
 """
 
-from granvid.outputs.common import AnnotatedVideo, Table, tracks_of
+from granvid.outputs.common import AnnotatedVideo, PictureFiles, Table, tracks_of
 from granvid.outputs.concept import ConceptFiles
 from granvid.outputs.report import Report, StageTimes, TrackLives
 from granvid.outputs.segment import CDnetMeasures, MaskFiles
@@ -30,6 +30,7 @@ __all__ = [
     "MOTMeasures",
     "MaskFiles",
     "OTBMeasures",
+    "PictureFiles",
     "Report",
     "StageTimes",
     "Table",

@@ -12,7 +12,7 @@ from granvid.io.writers import CSVWriter, VideoWriter
 from granvid.run import Step
 from granvid.types import Track
 
-__all__ = ["Table", "AnnotatedVideo", "tracks_of"]
+__all__ = ["Table", "AnnotatedVideo", "PictureFiles", "tracks_of"]
 
 
 def tracks_of(result: Any) -> list[Track]:
@@ -75,3 +75,29 @@ class AnnotatedVideo:
             return {}
         self._video.close()
         return {"files": {self.key: str(self.path)}}
+
+
+class PictureFiles:
+    """One PNG per frame, ``out/<prefix>%06d.png`` (the frame's index), of ``picture(step)``
+    (RGB; a frame whose picture is None is left out). Summary files: ``first_picture``."""
+
+    def __init__(
+        self, out: str | Path, picture: Callable[[Step], np.ndarray | None], *, prefix: str
+    ) -> None:
+        self.out, self.picture, self.prefix = Path(out), picture, prefix
+        self.first: Path | None = None
+        self.n = 0
+
+    def write(self, step: Step) -> None:
+        import cv2
+
+        pic = self.picture(step)
+        if pic is None:
+            return
+        p = self.out / f"{self.prefix}{step.frame.index:06d}.png"
+        if not cv2.imwrite(str(p), cv2.cvtColor(pic, cv2.COLOR_RGB2BGR)):
+            raise OSError(f"{p}: cannot write PNG")
+        self.first, self.n = self.first or p, self.n + 1
+
+    def close(self) -> dict[str, Any]:
+        return {"files": {"first_picture": str(self.first)}} if self.first else {}
