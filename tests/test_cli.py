@@ -896,3 +896,42 @@ def test_every_option_is_explained_with_its_default():
             if a.option_strings and a.default not in (None, False):
                 shown = str(a.default)
                 assert shown in text, f"granvid {verb} {a.option_strings}: default {shown} hidden"
+
+
+@pytest.mark.parametrize(
+    "argv, needle",
+    [
+        (["track", "{scene}", "--frames", "500:", "-o", "{out}"], "the frame range starts at 500"),
+        (["segment", "{scene}", "--frames", "9:3", "-o", "{out}"], "stop (3) must be >= start"),
+        (["watch", "{scene}", "--duration", "-1"], "--duration must be > 0"),
+        (["trust", "{scene}", "--tracks", "{gt}", "--k-min", "-1", "-o", "{out}"], "--k-min"),
+        (["synth", "{out}", "--length", "-3"], "--length must be >= 1"),
+        (["watch", "{scene}", "--reconnect-max", "-2"], "--reconnect-max must be >= 0"),
+    ],
+)
+def test_out_of_range_values_are_one_line(tmp_path, capsys, argv, needle):
+    from granvid.synth import make_scene
+
+    scene = tmp_path / "s"
+    make_scene("single", frames=8, seed=0).write(scene)
+    subst = {"scene": str(scene), "out": str(tmp_path / "o"), "gt": str(scene / "gt" / "gt.txt")}
+    rc, _, err = run(capsys, *(a.format(**subst) for a in argv))
+    assert rc == 2 and needle in err and err.count("\n") == 1, err
+    assert not (tmp_path / "o" / "summary.json").exists()  # refused before any work
+
+
+def test_a_run_that_fails_midway_keeps_its_frames_and_says_why(tmp_path, capsys):
+    """Frames of another size halfway through a folder: one line, exit 1, and summary.json
+    holds the frames done and the ``error`` line; the tracks of those frames are kept."""
+    import cv2
+
+    from granvid.synth import make_scene
+
+    seq = tmp_path / "seq"
+    make_scene("single", frames=12, seed=0).write(seq)
+    cv2.imwrite(str(seq / "img1" / "000009.png"), np.zeros((50, 60, 3), np.uint8))
+    rc, _, err = run(capsys, "track", str(seq), "-o", str(tmp_path / "t"))
+    assert rc == 1 and "differs from the first frame" in err and err.count("\n") == 1, err
+    s = json.loads((tmp_path / "t" / "summary.json").read_text())
+    assert s["frames"] == 8 and "differs from the first frame" in s["error"]
+    assert "truncated" not in s and (tmp_path / "t" / "tracks.txt").exists()

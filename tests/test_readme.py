@@ -84,3 +84,14 @@ def test_the_command_line_examples_run_in_order(in_tmp, capsys):
     assert (in_tmp / "out" / "a" / "report.html").is_file()
     if not DATA.is_dir():
         pytest.skip(f"ran {ran} lines; the ../shared/data lines need {DATA}")
+
+
+def test_the_watch_yaml_example_is_valid(tmp_path):
+    from granvid.iot import load_config
+
+    (block,) = _blocks("yaml")
+    cfg = tmp_path / "watch.yml"
+    cfg.write_text(block)
+    s = load_config(cfg)
+    assert s["mqtt"] == "mqtt://granvid@broker.local:1883/porch" and s["gpio_pin"] == 18
+    assert s["source"] == "rtsp://cam.local/stream1" and s["height"] == 240
