@@ -1,0 +1,226 @@
+"""Each output of granvid.outputs alone, and the run loop's guarantees (granvid.run)."""
+
+import json
+
+import numpy as np
+import pytest
+
+from granvid import outputs as o
+from granvid.errors import ParameterError
+from granvid.run import Step, prepare_output, run, run_frames
+from granvid.types import Box, Frame, FrameResult, Track, TrackState
+
+
+def _frame(i, shape=(24, 32, 3), value=90):
+    return Frame(i, i / 10, np.full(shape, value, np.uint8))
+
+
+def _tracks(i):
+    return [Track(1, Box(2 + i, 3, 8, 6), TrackState.MOVING), Track(2, Box(20, 10, 5, 5))]
+
+
+def _steps(n=4):
+    return [Step(_frame(i), FrameResult(i, i / 10, _tracks(i)), 0.001) for i in range(n)]
+
+
+def _feed(out, steps):
+    for s in steps:
+        out.write(s)
+    return out.close()
+
+
+def test_track_file_writes_source_pixels_in_both_formats(tmp_path):
+    keys = _feed(o.TrackFile(tmp_path, (0.5, 0.5)), _steps())  # processed at half size
+    rows = (tmp_path / "tracks.txt").read_text().splitlines()
+    assert keys["tracks"] == 2 and len(rows) == 8
+    assert rows[0].split(",")[:6] == ["1", "1", "5.00", "7.00", "16.00", "12.00"]  # 1-based
+    keys = _feed(o.TrackFile(tmp_path, (0.5, 0.5), "json"), _steps(1))
+    first = json.loads((tmp_path / "tracks.jsonl").read_text().splitlines()[0])
+    assert first["box"] == [4.0, 6.0, 16.0, 12.0] and first["state"] == "moving"
+    assert keys["files"]["tracks"].endswith("tracks.jsonl")
+
+
+def test_table_takes_one_row_many_rows_or_none(tmp_path):
+    def rows(s):
+        return None if s.frame.index == 0 else [{"frame": s.frame.index, "n": k} for k in (1, 2)]
+
+    keys = _feed(o.Table(tmp_path / "t.csv", ["frame", "n"], rows, key="t"), _steps(3))
+    assert (tmp_path / "t.csv").read_text().splitlines() == [
+        "frame,n", "1,1", "1,2", "2,1", "2,2",
+    ]  # fmt: skip
+    assert keys == {"files": {"t": str(tmp_path / "t.csv")}}
+
+
+def test_annotated_video_and_pictures_skip_frames_without_a_picture(tmp_path):
+    import av
+
+    def draw(s):
+        return None if s.frame.index == 1 else s.frame.image
+
+    keys = _feed(o.AnnotatedVideo(tmp_path / "v.mp4", 10.0, draw), _steps(4))
+    with av.open(str(tmp_path / "v.mp4")) as c:
+        assert sum(1 for _ in c.decode(video=0)) == 3
+    assert keys["files"]["video"].endswith("v.mp4")
+    assert _feed(o.AnnotatedVideo(tmp_path / "none.mp4", 10.0, lambda s: None), _steps(2)) == {}
+    pics = o.PictureFiles(tmp_path, draw, prefix="p_")
+    keys = _feed(pics, _steps(3))
+    assert pics.n == 2 and sorted(p.name for p in tmp_path.glob("p_*.png")) == [
+        "p_000000.png", "p_000002.png",
+    ]  # fmt: skip
+
+
+def test_mot_measures_against_the_tracks_own_ground_truth(tmp_path):
+    gt = tmp_path / "gt.txt"
+    gt.write_text(
+        "".join(f"{i + 1},7,{3 + i},4,8,6,1,1,1\n{i + 1},8,21,11,5,5,1,1,1\n" for i in range(4))
+    )
+    keys = _feed(o.MOTMeasures(gt, (1.0, 1.0), tmp_path), _steps())
+    assert keys["MOTA"] == 1.0 and keys["IDF1"] == 1.0 and keys["IDSW"] == 0
+    assert json.loads((tmp_path / "mot.json").read_text())["GT"] == 8
+    assert _feed(o.MOTMeasures(gt, (1.0, 1.0), tmp_path), []) == {}  # no frame, no measure
+
+
+def test_otb_measures_evaluate_the_frames_that_have_a_box(tmp_path, capsys):
+    gt = tmp_path / "g.txt"
+    gt.write_text("".join(f"{3 + i},4,8,6\n" for i in range(2)))  # 2 boxes, 4 frames
+    keys = _feed(o.OTBMeasures(gt, (1.0, 1.0), tmp_path, last_index=3), _steps())
+    assert "has 2 boxes but the video runs to frame 3" in capsys.readouterr().err
+    assert keys["evaluated_frames"] == 2 and keys["mean_iou"] == pytest.approx(1.0)
+
+
+def test_tracker_info_reports_the_config_and_the_camera(tmp_path):
+    from granvid.segment.camera import Stabilized
+    from granvid.track.nrft import NRFTTracker
+
+    tracker = Stabilized(NRFTTracker(), register=False)
+    keys = _feed(o.TrackerInfo(tracker, "nrft"), [])
+    assert keys["method"] == "nrft" and keys["config"]["thr"] == 30.0
+    assert keys["camera_motion_frames"] == []
+
+
+def test_trust_files_rows_frames_plot_and_means(tmp_path):
+    rows = [{"id": 1, "k": 0.9, "f": 3.0, "b": 0.1, "flagged": False},
+            {"id": 2, "k": 0.5, "f": 30.0, "b": 0.6, "flagged": True}]  # fmt: skip
+    steps = [Step(_frame(i), rows if i else [], 0.0) for i in range(3)]
+    out = o.TrustFiles(tmp_path, per_frame=True, limits=(0.7, 25.0, 0.5))
+    keys = _feed(out, steps)
+    assert keys["flagged_frames"] == [1, 2] and (tmp_path / "trust.png").is_file()
+    assert len((tmp_path / "trust.csv").read_text().splitlines()) == 1 + 4
+    assert len((tmp_path / "frames.csv").read_text().splitlines()) == 1 + 2
+    m = out.means()
+    assert m["k"] == pytest.approx(0.7) and m["flagged_share"] == 1.0
+
+
+def test_mask_files_and_cdnet_measures(tmp_path):
+    import cv2
+
+    root = tmp_path / "cd"
+    (root / "groundtruth").mkdir(parents=True)
+    gt = np.zeros((24, 32), np.uint8)
+    gt[5:10, 5:10] = 255
+    for i in (1, 2):
+        cv2.imwrite(str(root / "groundtruth" / f"gt{i:06d}.png"), gt)
+    (root / "temporalROI.txt").write_text("1 2\n")
+    steps = [Step(_frame(i), gt > 0, 0.0) for i in range(2)]
+    with pytest.raises(ParameterError, match="drop --height"):
+        o.CDnetMeasures(root, (16, 12), tmp_path, "x")
+    keys = _feed(o.CDnetMeasures(root, (32, 24), tmp_path, "x"), steps)
+    assert keys["F"] == 1.0 and keys["PWC"] == 0.0
+    _feed(o.MaskFiles(tmp_path / "m"), steps)
+    assert sorted(p.name for p in (tmp_path / "m").iterdir()) == ["bin000001.png", "bin000002.png"]
+
+
+def test_concept_files_and_report_from_a_real_conceptualizer(tmp_path):
+    from granvid.concept import Conceptualizer
+    from granvid.synth import make_scene
+
+    scene = make_scene("sudden-change", frames=60, seed=0)
+    cz = Conceptualizer()
+    concept = o.ConceptFiles(tmp_path, end=cz.close, draw=lambda s: s.frame.image)
+    report = o.Report(tmp_path / "report.html", "t", [concept])
+    frames = [Frame(t, t / 15, scene.render(t)[0]) for t in range(60)]
+    stats = run_frames(frames, cz.update, [concept, report], show_progress=False)
+    assert stats.keys["events"] >= 1 and stats.keys["highlights"] >= 0
+    lines = [json.loads(x) for x in (tmp_path / "events.jsonl").read_text().splitlines()]
+    assert {x["type"] for x in lines} >= {"new", "end"}  # open events ended at close
+    assert report.finish({"frames": 60, "fps": 10.0, **stats.keys}) == {
+        "report": str(tmp_path / "report.html")
+    }
+    assert "Motion entropy over time" in (tmp_path / "report.html").read_text()
+
+
+class _Source:
+    """A VideoSource stand-in: frames, then maybe an error."""
+
+    def __init__(self, n, fail_at=None, count=None):
+        self.n, self.fail_at, self.frame_count = n, fail_at, count or n
+        self.size, self.description, self.closed = (32, 24), "fake", False
+
+    def __iter__(self):
+        for i in range(self.n):
+            if i == self.fail_at:
+                raise RuntimeError("bad packet\nsecond line")
+            yield _frame(i)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.closed = True
+
+
+class _Closes:
+    def __init__(self):
+        self.seen, self.closed = 0, False
+
+    def write(self, step):
+        self.seen += 1
+
+    def close(self):
+        self.closed = True
+        return {"events": self.seen}
+
+
+def test_run_writes_the_summary_after_an_error_and_an_interrupt(tmp_path):
+    out, src = _Closes(), _Source(6, fail_at=3)
+    with pytest.raises(RuntimeError):
+        run(src, lambda f: None, [out], command="track", out=tmp_path)
+    s = json.loads((tmp_path / "summary.json").read_text())
+    assert s["frames"] == 3 and s["error"] == "RuntimeError: bad packet" and s["events"] == 3
+    assert out.closed and src.closed
+
+    def stage(f):
+        if f.index == 2:
+            raise KeyboardInterrupt
+        return None
+
+    with pytest.raises(KeyboardInterrupt):
+        run(_Source(6), stage, [_Closes()], command="track", out=tmp_path / "i")
+    s = json.loads((tmp_path / "i" / "summary.json").read_text())
+    assert s["interrupted"] and s["frames"] == 2 and "error" not in s
+
+
+def test_run_marks_a_truncated_source_and_reports_speed_apart_from_the_first_frame(
+    tmp_path, capsys
+):
+    s = run(_Source(4, count=10), lambda f: None, [], command="segment", out=tmp_path)
+    assert s["truncated"] and s["frames_expected"] == 10
+    assert "4 of the 10" in capsys.readouterr().err
+    assert s["fps"] > 0 and s["method_fps"] > 0 and s["first_frame_s"] >= 0
+
+
+def test_prepare_output_refuses_another_runs_folder_unless_forced(tmp_path):
+    out = tmp_path / "o"
+    prepare_output(out)
+    (out / "tracks.txt").write_text("x")
+    (out / "keep.txt").write_text("mine")
+    listed = {"tracks": str(out / "tracks.txt"), "outside": str(tmp_path)}
+    (out / "summary.json").write_text(json.dumps({"files": listed}))
+    with pytest.raises(ParameterError, match="another run's results"):
+        prepare_output(out)
+    prepare_output(out, reuse=True)  # watch, bench: only their summary is replaced
+    prepare_output(out, force=True)
+    assert sorted(p.name for p in out.iterdir()) == ["keep.txt"] and tmp_path.is_dir()
+    (tmp_path / "file").write_text("x")
+    with pytest.raises(ParameterError, match="not a folder"):
+        prepare_output(tmp_path / "file")
