@@ -78,7 +78,7 @@ def patterns() -> dict[str, collections.Counter]:
 
 
 def highway() -> dict:
-    from granvid.concept.record import ConceptRecorder
+    from granvid.outputs import ConceptFiles
     from granvid.io import open_source
     from granvid.io.groundtruth import CDnetGroundTruth
 
@@ -88,7 +88,7 @@ def highway() -> dict:
     cz = Conceptualizer()
     stat = {"vehicle": collections.Counter(), "other": collections.Counter()}
     with tempfile.TemporaryDirectory() as tmp:
-        rec = ConceptRecorder(tmp, highlight_jpegs=False)
+        rec = ConceptFiles(tmp, highlight_jpegs=False)
         with open_source(root / "input", height=240) as src:
             for f in src:
                 fc = cz.update(f)
