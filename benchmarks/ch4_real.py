@@ -91,9 +91,13 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--heights", default="240,480,0")
     ap.add_argument("--methods", default=",".join((*UNSUPERVISED, "nrft:crowd")))
-    ap.add_argument("--sequences", default=",".join(SEQUENCES))
+    ap.add_argument("--sequences", default=",".join(SEQUENCES),
+                    help="comma separated, of: " + ", ".join(SEQUENCES))  # fmt: skip
     ap.add_argument("--strip", action="store_true", help="also write ch4_highway_strip.png")
     args = ap.parse_args()
+    unknown = [n for n in args.sequences.split(",") if n not in SEQUENCES]
+    if unknown:
+        ap.error(f"unknown sequence(s) {unknown}; choose from: {', '.join(SEQUENCES)}")
     if args.strip:
         highway_strip()
     methods = [m for m in args.methods.split(",") if m]

@@ -78,9 +78,9 @@ def patterns() -> dict[str, collections.Counter]:
 
 
 def highway() -> dict:
-    from granvid.outputs import ConceptFiles
     from granvid.io import open_source
     from granvid.io.groundtruth import CDnetGroundTruth
+    from granvid.outputs import ConceptFiles
 
     root = DATA / "cdnet_highway_dev"
     cd = CDnetGroundTruth(root)
