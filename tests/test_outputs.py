@@ -224,3 +224,18 @@ def test_prepare_output_refuses_another_runs_folder_unless_forced(tmp_path):
     (tmp_path / "file").write_text("x")
     with pytest.raises(ParameterError, match="not a folder"):
         prepare_output(tmp_path / "file")
+
+
+def test_an_output_that_fails_to_close_does_not_hide_the_error_or_skip_the_others(tmp_path):
+    class Breaks(_Closes):
+        def close(self):
+            raise OSError("disk full")
+
+    good = _Closes()
+    with pytest.raises(RuntimeError, match="bad packet"):  # the first error wins
+        run(_Source(6, fail_at=2), lambda f: None, [Breaks(), good], command="x", out=tmp_path)
+    assert good.closed
+    assert json.loads((tmp_path / "summary.json").read_text())["error"].startswith("RuntimeError")
+    with pytest.raises(OSError, match="disk full"):  # alone, the close failure is the error
+        run(_Source(3), lambda f: None, [Breaks()], command="x", out=tmp_path / "b")
+    assert "disk full" in json.loads((tmp_path / "b" / "summary.json").read_text())["error"]

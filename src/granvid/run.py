@@ -145,8 +145,8 @@ def run_frames(
             try:
                 keys = o.close() or {}
             except Exception as exc:
-                if sys.exc_info()[1] is None or stats.error is None:
-                    stats.error = stats.error or _one_line(exc)
+                if stats.error is None:  # the run's own failure
+                    stats.error = _one_line(exc)
                     raise
                 continue  # an earlier error is being reported; closing the rest goes on
             stats.keys["files"].update(keys.pop("files", {}))
@@ -186,9 +186,10 @@ def run(
                 source, stage, outputs, total=source.frame_count, desc=desc or command,
                 stats=stats,
             )  # fmt: skip
+    except BaseException as exc:  # run_frames names its own; this is closing the source's
+        stats.error = stats.error or _one_line(exc)
+        raise
     finally:
-        if stats.error is None and (exc := sys.exc_info()[1]) is not None:
-            stats.error = _one_line(exc)
         summary = _summary(command, name or source.description, source, stats, t0)
         if stats.error is None and extra is not None:
             summary.update(extra())
