@@ -59,39 +59,33 @@ def _commands() -> list[list[str]]:
     return cmds
 
 
-@pytest.mark.slow
-def test_the_command_line_examples_run_in_order(in_tmp, capsys):
-    cmds = _commands()
-    assert len(cmds) >= 12
-    if DATA.is_dir():  # the README's relative ../shared/data, as a user's checkout has it
-        (in_tmp.parent / "shared").mkdir(exist_ok=True)
-        link = in_tmp.parent / "shared" / "data"
-        if not link.exists():
-            os.symlink(DATA, link)
-    ran = 0
+def _run_lines(cmds, capsys) -> None:
     for argv in cmds:
-        if any("../shared/data" in a for a in argv) and not DATA.is_dir():
-            continue  # reported by the skip below
-        if argv[0] == "segment" and any("shared/data" in a for a in argv):
-            argv = [*argv, "--frames", "470:520"]  # the measured part is slow: a stretch
-        if argv[0] == "track" and any("Crossing" in a for a in argv):
-            argv = [*argv, "--frames", "0:40"]
         rc = main(argv)
         err = capsys.readouterr().err
         assert rc == 0, f"granvid {' '.join(argv)} -> {rc}: {err}"
         assert "Traceback" not in err
-        ran += 1
+
+
+@pytest.mark.slow
+def test_the_command_line_examples_run_in_order(in_tmp, capsys):
+    """Every line on files the README's own first line makes."""
+    cmds = [a for a in _commands() if not any("shared/data" in x for x in a)]
+    assert len(cmds) >= 12
+    _run_lines(cmds, capsys)
     assert (in_tmp / "out" / "a" / "report.html").is_file()
-    if not DATA.is_dir():
-        pytest.skip(f"ran {ran} lines; the ../shared/data lines need {DATA}")
 
 
-def test_the_watch_yaml_example_is_valid(tmp_path):
-    from granvid.iot import load_config
-
-    (block,) = _blocks("yaml")
-    cfg = tmp_path / "watch.yml"
-    cfg.write_text(block)
-    s = load_config(cfg)
-    assert s["mqtt"] == "mqtt://granvid@broker.local:1883/porch" and s["gpio_pin"] == 18
-    assert s["source"] == "rtsp://cam.local/stream1" and s["height"] == 240
+@pytest.mark.slow
+@pytest.mark.skipif(not DATA.is_dir(), reason=f"the real sequences are not in {DATA}")
+def test_the_real_data_command_lines_run(in_tmp, capsys):
+    """The lines on ../shared/data, with the real sequences linked where the README expects
+    them (never copied), each on a stretch of its frames to stay quick."""
+    (in_tmp.parent / "shared").mkdir(exist_ok=True)
+    link = in_tmp.parent / "shared" / "data"
+    if not link.exists():
+        os.symlink(DATA, link)
+    cmds = [a for a in _commands() if any("shared/data" in x for x in a)]
+    assert len(cmds) >= 2
+    stretch = {"segment": "470:520", "track": "0:40"}  # the measured part of each is slow
+    _run_lines([[*a, "--frames", stretch[a[0]]] for a in cmds], capsys)

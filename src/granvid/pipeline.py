@@ -81,10 +81,9 @@ class Scoring:
         bx = {int(i): Box(*b) for i, b in zip(ids, boxes)}
         rows = self.scorer.update(frame.image, bx)
         out = AnalysisFrame(frame.index, frame.timestamp, trust=rows)
-        if self.depth is not None and rows:
-            out.frame_values = {"aleph_i": self._depth_indices(frame, bx, rows)}
-        elif self.depth is not None:
-            self._depth_indices(frame, bx, rows)
+        if self.depth is not None:  # every frame's depth map is kept, scored or not
+            aleph = self._depth_indices(frame, bx, rows)
+            out.frame_values = {"aleph_i": aleph} if rows else {}
         return out
 
     def _depth_indices(self, f: Frame, boxes: dict, rows: list[dict]) -> float:

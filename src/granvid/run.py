@@ -75,7 +75,6 @@ class RunStats:
     first_frame_seconds: float | None = None
     interrupted: bool = False
     error: str | None = None
-    last: Frame | None = None
     keys: dict[str, Any] = field(default_factory=lambda: {"files": {}})
 
     @property
@@ -131,7 +130,6 @@ def run_frames(
                 o.write(step)
             stats.frames += 1
             stats.stage_seconds += step.seconds
-            stats.last = frame
             if stats.first_frame_seconds is None:
                 stats.first_frame_seconds = time.perf_counter() - t0
     except KeyboardInterrupt:
