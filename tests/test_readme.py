@@ -89,3 +89,14 @@ def test_the_real_data_command_lines_run(in_tmp, capsys):
     assert len(cmds) >= 2
     stretch = {"segment": "470:520", "track": "0:40"}  # the measured part of each is slow
     _run_lines([[*a, "--frames", stretch[a[0]]] for a in cmds], capsys)
+
+
+def test_the_watch_yaml_example_is_valid(tmp_path):
+    from granvid.iot import load_config
+
+    (block,) = _blocks("yaml")
+    cfg = tmp_path / "watch.yml"
+    cfg.write_text(block)
+    s = load_config(cfg)
+    assert s["mqtt"] == "mqtt://granvid@broker.local:1883/porch" and s["gpio_pin"] == 18
+    assert s["source"] == "rtsp://cam.local/stream1" and s["height"] == 240
