@@ -416,9 +416,10 @@ def test_track_says_why_nrft_confirmed_nothing(tmp_path, capsys):
     rc, out, err = run(capsys, *argv)
     assert rc == 0 and "0 track ids" in out
     assert "moving regions in 18 of 20 frames but confirmed no track" in err
-    assert "--preset crowd" in err
-    rc, _, err = run(capsys, *argv, "--preset", "crowd", "--force")
-    assert rc == 0 and "confirmed no track" in err and "try --preset crowd" not in err
+    assert "--preset granular" in err and "--preset crowd" in err
+    for preset in ("crowd", "granular"):  # the jumping square is a noise mover for both
+        rc, _, err = run(capsys, *argv, "--preset", preset, "--force")
+        assert rc == 0 and "confirmed no track" in err and "try --preset" not in err
     # a real mover is confirmed: no note
     from granvid.synth import make_scene
 
@@ -621,7 +622,7 @@ def test_track_self_correct_flag(tmp_path, capsys):
     cfg = json.loads((tmp_path / "c" / "summary.json").read_text())["config"]
     assert cfg["motion"] == "none" and cfg["temporal"] == "tpe" and cfg["trim"] == 0.0
     rc, _, err = run(capsys, "track", src, "--method", "nrft", "--preset", "literal", "-o", "x")
-    assert rc == 2 and "does not apply to nrft (its presets: book, crowd)" in err
+    assert rc == 2 and "does not apply to nrft (its presets: book, granular, crowd)" in err
     rc, _, err = run(capsys, "track", src, "--init-box", box, "--preset", "crowd", "-o", "x")
     assert rc == 2 and "does not apply to re-sptmp (its presets: book, literal)" in err
 

@@ -97,6 +97,31 @@ def test_no_motion_no_tracks_and_bad_input():
         NRFTConfig(upper_share=1.5)
     with pytest.raises(ParameterError, match="accel_min"):
         NRFTConfig(accel_min=0)
+    with pytest.raises(ParameterError, match="straight"):
+        NRFTConfig(straight=1.0)
+    with pytest.raises(ParameterError, match="stack_overlap"):
+        NRFTConfig(stack_overlap=0)
+
+
+def test_stacked_pieces_of_an_upright_body_are_one_object():
+    from granvid.track.nrft.tracker import stacked_groups
+
+    # label 1: a jacket, 2: the trousers below it (3 px gap), 3: a head far above (30 px),
+    # 4: a neighbour beside the jacket (no shared columns), 0: background
+    stats = np.array(
+        [
+            [0, 0, 0, 0, 0],
+            [10, 20, 12, 20, 200],
+            [11, 43, 10, 22, 180],
+            [12, -20, 8, 8, 50],
+            [30, 20, 12, 40, 300],
+        ]
+    )
+    root = stacked_groups(stats, 0.8, 0.3)
+    assert root.tolist() == [0, 1, 1, 3, 4]
+    assert stacked_groups(stats, 0.8, 0.0).tolist() == [0, 1, 2, 3, 4]  # 3 px > 0 px
+    # a wide gap is allowed once the pieces are tall enough: 30 px <= 0.75 x 42 px
+    assert stacked_groups(stats, 0.8, 0.75).tolist() == [0, 1, 1, 1, 4]
 
 
 def test_consistent_corners_count():
@@ -239,6 +264,19 @@ def test_late_objects_get_new_ids():
 
     assert within_p() == 4
     assert within_p(NRFTConfig(border="all")) <= 2
+
+
+@pytest.mark.slow
+def test_granular_preset_rejects_jittering_distractors():
+    # NRFTConfig.granular() has no noise window: the straight-path test alone keeps every
+    # jittering distractor unconfirmed, seeds 0-3 (its net move goes nowhere)
+    config = NRFTConfig.granular()
+    for first, hits, _ in _ids_on("random-motion", (0, 1, 2, 3), ("distractor",), config):
+        assert first and not any(hits.values())
+    without = NRFTConfig.granular(straight=0.0)
+    assert any(
+        any(h.values()) for _, h, _ in _ids_on("random-motion", (1,), ("distractor",), without)
+    )
 
 
 def test_a_reused_frame_buffer_gives_the_same_tracks():

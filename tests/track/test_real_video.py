@@ -58,3 +58,21 @@ def test_tud_campus_standings(realdata):
     seq = realdata.tud(240)
     hog, mog = _mota(seq, "hog-norfair"), _mota(seq, "mog2-norfair")
     assert hog[0] > mog[0] + 0.5 and hog[1] > mog[1]
+
+
+def test_granular_preset_holds_on_every_real_sequence(realdata):
+    """``--preset granular`` (NRFTConfig.granular) against the defaults, at 240 px, measured:
+    TUD-Campus −0.050 / 0.151 (defaults 0 / 0: no track), highway 0.421 / 0.603 (0.271 /
+    0.468), OTB Crossing found 0.14 (0.06). It is still below the best baseline on TUD-Campus's
+    IDF1 (hog-norfair 0.243) and on the highway (granular-norfair 0.508 / 0.653)."""
+    from ch4_real import score
+
+    def run(seq, preset):
+        return score(seq, lambda: make_tracker("nrft", preset))
+
+    tud, hwy, cross = realdata.tud(240), realdata.cdnet(240), realdata.crossing(240)
+    t, h, c = run(tud, "granular"), run(hwy, "granular"), run(cross, "granular")
+    t0, h0, c0 = run(tud, "book"), run(hwy, "book"), run(cross, "book")
+    assert t["IDF1"] >= 0.13 and t["MOTA"] > -0.167 and t["IDF1"] > t0["IDF1"] + 0.1
+    assert h["MOTA"] >= 0.40 and h["IDF1"] >= 0.58 and h["MOTA"] > h0["MOTA"] + 0.1
+    assert c["found"] >= 0.1 and c["found"] > c0["found"]

@@ -124,8 +124,10 @@ def add_tracker_args(p: argparse.ArgumentParser, *, from_box: bool = False) -> N
         choices=sorted({name for names in PRESETS.values() for name in names}),
         default="book",
         help="book (default): every method's own settings (the book's method with the documented "
-        "decisions); crowd: nrft's setting for pedestrian crowds (NRFTConfig.crowd, chosen on "
-        "TUD-Campus); literal: re-sptmp's steps as printed (RESpTmpConfig.literal)",
+        "decisions); granular: nrft's object evidence for real video (NRFTConfig.granular, "
+        "measured on every real dev sequence); crowd: nrft's setting for pedestrian crowds "
+        "(NRFTConfig.crowd, chosen on TUD-Campus); literal: re-sptmp's steps as printed "
+        "(RESpTmpConfig.literal)",
     )
     if not from_box:
         return
@@ -258,10 +260,14 @@ def track_notes(method: str, preset: str, frames: int, ids: int, moving: int, ne
         note = (f"{frames} frame(s) read; {method} needs at least {need} to label an object, "
                 "so no track could be made")  # fmt: skip
     elif method == "nrft" and not ids and moving:
-        hint = "" if preset == "crowd" else "; for pedestrian crowds try --preset crowd"
+        hint = (
+            "; on real video try --preset granular (pedestrian crowds: --preset crowd)"
+            if preset == "book"
+            else ""
+        )
         note = (
             f"nrft saw moving regions in {moving} of {frames} frames but confirmed no track "
-            f"(no region's corners moved consistently for P frames: see docs/results/ch4.md)"
+            f"(no region moved consistently for P frames: see docs/results/ch4.md)"
             f"{hint}"
         )
     elif not ids and not moving:

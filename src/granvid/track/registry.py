@@ -10,7 +10,8 @@ Whatever the method, the object returned has ``update(frame) -> list[Track]``:
 * from a first box (``init`` required): ``re-sptmp`` (book ch. 2), OpenCV's ``csrt`` and
   ``kcf``; the box starts the tracker on the first frame given (:class:`FromBox`).
 
-Presets: ``book`` (every method's defaults), ``crowd`` (nrft: :meth:`NRFTConfig.crowd`),
+Presets: ``book`` (every method's defaults), ``granular`` (nrft: the granular object evidence
+for real video, :meth:`NRFTConfig.granular`), ``crowd`` (nrft: :meth:`NRFTConfig.crowd`),
 ``literal`` (re-sptmp: :meth:`RESpTmpConfig.literal`). ``params`` are fields of the method's
 config dataclass (nrft, re-sptmp) or keyword arguments of its constructor (the baselines),
 each named and typed by :func:`param_defaults`.
@@ -41,7 +42,10 @@ UNSUPERVISED = ("nrft", "mog2-norfair", "granular-norfair", "hog-norfair")
 FROM_BOX = ("re-sptmp", "csrt", "kcf")
 METHODS = UNSUPERVISED + FROM_BOX
 #: the presets each method has (``book`` is every method's defaults)
-PRESETS: dict[str, tuple[str, ...]] = {"nrft": ("book", "crowd"), "re-sptmp": ("book", "literal")}
+PRESETS: dict[str, tuple[str, ...]] = {
+    "nrft": ("book", "granular", "crowd"),
+    "re-sptmp": ("book", "literal"),
+}
 
 
 def needs_box(name: str) -> bool:
@@ -145,7 +149,8 @@ def make_tracker(
     if name == "nrft":
         from granvid.track.nrft import NRFTTracker
 
-        return NRFTTracker(target.crowd(**params) if preset == "crowd" else target(**params))
+        build = {"crowd": target.crowd, "granular": target.granular}.get(preset, target)
+        return NRFTTracker(build(**params))
     if name == "re-sptmp":
         from granvid.track import RESpTmpTracker, SelfCorrecting
 

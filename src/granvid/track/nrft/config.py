@@ -67,15 +67,15 @@ class NRFTConfig:
     complement : {"recompute", "one-minus"}, default "recompute"
         ``EI_B`` recomputed for the granule put in the background, or ``1 − EI_O`` (step 6).
     object_map : {"upper", "lower", "granular"}, default "upper"
-        Objects split from the upper or the lower filter maps, or **[switch]** from the
-        granular segmenter's decision on this frame's granules (step 2).
+        Objects split from the upper or the lower NRS filter maps (step 2), or **[switch]**
+        from the granular segmenter's decision on this frame's granules (:meth:`granular`).
     upper_share : float, default 0.7
         **[decision]** variable precision of the upper maps: a granule of ``U_c`` outside
         ``I_c`` stays when at least this share of its pixels is off the background; 0 is the
         literal Eq. 4.6.
     corners : int, default 4
         **[decision]** of the four box corners, how many must show consistent shifts to confirm
-        a track (2 suits pedestrians).
+        a track (2 suits pedestrians: a walker's feet corners jitter by the stride).
     border : {"free", "all"}, default "free"
         **[decision]** corners held by the frame's edge are left out of the counts, or all count.
     noise_window : float, default 1
@@ -86,8 +86,26 @@ class NRFTConfig:
     pace : float, default 0.5
         **[decision]** confirmation needs a net corner move of at least ``pace · ThV`` px per
         frame (a jittering distractor's shifts cancel out).
+    straight : float, default 0 (off; 0.5 in :meth:`granular`)
+        **[switch]** confirmation needs the box centre's net move over its last ``2P`` frames
+        to be at least this share of the path's length (scale-free: a jittering distractor's
+        path goes nowhere, a far car's at 1 px/frame does); 0 turns the test off.
+    ThV_rel : float, default 0 (off; 0.045 in :meth:`granular`)
+        **[switch]** confirmation's velocity granules are ``max(ThV, ThV_rel · h)`` wide for
+        a box ``h`` px tall (a box's jitter grows with the object: 4 px for a 90 px walker);
+        0 is ``ThV`` alone.
+    stack_gap, stack_overlap : float, default 0 (off; 0.3 in :meth:`granular`), 0.8
+        **[switch]** regions one above the other, the narrower's columns at least
+        ``stack_overlap`` inside the other's and at most ``stack_gap`` × the taller's height
+        apart, are one object: an upright body whose jacket and trousers are found apart
+        (:func:`~granvid.track.nrft.tracker.stacked_groups`); ``stack_gap`` 0 turns it off.
+    grown_iou : float, default 2 (off; 0.6 in :meth:`granular`)
+        **[switch]** a region larger than the model (step 5's merge suspicion) whose box
+        still overlaps the prediction at this IoU is the object grown (an approaching car),
+        not a merge; above 1 turns it off.
 
-    :meth:`crowd` is the setting measured on TUD-Campus (``docs/results/ch4.md``). String
+    :meth:`granular` is the granular object evidence for real video, measured on every dev
+    sequence; :meth:`crowd` the setting measured on TUD-Campus (``docs/results/ch4.md``). String
     fields are checked: a typo is a :class:`~granvid.errors.ParameterError`, never a silent
     change of method.
     """
@@ -122,14 +140,44 @@ class NRFTConfig:
     noise_window: float = 1.0
     beta: float = 0.5
     pace: float = 0.5
+    straight: float = 0.0
+    ThV_rel: float = 0.0
+    stack_gap: float = 0.0
+    stack_overlap: float = 0.8
+    grown_iou: float = 2.0
+
+    @classmethod
+    def granular(cls, **overrides) -> NRFTConfig:
+        """Real static-camera video: objects from the granular segmenter's decision
+        (``object_map="granular"``, touching regions only, ≥ 100 px), the stacked pieces of an
+        upright body joined (``stack_gap`` 0.3), a grown region that still overlaps its
+        prediction taken as the object (``grown_iou`` 0.6), and a confirmation that asks for
+        a path that goes somewhere (``straight`` 0.5) instead of four steady corners (two
+        corners, ``ThV_rel`` 0.045, ``pace`` 0.1, no noise window). Measured on TUD-Campus,
+        CDnet highway, OTB Crossing and the synthetic scenes (seeds 0–3): better than the
+        defaults on all three real sequences, worse on the synthetic scenes over seeds 0–3
+        (``docs/results/ch4.md``), so not the default."""
+        base = {
+            "object_map": "granular",
+            "join": 1,
+            "min_area": 100,
+            "stack_gap": 0.3,
+            "grown_iou": 0.6,
+            "straight": 0.5,
+            "ThV_rel": 0.045,
+            "pace": 0.1,
+            "corners": 2,
+            "noise_window": 0.0,
+        }
+        return cls(**{**base, **overrides})
 
     @classmethod
     def crowd(cls, **overrides) -> NRFTConfig:
-        """Pedestrians on real video: finer granules (Thr 15), objects from the lower maps,
-        ``ThV`` 4 px, two consistent corners, every corner counted (``border="all"``) and no
-        noise window (a walker's box jitters like a noise mover's). Chosen on TUD-Campus
-        itself, it fails synthetic scenes and OTB Crossing's walker, so it is not the default
-        (the numbers: ``docs/results/ch4.md``)."""
+        """Pedestrians on real video: finer granules (Thr 15),
+        objects from the lower maps, ``ThV`` 4 px, two consistent corners, every corner
+        counted (``border="all"``) and no noise window (a walker's box jitters like a noise
+        mover's). Chosen on TUD-Campus itself, it fails synthetic scenes and OTB Crossing's
+        walker (the numbers: ``docs/results/ch4.md``)."""
         base = {
             "thr": 15.0,
             "object_map": "lower",
@@ -157,6 +205,16 @@ class NRFTConfig:
             raise ParameterError(f"corners must be 1..4, got {self.corners}")
         if not 0 < self.beta <= 1 or not self.pace >= 0:
             raise ParameterError(f"need 0 < beta <= 1 and pace >= 0, got {self.beta}, {self.pace}")
+        if not 0 <= self.straight < 1 or not self.ThV_rel >= 0 or not self.grown_iou > 0:
+            raise ParameterError(
+                "need 0 <= straight < 1, ThV_rel >= 0 and grown_iou > 0, got "
+                f"{self.straight}, {self.ThV_rel}, {self.grown_iou}"
+            )
+        if not self.stack_gap >= 0 or not 0 < self.stack_overlap <= 1:
+            raise ParameterError(
+                f"need stack_gap >= 0 and 0 < stack_overlap <= 1, got {self.stack_gap}, "
+                f"{self.stack_overlap}"
+            )
         if not self.noise_window >= 0:
             raise ParameterError(f"noise_window must be >= 0, got {self.noise_window}")
         if self.object_maps < 1 or self.join < 0 or self.min_area < 1 or self.max_missing < 0:

@@ -22,7 +22,40 @@ from granvid.track.nrft.filter import NRSFilter
 from granvid.track.nrft.motion import ALL_CORNERS, free_corners, granule_shift, reach
 from granvid.types import Approximation, Box, Frame, Track, TrackState, as_image, iou_matrix
 
-__all__ = ["NRFTTracker"]
+__all__ = ["NRFTTracker", "stacked_groups"]
+
+
+def stacked_groups(stats: np.ndarray, overlap: float, gap: float) -> np.ndarray:
+    """Join regions that are pieces of one upright object: two regions are one when the
+    narrower one's columns lie at least ``overlap`` inside the other's and the rows between
+    them are at most ``gap`` × the taller one's height. ``stats`` is ``n × 5`` (x, y, w, h,
+    area; a zero area is no region); returns each label's group label (``n``, the smallest
+    label of its group), joined transitively on the grown boxes."""
+    n = len(stats)
+    root = np.arange(n)
+    box = stats[:, :4].astype(np.float64).copy()
+    alive = [k for k in range(1, n) if stats[k, 4] > 0]
+    changed = True
+    while changed:
+        changed = False
+        for a in range(len(alive)):
+            for b in range(a + 1, len(alive)):
+                i, j = alive[a], alive[b]
+                x1, y1, w1, h1 = box[i]
+                x2, y2, w2, h2 = box[j]
+                if min(x1 + w1, x2 + w2) - max(x1, x2) < overlap * min(w1, w2):
+                    continue
+                if max(y1, y2) - min(y1 + h1, y2 + h2) > gap * max(h1, h2):
+                    continue
+                X, Y = min(x1, x2), min(y1, y2)
+                box[i] = (X, Y, max(x1 + w1, x2 + w2) - X, max(y1 + h1, y2 + h2) - Y)
+                root[root == j] = i
+                del alive[b]
+                changed = True
+                break
+            if changed:
+                break
+    return root
 
 
 @dataclass
@@ -46,6 +79,7 @@ class _Track:
     last_stop: int = -(10**9)  # frame of the last stop
     stop_pred: Box | None = None  # the box predicted at that stop, if it was a lone one
     diag: dict = field(default_factory=dict)
+    path: list = field(default_factory=list)  # box centres while tentative (``straight``)
 
 
 class NRFTTracker:
@@ -105,7 +139,9 @@ class NRFTTracker:
     def _reach(self, counts: np.ndarray) -> int:
         return reach(counts, self.config.corners)
 
-    def _granules(self, t: _Track, acceleration: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def _granules(
+        self, t: _Track, acceleration: bool, ThV: float | None = None
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Predicted corner shift (4 × 2), the four corners' ``|ℵ_V|`` and which corners count
         (:meth:`_free_corners`)."""
         free = self._free_corners(t)
@@ -113,7 +149,9 @@ class NRFTTracker:
             return np.zeros((4, 2)), np.ones(4, np.int64), free
         cs = np.array(t.corners, np.float64)  # k × 4 × 2
         c = self.config
-        shift, counts = granule_shift(cs, c.ThV, c.ThA, acceleration, c.accel_min)
+        shift, counts = granule_shift(
+            cs, c.ThV if ThV is None else ThV, c.ThA, acceleration, c.accel_min
+        )
         return shift, counts, free
 
     def _free_corners(self, t: _Track) -> np.ndarray:
@@ -232,6 +270,13 @@ class NRFTTracker:
         # grouping's (its boxes were 3 px larger on every side and ``min_area`` counted the
         # dilation)
         stats = K.masked_label_stats(lab, omap, n)
+        if self.config.stack_gap > 0:
+            # **[switch]** the pieces of one upright object (a walker's head, jacket and
+            # trousers, apart where their colours match the background) are one object
+            root = stacked_groups(stats, self.config.stack_overlap, self.config.stack_gap)
+            if (root != np.arange(n)).any():
+                lab = root[lab].astype(lab.dtype)
+                stats = K.masked_label_stats(lab, omap, n)
         dets = [k for k in range(1, n) if stats[k, cv2.CC_STAT_AREA] >= self.config.min_area]
         dboxes = np.array(
             [[stats[k, 0], stats[k, 1], stats[k, 2], stats[k, 3]] for k in dets], float
@@ -309,6 +354,8 @@ class NRFTTracker:
             off = box.corners - v - np.asarray(t.corners[-1])
             t.corners = deque(np.asarray(c) + off for c in t.corners)
         t.box, t.mask = box, mask
+        if not t.confirmed:
+            t.path.append((box.x + box.w / 2, box.y + box.h / 2))
         t.corners.append(box.corners)
         t.models.append(mask)
         t.areas.append(int(np.count_nonzero(mask)))
@@ -333,6 +380,12 @@ class NRFTTracker:
         model_area = int(statistics.median(t.areas)) if t.areas else area
         partial = area < self.config.partial * model_area
         grown = area > model_area / self.config.partial
+        if grown:
+            # **[switch]** a grown region whose box still overlaps the prediction at
+            # ``grown_iou`` is the object grown (a car that approaches grows by more than 5 %
+            # a frame), not a merge with a neighbour, whose box reaches well beyond
+            rb = Box.from_mask(region)
+            grown = rb is None or rb.iou(pred) < self.config.grown_iou
         t.hits += 1
         t.missing = 0
         if partial or grown:
@@ -496,6 +549,7 @@ class NRFTTracker:
         t = _Track(self._next_id, box, region)
         self._next_id += 1
         t.corners.append(box.corners)
+        t.path.append((box.x + box.w / 2, box.y + box.h / 2))
         t.models.append(region)
         t.areas.append(int(np.count_nonzero(region)))
         t.colors = self._colorgran(self._frames[-1], region, box)
@@ -503,17 +557,22 @@ class NRFTTracker:
 
     def _confirm(self, t: _Track) -> None:
         """A region becomes a track after ``P`` frames when ``|ℵ_V| > P/2`` (consistent
-        shifts), no noise shift (``|ℵ_V| = 1`` on every corner: the box's latest move agrees
-        with none of its earlier ones) was seen in its last ``noise_window · P`` frames, and
-        **[decision]** the region is displaced — its corners' net move over the history is at
-        least ``pace · ThV`` px/frame (``pace`` 0.5) — so a jittering distractor, whose shifts
-        may agree by chance but cancel out, stays noise (the mean of the agreeing shifts alone
-        let one through once its prediction was steadied by ``accel_min``). With
-        ``border="free"`` the corners held by the frame's edge do not count (module docstring,
-        step 4)."""
+        shifts; **[switch]** the granule width is ``max(ThV, ThV_rel · h)`` for a box ``h`` px
+        tall: a walker's box jitters with its stride, in proportion to its size), no noise
+        shift (``|ℵ_V| = 1`` on every corner: the box's latest move agrees with none of its
+        earlier ones) was seen in its last ``noise_window · P`` frames, and **[decision]** the
+        region is displaced: its corners' net move over the history is at least ``pace · ThV``
+        px/frame, and (**[switch]**, :meth:`NRFTConfig.granular`) its centre's net move over
+        its last ``2P`` frames is at least ``straight`` × the length of the path it took there. A jittering distractor's shifts
+        may agree by chance but cancel out, so its path goes nowhere however long it is,
+        while a mover's goes somewhere at any speed and size (a far car at 1 px/frame, whose
+        box jitters by as much). With ``border="free"`` the corners held by the frame's edge
+        do not count (module docstring, step 4)."""
         if t.confirmed:
             return
-        _, counts, free = self._granules(t, acceleration=False)
+        c = self.config
+        thv = max(c.ThV, c.ThV_rel * t.box.h)
+        _, counts, free = self._granules(t, acceleration=False, ThV=thv)
         nv = self._reach(counts[free])
         if counts[free].max() == 1 and len(t.corners) >= 3:  # |ℵ_V| = 1 everywhere: noise
             t.last_noise = t.hits
@@ -521,7 +580,13 @@ class NRFTTracker:
             return
         cs = np.array(t.corners, np.float64)
         pace = (cs[-1] - cs[0])[free].mean(axis=0) / (len(cs) - 1)  # net px/frame
-        if nv > self.P / 2 and np.abs(pace).max() >= self.config.ThV * self.config.pace:
+        if c.straight > 0:  # the centre's path over the last 2P frames goes somewhere
+            pts = np.array(t.path[-(2 * self.P + 1) :])
+            steps = float(np.hypot(*np.diff(pts, axis=0).T).sum())
+            net = float(np.hypot(*(pts[-1] - pts[0])))
+            if len(pts) < self.P + 1 or net < c.straight * steps:
+                return
+        if nv > self.P / 2 and np.abs(pace).max() >= c.ThV * c.pace:
             t.confirmed = True
 
     def _drop_fragments(self) -> None:
