@@ -563,10 +563,10 @@ class NRFTTracker:
         earlier ones) was seen in its last ``noise_window · P`` frames, and **[decision]** the
         region is displaced: its corners' net move over the history is at least ``pace · ThV``
         px/frame, and (**[switch]**, :meth:`NRFTConfig.granular`) its centre's net move over
-        its last ``2P`` frames is at least ``straight`` × the length of the path it took there. A jittering distractor's shifts
-        may agree by chance but cancel out, so its path goes nowhere however long it is,
-        while a mover's goes somewhere at any speed and size (a far car at 1 px/frame, whose
-        box jitters by as much). With ``border="free"`` the corners held by the frame's edge
+        its last ``2P`` frames is at least ``straight`` × the length of the path it took
+        there. A jittering distractor's shifts may agree by chance but cancel out, so its
+        path goes nowhere however long it is, while a mover's goes somewhere at any speed and
+        size (a far car at 1 px/frame, whose box jitters by as much). With ``border="free"`` the corners held by the frame's edge
         do not count (module docstring, step 4)."""
         if t.confirmed:
             return
