@@ -566,8 +566,8 @@ class NRFTTracker:
         its last ``2P`` frames is at least ``straight`` × the length of the path it took
         there. A jittering distractor's shifts may agree by chance but cancel out, so its
         path goes nowhere however long it is, while a mover's goes somewhere at any speed and
-        size (a far car at 1 px/frame, whose box jitters by as much). With ``border="free"`` the corners held by the frame's edge
-        do not count (module docstring, step 4)."""
+        size (a far car at 1 px/frame, whose box jitters by as much). With ``border="free"``
+        the corners held by the frame's edge do not count (module docstring, step 4)."""
         if t.confirmed:
             return
         c = self.config
