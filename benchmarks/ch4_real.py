@@ -1,6 +1,7 @@
 """Chapter 4 on real video: NRFT against the trackers a user would pick instead, one run.
 
     .venv/bin/python benchmarks/ch4_real.py [--heights 240,480,0] [--methods nrft,nrft:crowd,...]
+        [--sequences ...] [--synthetic] [--strip]
 
 Every unsupervised tracker of :mod:`granvid.track.registry` with its defaults, on the real
 static-camera dev sequences of ``../shared/data`` (:mod:`realdata`: TUD-Campus with its
@@ -87,6 +88,38 @@ def highway_strip(at=(520, 640, 760, 880), out="docs/results/ch4_highway_strip.p
     print(f"\nstrip: {out}")
 
 
+def synthetic_seeds(methods: list[str], seeds=(0, 1, 2, 3)) -> None:
+    """MOTA (and identity switches) of each method on the synthetic scenes of
+    ``ch4_tracking.py`` and the demo's ``occlusion+sudden-change``, 150 frames, per seed: a
+    setting must hold on every seed, not on the one it was looked at on."""
+    from ch4_tracking import SCENES, _run, _synthetic_gt
+    from granvid.synth import make_scene
+    from granvid.types import Frame
+
+    scenes = (*SCENES, "occlusion+sudden-change")
+    print(f"\nsynthetic scenes, seeds {seeds} (MOTA/IDSW per seed)")
+    print("| tracker | scene | " + " | ".join(f"seed {k}" for k in seeds) + " | mean |")
+    print("|---|---|" + "---:|" * (len(seeds) + 1))
+    for m in methods:
+        method, _, preset = m.partition(":")
+        means = []
+        for sc in scenes:
+            vals = []
+            for seed in seeds:
+                s = make_scene(sc, frames=150, seed=seed)
+                frames = [Frame(t, t / 15, s.render(t)[0]) for t in range(150)]
+                with single_thread():
+                    make = lambda a=method, b=preset or "book": make_tracker(a, b)  # noqa: E731
+                    r, _ = _run(make, frames, _synthetic_gt(s))
+                vals.append(r)
+            mean = float(np.mean([r["MOTA"] for r in vals]))
+            if sc in SCENES:
+                means.append(mean)
+            cells = " | ".join(f"{r['MOTA']:.3f}/{r['IDSW']}" for r in vals)
+            print(f"| {m} | {sc} | {cells} | {mean:.3f} |", flush=True)
+        print(f"| {m} | mean of the {len(SCENES)} scenes | | | | | {np.mean(means):.3f} |")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--heights", default="240,480,0")
@@ -94,6 +127,8 @@ def main() -> None:
     ap.add_argument("--sequences", default=",".join(SEQUENCES),
                     help="comma separated, of: " + ", ".join(SEQUENCES))  # fmt: skip
     ap.add_argument("--strip", action="store_true", help="also write ch4_highway_strip.png")
+    ap.add_argument("--synthetic", action="store_true",
+                    help="also the synthetic scenes on seeds 0-3 (no hog-norfair)")  # fmt: skip
     args = ap.parse_args()
     unknown = [n for n in args.sequences.split(",") if n not in SEQUENCES]
     if unknown:
@@ -101,6 +136,8 @@ def main() -> None:
     if args.strip:
         highway_strip()
     methods = [m for m in args.methods.split(",") if m]
+    if args.synthetic:
+        synthetic_seeds([m for m in methods if m != "hog-norfair"])
     for h in (int(v) for v in args.heights.split(",")):
         for name in args.sequences.split(","):
             seq = SEQUENCES[name](h or None)

@@ -1,4 +1,5 @@
-"""Per-frame cost of the unsupervised trackers at 320×240 vs MOG2 on the same frames."""
+"""Per-frame cost of the unsupervised trackers (NRFT, the rule bases of ch. 3) at 320×240 vs
+MOG2 on the same frames."""
 
 from __future__ import annotations
 
@@ -23,7 +24,7 @@ def _ms(make: Callable[[], object], frames: Sequence) -> float:
 @suite("track")
 def bench_track(n: int = 90) -> list[Row]:
     from granvid.synth import make_scene
-    from granvid.track.registry import make_tracker
+    from granvid.track.registry import RULE_BASES, make_tracker
     from granvid.types import Frame
 
     scene = make_scene("occlusion+sudden-change", frames=n, seed=1)
@@ -34,6 +35,9 @@ def bench_track(n: int = 90) -> list[Row]:
         mog = mog2_ms([f.image for f in frames])
         rows.append(Row("track", "nrft", "320x240", n, _ms(lambda: make_tracker("nrft"), frames),
                         mog, note))  # fmt: skip
+        for m in RULE_BASES:  # book ch. 3
+            rows.append(Row("track", m, "320x240", n, _ms(lambda m=m: make_tracker(m), frames),
+                            mog, note))  # fmt: skip
         try:
             ms = _ms(lambda: make_tracker("mog2-norfair"), frames)
             rows.append(Row("track", "mog2-norfair", "320x240", n, ms, mog, note))
@@ -48,12 +52,13 @@ def bench_track(n: int = 90) -> list[Row]:
 def _real_rows() -> list[Row]:
     """NRFT on real video when ``../shared/data`` is there: TUD-Campus (crowded; ≈ 2000
     granules per frame against ≈ 100 in the synthetic scene) and CDnet highway frames 470–589
-    (cars), both at 240 px height; and the camera-motion estimate behind ``--stabilize`` and
+    (cars), both at 240 px height; the rule bases on the highway frames; and the camera-motion
+    estimate behind ``--stabilize`` and
     ``camera_motion_frames`` on the highway frames."""
     from granvid.bench.granules import DATA
     from granvid.io import open_source
     from granvid.segment.camera import CameraMotion
-    from granvid.track.registry import make_tracker
+    from granvid.track.registry import RULE_BASES, make_tracker
 
     rows: list[Row] = []
     for root, sel, note in (
@@ -69,6 +74,9 @@ def _real_rows() -> list[Row]:
         rows.append(Row("track", "nrft", size, len(imgs), _ms(lambda: make_tracker("nrft"), imgs),
                         mog, note))  # fmt: skip
         if "highway" in note:
+            for m in RULE_BASES:
+                rows.append(Row("track", m, size, len(imgs), _ms(lambda m=m: make_tracker(m), imgs),
+                                mog, note))  # fmt: skip
             rows.append(Row("track", "camera motion (--stabilize)", size, len(imgs),
                             _ms(CameraMotion, imgs), mog, note))  # fmt: skip
     return rows

@@ -159,7 +159,11 @@ def open_tracking(args: argparse.Namespace):  # noqa: ANN201 - (VideoSource, tra
     params = parse_params(param_defaults(args.method), args.param)
     start, stop = parse_frames(args.frames)
     height = args.height or None  # 0: the source's own size
-    src = open_source(args.source, start=start, stop=stop, step=args.step, height=height)
+    depth = getattr(args, "depth", None)
+    if depth and getattr(args, "stabilize", False):
+        raise ParameterError("--depth and --stabilize do not go together (depth is not registered)")
+    src = open_source(args.source, start=start, stop=stop, step=args.step, height=height,
+                      depth=depth)  # fmt: skip
     try:
         init = init_box(args, src.scale, start) if box else None
         tracker = make_tracker(args.method, args.preset, params, init,

@@ -2,8 +2,10 @@
 
 * ``re-sptmp`` (book ch. 2), ``csrt``, ``kcf`` start from a box (``--init-box`` or
   ``--init-gt``); ``--gt`` is an OTB ``groundtruth_rect.txt``; OTB one-pass evaluation.
-* ``nrft`` (book ch. 4) and the baselines ``mog2-norfair``, ``granular-norfair``,
-  ``hog-norfair`` need no box; ``--gt`` is a MOTChallenge ``gt.txt``; CLEAR MOT, identity, HOTA.
+* ``nrft`` (book ch. 4), the rule bases ``prb``, ``ngrrb``, ``ru``, ``nrbfg`` (book ch. 3;
+  ``--depth`` adds a paired depth source) and the baselines ``mog2-norfair``,
+  ``granular-norfair``, ``hog-norfair`` need no box; ``--gt`` is a MOTChallenge ``gt.txt``;
+  CLEAR MOT, identity, HOTA.
 
 Tracks go to ``tracks.txt`` (MOTChallenge) or ``tracks.jsonl`` in the source's pixels whatever
 ``--height``, so they compare directly with the sequence's own ground truth.
@@ -16,7 +18,10 @@ import argparse
 from granvid.cli import command
 
 
-@command("track", "track objects (nrft and baselines unsupervised; re-sptmp, csrt, kcf from a box)")
+@command(
+    "track",
+    "track objects (nrft, rule bases, baselines unsupervised; re-sptmp, csrt, kcf from a box)",
+)
 def configure(p: argparse.ArgumentParser) -> None:
     from granvid.commands import _common as c
 
@@ -24,6 +29,8 @@ def configure(p: argparse.ArgumentParser) -> None:
     c.add_output_args(p)
     c.add_tracker_args(p, from_box=True)
     p.add_argument("--gt", help="ground truth: OTB file for a from-box method, else MOT gt.txt")
+    p.add_argument("--depth", help="paired depth video/folder (RGB-D): the rule bases' T_D, D_V "
+                   "and ℵD attributes (prb, ngrrb, ru, nrbfg)")  # fmt: skip
     p.add_argument("--save-video", action="store_true", help="write tracks.mp4")
     p.add_argument("--format", choices=("mot", "json"), default="mot",
                    help="track file: tracks.txt (MOTChallenge) or tracks.jsonl")  # fmt: skip
@@ -76,7 +83,7 @@ def run(args: argparse.Namespace) -> int:
     if not args.stabilize:
         c.camera_note("track", tracker.camera_motion_frames, n, "rerun with --stabilize")
     if not single:
-        need = tracker.config.P + 1 if args.method == "nrft" else 4
+        need = tracker.config.P + 1 if hasattr(tracker.config, "P") else 4
         c.track_notes(args.method, args.preset, n, ids, info.moving, need)
     keys = ("mean_iou", "success_auc", "precision_20", "MOTA", "IDF1", "IDSW")
     print(c.headline(f"{args.method}: {n} frames, {ids} track ids -> {out}", summary, keys))

@@ -386,6 +386,10 @@ SUMMARY_KEYS: dict[str, str] = {
     "tracks": "number of distinct track ids produced",
     "method": "the tracker used (granvid track, analyze)",
     "camera_motion_frames": "frames (0-based) where the camera moved (granvid track, analyze)",
+    "coverage": "mean share of a frame's granules (ngrrb, ru, nrbfg) or pixels (prb) that a rule "
+    "of the rule base covers (granvid track, book ch. 3)",
+    "updates": "rule-base updates after the first learning: every frame for ru, Algorithm 1's "
+    "for nrbfg (granvid track)",
     "stabilized": "frames were registered onto the first before tracking (--stabilize)",
     "config": "the tracker's configuration, every field (granvid track, analyze)",
     "events": "number of events",

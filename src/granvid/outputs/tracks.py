@@ -72,8 +72,10 @@ class TrackFile:
 
 class TrackerInfo:
     """The tracker's summary keys: ``method``, ``config`` (every field of its config
-    dataclass) and ``camera_motion_frames`` (a :class:`~granvid.segment.camera.Stabilized`
-    tracker's). Counts the frames in which the tracker's object map held a region
+    dataclass), ``camera_motion_frames`` (a :class:`~granvid.segment.camera.Stabilized`
+    tracker's) and, for the rule bases of book ch. 3, ``coverage`` (the mean share of a
+    frame's granules or pixels that a rule covers) and ``updates`` (rule-base updates after
+    the first learning). Counts the frames in which the tracker's object map held a region
     (``moving``: NRFT's ``detections``), for the verb's notes."""
 
     def __init__(self, tracker: Any, method: str) -> None:
@@ -89,6 +91,11 @@ class TrackerInfo:
         if dataclasses.is_dataclass(config):
             out["config"] = dataclasses.asdict(config)
         out["camera_motion_frames"] = list(getattr(self.tracker, "camera_motion_frames", []))
+        inner = getattr(self.tracker, "tracker", self.tracker)  # Stabilized wraps it
+        if hasattr(inner, "updates"):  # a rule base (book ch. 3)
+            cov = [r["coverage"] for r in inner.log if "coverage" in r]
+            out["coverage"] = round(float(sum(cov) / len(cov)), 6) if cov else None
+            out["updates"] = int(inner.updates)
         return out
 
 

@@ -5,7 +5,8 @@ trackers here, so a method, its presets and its ``--param`` fields are named onc
 
 Whatever the method, the object returned has ``update(frame) -> list[Track]``:
 
-* unsupervised: ``nrft`` (book ch. 4), ``mog2-norfair``, ``granular-norfair``, ``hog-norfair``
+* unsupervised: ``nrft`` (book ch. 4), the rule bases ``prb``, ``ngrrb``, ``ru``, ``nrbfg``
+  (book ch. 3, :mod:`granvid.track.nrbfg`), ``mog2-norfair``, ``granular-norfair``, ``hog-norfair``
   (:mod:`granvid.track.baselines`);
 * from a first box (``init`` required): ``re-sptmp`` (book ch. 2), OpenCV's ``csrt`` and
   ``kcf``; the box starts the tracker on the first frame given (:class:`FromBox`).
@@ -31,6 +32,7 @@ __all__ = [
     "METHODS",
     "FROM_BOX",
     "UNSUPERVISED",
+    "RULE_BASES",
     "PRESETS",
     "FromBox",
     "make_tracker",
@@ -38,7 +40,9 @@ __all__ = [
     "needs_box",
 ]
 
-UNSUPERVISED = ("nrft", "mog2-norfair", "granular-norfair", "hog-norfair")
+#: the rule-base trackers of book ch. 3 (:mod:`granvid.track.nrbfg`)
+RULE_BASES = ("prb", "ngrrb", "ru", "nrbfg")
+UNSUPERVISED = ("nrft", *RULE_BASES, "mog2-norfair", "granular-norfair", "hog-norfair")
 FROM_BOX = ("re-sptmp", "csrt", "kcf")
 METHODS = UNSUPERVISED + FROM_BOX
 #: the presets each method has (``book`` is every method's defaults)
@@ -66,6 +70,10 @@ def _target(name: str) -> Any:
         from granvid.track.re_sptmp import RESpTmpConfig
 
         return RESpTmpConfig
+    if name in RULE_BASES:
+        from granvid.track.nrbfg import RuleBaseConfig
+
+        return RuleBaseConfig
     return {
         "mog2-norfair": B.MOG2NorfairTracker,
         "granular-norfair": B.GranularNorfairTracker,
@@ -80,7 +88,8 @@ def param_defaults(name: str) -> dict[str, Any]:
     check_choice("method", name, METHODS)
     target = _target(name)
     if dataclasses.is_dataclass(target):
-        return {f.name: f.default for f in dataclasses.fields(target)}
+        # a rule base's variant is its method's name, not a parameter
+        return {f.name: f.default for f in dataclasses.fields(target) if f.name != "variant"}
     out: dict[str, Any] = {}
     for cls in target.__mro__:  # the constructor's keywords, its bases' included
         init = cls.__dict__.get("__init__")
@@ -160,6 +169,10 @@ def make_tracker(
         if self_correct is not None:
             tracker = SelfCorrecting(tracker, b_max=self_correct)
         return FromBox(tracker, init)
+    if name in RULE_BASES:
+        from granvid.track.nrbfg import RuleBaseTracker
+
+        return RuleBaseTracker(target(variant=name, **params))
     if name in ("csrt", "kcf"):
         return FromBox(target(name), init)
     return target(**params)

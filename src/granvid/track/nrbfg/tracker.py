@@ -1,0 +1,444 @@
+"""The per-frame algorithm of the rule-base trackers (:mod:`granvid.track.nrbfg` states every
+step and reading)."""
+
+from __future__ import annotations
+
+from collections import deque
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+from scipy.optimize import linear_sum_assignment
+
+from granvid.errors import ParameterError
+from granvid.granules import SpatioColor
+from granvid.rough import FlowGraph
+from granvid.segment.granular import open_close
+from granvid.track.nrbfg.config import RuleBaseConfig
+from granvid.track.nrbfg.rulebase import (
+    GRANULE_VALUES,
+    PIXEL_VALUES,
+    RuleBase,
+    granule_relations,
+    reduced_prb,
+)
+from granvid.types import Approximation, Box, Frame, Track, TrackState, as_image, iou_matrix
+
+__all__ = ["RuleBaseTracker", "PRB_ATTRIBUTES", "GRANULE_ATTRIBUTES", "label_objects"]
+
+#: PRB's condition attributes (SPEC §3.2), RGB-D and RGB-only
+PRB_ATTRIBUTES = {True: ("T_RGB", "T_D", "RGB_V", "D_V", "Sp_L"), False: ("T_RGB", "RGB_V", "Sp_L")}
+#: NGrRB's condition attributes (SPEC §3.3), RGB-D and RGB-only
+GRANULE_ATTRIBUTES = {True: ("sp-tmp", "RGB", "D"), False: ("sp-tmp", "RGB")}
+
+
+def label_objects(tau: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The unsupervised labelling of Eq. 3.6-3.7 from the binarized differences ``tau``
+    (``P × H × W``, ``tau[p-1] = |f_t − f_{t−p}| > th``): ``low(O) = ∩_p τ_p`` (changed against
+    every one of the last ``P`` frames) and ``upp(O) = low(O) ∪ τ_P``."""
+    low = np.logical_and.reduce(tau, axis=0)
+    return low, low | tau[-1]
+
+
+@dataclass
+class _Models:
+    """What the rule bases compare against (SPEC §3.1): the colour granules (Eq. 3.5) and depth
+    bins of the object model."""
+
+    colors: np.ndarray  # bool, one per colour-granule code
+    depth: np.ndarray | None  # bool, one per depth bin
+
+
+@dataclass
+class _Track:
+    id: int
+    box: Box
+    hits: int = 1
+    missing: int = 0
+
+
+class RuleBaseTracker:
+    """Unsupervised tracking by rough rule bases (book ch. 3): ``tracks = tr.update(frame)``,
+    or ``tr.update(frame, depth)`` for RGB-D video; the variant is ``config.variant``."""
+
+    def __init__(self, config: RuleBaseConfig | None = None) -> None:
+        self.config = c = config or RuleBaseConfig()
+        self._frames: deque[np.ndarray] = deque(maxlen=c.P + 1)  # int16 RGB
+        self._depths: deque[np.ndarray] = deque(maxlen=2)
+        self._history: deque[dict] = deque(maxlen=c.P)  # the last P frames, for relearning
+        self._q = max(1, int(c.thr_c))
+        self._nb = 255 // self._q + 1
+        self._gran = SpatioColor(c.thr)
+        self.models: _Models | None = None
+        self.rules: RuleBase | None = None
+        self.graph: FlowGraph | None = None  # the training flow graph (NRBFG)
+        self.has_depth: bool | None = None
+        self._tracks: list[_Track] = []
+        self._next_id = 1
+        self.frame_index = -1
+        self.trained_at: int | None = None
+        #: model updates made after the first learning (RU: every frame; NRBFG: Algorithm 1's)
+        self.updates = 0
+        #: per frame: its coverage (granule variants), the attributes updated, the flow-graph test
+        self.log: list[dict] = []
+        #: boxes (k × 4, x y w h) of the frame's object regions
+        self.detections = np.zeros((0, 4))
+
+    # -- attributes -------------------------------------------------------------------------------
+    def _color_codes(self, img: np.ndarray) -> np.ndarray:
+        q = (img // self._q).astype(np.int64)
+        return (q[..., 0] * self._nb + q[..., 1]) * self._nb + q[..., 2]
+
+    def _learn_models(
+        self, img: np.ndarray, depth: np.ndarray | None, core: np.ndarray, which: set[str]
+    ) -> None:
+        """(Re)learn the named models from the object pixels ``core``: the colour granules and
+        depth bins present there (SPEC §3.1: the values of ``low(O)`` are the model's core)."""
+        m = self.models
+        if "RGB" in which:
+            colors = np.zeros(self._nb**3, bool)
+            colors[self._color_codes(img[core])] = True
+            if m is None:
+                self.models = m = _Models(colors, None)
+            else:
+                m.colors = colors
+        assert self.models is not None
+        if "D" in which and depth is not None:
+            d = np.zeros(self._nb, bool)
+            d[(depth[core] // self._q).astype(np.int64)] = True
+            self.models.depth = d
+
+    def _location(self, diff: np.ndarray, H: int, W: int) -> np.ndarray:
+        """``Sp_L``: the probable location, the boxes of the difference regions between
+        successive frames scaled by ``spread`` about their centres (SPEC §3.2). **[decision]**
+        changed pixels within ``join`` px of each other are one difference region (an object's
+        leading and trailing edges change, its uniform middle does not); last frame's objects
+        are not added, or a region decided object would widen the location it is decided in,
+        frame after frame."""
+        k = self.config.join
+        grouped = cv2.dilate(diff.astype(np.uint8), np.ones((k, k), np.uint8)) if k > 1 else diff
+        n, _, stats, _ = cv2.connectedComponentsWithStats(grouped.astype(np.uint8), connectivity=8)
+        small = max(4, self.config.min_area // 4)
+        out = np.zeros((H, W), bool)
+        s = self.config.spread
+        for x, y, w, h, a in stats[1:]:
+            if a < small:
+                continue
+            g = Box(x + w / 2 - s * w / 2, y + h / 2 - s * h / 2, s * w, s * h)
+            rs, cs = g.pixel_slices(W, H)
+            out[rs, cs] = True
+        return out
+
+    def _pixel_codes(self, img, depth, tau, d_change, spl) -> np.ndarray:
+        """PRB's attributes per pixel (``H × W × m``, codes 0/1 in :data:`PRB_ATTRIBUTES`)."""
+        assert self.models is not None
+        rgb_v = self.models.colors[self._color_codes(img)]
+        cols = [tau[0], rgb_v, spl]
+        if self.has_depth:
+            assert self.models.depth is not None and depth is not None
+            d_v = self.models.depth[(depth // self._q).astype(np.int64)]
+            cols = [tau[0], d_change, rgb_v, d_v, spl]
+        return np.stack(cols, axis=-1).astype(np.int64)
+
+    def _sptmp(self, tau: np.ndarray, spl: np.ndarray) -> np.ndarray:
+        """The spatio-temporal model region (**[decision]**): the pixels changed against some of
+        the last ``P`` frames inside the probable location, the current frame's slice of the
+        3-D changed volume of Eq. 3.4 that the objects can be in."""
+        return np.logical_or.reduce(tau, axis=0) & spl
+
+    def _granule_codes(self, img, depth, sptmp, labels, n, cache=None) -> np.ndarray:
+        """NGrRB's attributes per granule (``n × m``, codes of :data:`GRANULE_VALUES`):
+        ``ℵsp-tmp`` against the spatio-temporal region (:meth:`_sptmp`), ``ℵRGB`` / ``ℵD``
+        against the pixels whose colour granule / depth bin is in the model. ``cache`` (a
+        frame's record) holds what does not depend on the models: the ``ℵsp-tmp`` codes and
+        the pixels' colour-granule codes."""
+        assert self.models is not None
+        c = self.config
+        if cache is not None and "sp" in cache:
+            sp, cc = cache["sp"], cache["cc"]
+        else:
+            sp = granule_relations(labels, n, sptmp, c.be, c.nb)
+            cc = self._color_codes(img)
+            if cache is not None:
+                cache["sp"], cache["cc"] = sp, cc
+        cols = [sp, granule_relations(labels, n, self.models.colors[cc], c.be, c.nb)]
+        if self.has_depth:
+            assert self.models.depth is not None and depth is not None
+            dm = self.models.depth[(depth // self._q).astype(np.int64)]
+            cols.append(granule_relations(labels, n, dm, c.be, c.nb))
+        return np.stack(cols, axis=1)
+
+    def _learn_rules(self, codes: np.ndarray, labels: np.ndarray, weights=None) -> None:
+        attrs = (PRB_ATTRIBUTES if self._pixel else GRANULE_ATTRIBUTES)[bool(self.has_depth)]
+        if self._pixel:
+            values = [PIXEL_VALUES["T" if a.startswith("T") else "V"] for a in attrs]
+        else:
+            values = [GRANULE_VALUES] * len(attrs)
+        self.rules = RuleBase.learn(attrs, values, codes, labels, weights)
+
+    @property
+    def _pixel(self) -> bool:
+        return self.config.variant == "prb"
+
+    # -- the flow graph (NRBFG, SPEC §3.4) --------------------------------------------------------
+    def _flow_graph(self, codes: np.ndarray, labels: np.ndarray) -> FlowGraph:
+        """Layers: the labelled input (O / B) → each granular attribute's value → whether the
+        rule base decided the granule as labelled (correct / wrong); ``φ`` counts granules."""
+        assert self.rules is not None
+        dec, _, _ = self.rules.apply(codes)
+        ok = dec == labels
+        rows = np.column_stack([labels, codes, ok]).astype(np.int64)
+        shape = (2, *self.rules.shape, 2)
+        cnt = np.bincount(np.ravel_multi_index(tuple(rows.T), shape), minlength=np.prod(shape))
+        nz = np.flatnonzero(cnt)  # the distinct rows, counted (not a sort of every granule)
+        uniq, cnt = np.array(np.unravel_index(nz, shape)).T, cnt[nz]
+        names = ("input", *self.rules.attributes, "decision")
+        vals = (("B", "O"), *[GRANULE_VALUES] * len(self.rules.attributes), ("wrong", "correct"))
+        table = [[vals[j][v] for j, v in enumerate(r)] for r in uniq]
+        return FlowGraph.from_table(table, counts=cnt, layer_names=names)
+
+    def _adapt(self, codes: np.ndarray, labels: np.ndarray) -> list[str]:
+        """Algorithm 1: compare the expected flow graph (the training graph with this frame's
+        input ratio, Eq. 3.11-3.12) with this frame's test graph through the mutual dependency
+        ``μ = σ_expected / σ_test`` (Eq. 3.13). No update while ``μ`` of both decision nodes is
+        within ``tol`` of 1; otherwise the attributes whose branches have ``|μ − 1| > delta``
+        are the ones to update. **[decision]** A node or branch that carries less than
+        ``min_share`` of the flow in both graphs is left out (a branch of one or two granules
+        comes and goes with noise, and ``μ`` is undefined where one graph lacks it: a branch
+        that carries ``min_share`` in one graph and nothing in the other deviates), and a
+        decision node deviates only when its share also moved by more than ``min_share`` of
+        the flow (the ``wrong`` node holds a few per cent of the granules, so its ratio swings
+        with a handful of them: on CDnet highway its median ``|μ − 1|`` was 0.31 while the
+        ``correct`` node's was 0.003)."""
+        assert self.graph is not None and self.rules is not None
+        test = self._flow_graph(codes, labels)
+        dist = test.input_distribution()
+        if set(dist) != set(self.graph.inputs):  # one class only in one of the graphs
+            return list(self.rules.attributes)
+        expected = self.graph.expected([dist[x] for x in self.graph.inputs]).values()
+        seen = test.values()
+        eps = self.config.min_share
+
+        def mu(key) -> float | None:
+            e, t = expected.get(key, 0.0), seen.get(key, 0.0)
+            if max(e, t) < eps:
+                return None
+            return e / t if t > 0 else float("inf")
+
+        decisions = {n for n in (*self.graph.decisions, *test.decisions)}
+        mus = {n[1]: mu(n) for n in decisions}
+        self.log[-1]["mu"] = {k: (None if v is None else round(v, 3)) for k, v in mus.items()}
+        moved = [
+            n
+            for n in decisions
+            if mus[n[1]] is not None
+            and abs(mus[n[1]] - 1) > self.config.tol
+            and abs(expected.get(n, 0.0) - seen.get(n, 0.0)) > eps
+        ]
+        if not moved:
+            return []
+        attrs = set(self.rules.attributes)
+        bad = set()
+        for key in set(expected) | set(seen):
+            if isinstance(key, tuple) and len(key) == 2 and isinstance(key[0], tuple):
+                m = mu(key)
+                if m is not None and abs(m - 1) > self.config.delta:
+                    bad |= {n[0] for n in key if n[0] in attrs}
+        return sorted(bad)
+
+    # -- the per-frame algorithm ------------------------------------------------------------------
+    def update(self, frame: Frame | np.ndarray, depth: np.ndarray | None = None) -> list[Track]:
+        """Process one frame (RGB, with its depth map for RGB-D video: ``depth`` or the
+        :class:`Frame`'s own); returns the tracks seen in it."""
+        if depth is None and isinstance(frame, Frame):
+            depth = frame.depth  # a paired depth source (``granvid track --depth``)
+        img = as_image(frame)
+        if img.ndim != 3 or img.shape[2] != 3:
+            raise ParameterError(f"the rule-base trackers need RGB frames (H×W×3), got {img.shape}")
+        H, W = img.shape[:2]
+        if self._frames and self._frames[-1].shape[:2] != (H, W):
+            raise ParameterError(
+                f"frame size changed from {self._frames[-1].shape[1::-1]} to {(W, H)}"
+            )
+        if self.has_depth is None:
+            self.has_depth = depth is not None
+        elif (depth is not None) != self.has_depth:
+            raise ParameterError("give a depth map with every frame or with none")
+        if depth is not None:
+            depth = np.asarray(depth)
+            if depth.ndim == 3:
+                depth = depth[..., 0]
+            if depth.shape != (H, W):
+                raise ParameterError(f"depth map {depth.shape} does not match the frame {(H, W)}")
+            depth = np.clip(depth, 0, 255).astype(np.int64)
+            self._depths.append(depth)
+        self.frame_index = frame.index if isinstance(frame, Frame) else self.frame_index + 1
+        c = self.config
+        if c.diff == "gray":  # the book's weights, as granvid.granules.temporal_differences
+            cur = cv2.cvtColor(np.ascontiguousarray(img, np.uint8), cv2.COLOR_RGB2GRAY)
+            cur = cur.astype(np.int16)[..., None]
+        else:
+            cur = np.asarray(img).astype(np.int16)
+        self._frames.append(cur)
+        info: dict = {"frame": self.frame_index}
+        self.log.append(info)
+        c = self.config
+        if len(self._frames) <= c.P:
+            info["note"] = f"{len(self._frames)} of the {c.P + 1} frames the labelling needs"
+            return []
+        prev = list(self._frames)[-2::-1]  # f_{t-1}, ..., f_{t-P}
+        # ``diff="rgb"``: some colour channel moves by more than ``th`` (L∞)
+        tau = np.stack([np.abs(cur - p).max(axis=2) > c.th for p in prev])
+        low, upp = label_objects(tau)
+        d_change = None
+        if depth is not None:
+            d_change = (np.abs(self._depths[-1] - self._depths[0]) > c.th_depth) if len(
+                self._depths) > 1 else np.zeros((H, W), bool)  # fmt: skip
+        spl = self._location(tau[0], H, W)
+        if self.models is None:  # step 1: the initial labelling, then the first rule base
+            objects = self._label_regions(low, upp)
+            if not objects.any():
+                info["note"] = "no moving object yet: the rule base waits for one"
+                return []
+            core = low & objects
+            self._learn_models(img, depth, core if core.any() else objects, {"RGB", "D"})
+            self.trained_at = self.frame_index
+            info["trained"] = True
+            if self._pixel:
+                codes = self._pixel_codes(img, depth, tau, d_change, spl)
+                self._learn_rules(codes.reshape(-1, codes.shape[-1]), objects.ravel())
+            else:
+                self._history.append(self._record(img, depth, tau, spl, objects, core))
+                self._relearn({"RGB", "D", "sp-tmp"}, first=True)
+        if self._pixel:
+            codes = self._pixel_codes(img, depth, tau, d_change, spl)
+            assert self.rules is not None
+            obj, cer, cov = self.rules.apply(codes)
+            if c.prb_rules == "reduced" or not cov.all():
+                red, decided = reduced_prb(codes, bool(self.has_depth))
+                obj = red if c.prb_rules == "reduced" else np.where(cov, obj, red & decided)
+            certain = obj & (cer >= 1.0)
+            info["coverage"] = float(cov.mean())
+            return self._track(obj, certain, info)
+        rec = self._history[-1] if self.trained_at == self.frame_index else None
+        labels, n = (rec["labels"], rec["n"]) if rec else self._granulate(img)
+        sptmp = rec["sptmp"] if rec else self._sptmp(tau, spl)
+        cache = rec if rec is not None else {}
+        codes = self._granule_codes(img, depth, sptmp, labels, n, cache)
+        assert self.rules is not None
+        dec, cer, cov = self.rules.apply(codes)
+        obj = (dec & cov)[labels]
+        certain = (dec & cov & (cer >= 1.0))[labels]
+        info["coverage"] = float(cov.mean())
+        if rec is None and c.variant != "ngrrb":
+            evidence = self._label_regions(low, upp) | obj
+            new = self._record(img, depth, tau, spl, evidence, (low & evidence) | obj,
+                               (labels, n, sptmp))  # fmt: skip
+            new.update(cache)
+            self._history.append(new)
+            if c.variant == "ru":
+                which = {"RGB", "D", "sp-tmp"}
+            else:
+                which = set(self._adapt(codes, new["lab"]))
+                info["flow_graph"] = "update" if which else "no update"
+            if which:
+                self._relearn(which)
+                self.updates += 1
+            info["updated"] = sorted(which)
+        return self._track(obj, certain, info)
+
+    def _granulate(self, img: np.ndarray) -> tuple[np.ndarray, int]:
+        g = self._gran(img)
+        return g.labels, g.n
+
+    def _record(self, img, depth, tau, spl, evidence, core, granules=None) -> dict:
+        """What a frame leaves for relearning (its granules, spatio-temporal region, the
+        labels of its granules and the model's core pixels): object when at least
+        ``label_share`` of a granule is in ``evidence``."""
+        labels, n, sptmp = granules if granules else (*self._granulate(img), self._sptmp(tau, spl))
+        sizes = np.bincount(labels.ravel(), minlength=n)
+        hit = np.bincount(labels.ravel()[evidence.ravel()], minlength=n)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            lab = np.where(sizes > 0, hit / sizes, 0.0) >= self.config.label_share
+        return {"img": img, "depth": depth, "labels": labels, "n": n, "sptmp": sptmp,
+                "lab": lab, "core": core if core.any() else evidence}  # fmt: skip
+
+    def _relearn(self, which: set[str], *, first: bool = False) -> None:
+        """Relearn the named models from the cores of the last ``P`` frames (SPEC §3.4: "update
+        only those attributes' ranges from the previous P frames"), then the rules from those
+        frames' granules, whose attribute values changed (``sp-tmp`` has no model of its own:
+        its region is each frame's, so its deviation relearns the rules alone), and NRBFG's
+        training flow graph. RU calls this on every frame with every attribute."""
+        hist = list(self._history)
+        if not first and which & {"RGB", "D"}:
+            imgs = np.concatenate([h["img"][h["core"]] for h in hist])
+            deps = None
+            if self.has_depth:
+                deps = np.concatenate([h["depth"][h["core"]] for h in hist])
+            core = np.ones(imgs.shape[0], bool)
+            self._learn_models(imgs[:, None, :], None if deps is None else deps[:, None],
+                               core[:, None], which)  # fmt: skip
+        codes = [self._granule_codes(h["img"], h["depth"], h["sptmp"], h["labels"], h["n"], h)
+                 for h in hist]  # fmt: skip
+        lab = np.concatenate([h["lab"] for h in hist])
+        allc = np.concatenate(codes)
+        self._learn_rules(allc, lab)
+        if self.config.variant == "nrbfg":
+            self.graph = self._flow_graph(allc, lab)
+
+    # -- objects and identities -------------------------------------------------------------------
+    def _label_regions(self, low: np.ndarray, upp: np.ndarray) -> np.ndarray:
+        """The objects of a labelling: the connected regions of ``upp(O)`` of at least
+        ``min_area`` pixels that hold ``low(O)`` pixels."""
+        n, lab, stats, _ = cv2.connectedComponentsWithStats(upp.astype(np.uint8), connectivity=8)
+        keep = np.zeros(n, bool)
+        keep[1:] = stats[1:, cv2.CC_STAT_AREA] >= self.config.min_area
+        has_low = np.zeros(n, bool)
+        has_low[np.unique(lab[low])] = True
+        keep &= has_low
+        keep[0] = False
+        return keep[lab]
+
+    def _track(self, obj: np.ndarray, certain: np.ndarray, info: dict) -> list[Track]:
+        """Objects → tracks: the object map's regions (opened and closed) of at least
+        ``min_area`` px continue the track whose last box they overlap most (Hungarian on IoU),
+        else start one; a track without a region for more than ``max_missing`` frames ends."""
+        c = self.config
+        fg = open_close(obj) > 0
+        n, lab, stats, _ = cv2.connectedComponentsWithStats(fg.astype(np.uint8), connectivity=8)
+        keep = [k for k in range(1, n) if stats[k, cv2.CC_STAT_AREA] >= c.min_area]
+        boxes = np.array([stats[k, :4] for k in keep], float).reshape(-1, 4)
+        self.detections = boxes
+        match: dict[int, int] = {}
+        if self._tracks and len(boxes):
+            iou = iou_matrix(np.array([t.box.as_array() for t in self._tracks]), boxes)
+            r, col = linear_sum_assignment(-iou)
+            match = {int(j): int(i) for i, j in zip(r, col) if iou[i, j] >= c.match_iou}
+        out = []
+        seen = set()
+        for j, k in enumerate(keep):
+            box = Box(*boxes[j])
+            if j in match:
+                t = self._tracks[match[j]]
+                moved = max(abs(box.x - t.box.x), abs(box.y - t.box.y),
+                            abs(box.x + box.w - t.box.x - t.box.w),
+                            abs(box.y + box.h - t.box.y - t.box.h)) > 0.5  # fmt: skip
+                t.box, t.hits, t.missing = box, t.hits + 1, 0
+                state = TrackState.MOVING if moved else TrackState.STOPPED
+            else:
+                t = _Track(self._next_id, box)
+                self._next_id += 1
+                self._tracks.append(t)
+                state = TrackState.MOVING
+            seen.add(id(t))
+            if t.hits < c.min_hits:
+                continue
+            region = lab == k
+            ap = Approximation(region & certain, region)
+            out.append(Track(t.id, box, state, ap, diagnostics={"coverage": info.get("coverage")}))
+        for t in self._tracks:
+            if id(t) not in seen:
+                t.missing += 1
+        self._tracks = [t for t in self._tracks if t.missing <= c.max_missing]
+        info["tracks"] = len(out)
+        return out

@@ -1,0 +1,188 @@
+"""Book ch. 3 (SPEC §3): the rule-base trackers PRB, NGrRB, RU and NRBFG."""
+
+import numpy as np
+import pytest
+
+from granvid.errors import ParameterError
+from granvid.synth import make_scene
+from granvid.track.nrbfg import (
+    RuleBase,
+    RuleBaseConfig,
+    RuleBaseTracker,
+    granule_relations,
+    label_objects,
+)
+from granvid.track.nrbfg.rulebase import PIXEL_VALUES
+from granvid.types import Frame, iou_matrix
+
+H, W = 60, 80
+
+
+def _square_scene(t: int, colours=((30, 30, 160), (230, 200, 30))) -> np.ndarray:
+    """A 12 × 12 two-coloured square moving right by 3 px/frame over uniform grass."""
+    rng = np.random.default_rng(0)
+    tex = rng.integers(0, 2, (12, 12))
+    sq = np.where(tex[..., None] == 1, np.array(colours[0]), np.array(colours[1]))
+    f = np.zeros((H, W, 3), np.uint8)
+    f[:] = (40, 140, 40)
+    x = 5 + 3 * t
+    f[20:32, x : x + 12] = sq
+    return f
+
+
+def test_initial_labelling_eq_3_6_3_7():
+    # a bar moving right by 2 px/frame over 3 frames: τ_p = pixels changed against f_{t-p}
+    tau = np.zeros((3, 1, 12), bool)
+    tau[0, 0, [2, 3, 8, 9]] = True  # against f_{t-1}: the bar's leading and trailing edges
+    tau[1, 0, [0, 1, 2, 3, 8, 9]] = True
+    tau[2, 0, [0, 1, 2, 3, 4, 5, 8, 9]] = True
+    low, upp = label_objects(tau)
+    assert np.flatnonzero(low[0]).tolist() == [2, 3, 8, 9]  # changed against every frame
+    assert np.flatnonzero(upp[0]).tolist() == [0, 1, 2, 3, 4, 5, 8, 9]  # low ∪ τ_P
+
+
+def test_granule_relations_be_pb_nb_cc():
+    lab = np.repeat(np.array([[0, 0, 0, 0, 1, 1, 2, 2, 3, 3]]), 2, axis=0)
+    region = np.zeros_like(lab, bool)
+    region[:, 4:6] = True  # granule 1 wholly inside: Be
+    region[0, 6] = True  # a quarter of granule 2, touching granule 1's piece: PB
+    region[1, 1] = True  # a piece wholly inside granule 0 (1 of its 8 px): CC
+    assert granule_relations(lab, 4, region, 0.9, 0.1).tolist() == [3, 2, 1, 0]
+
+
+def test_book_table_3_1_through_the_rule_base():
+    # SPEC §3.2's twelve cases as labelled objects: the rule base's table is the book's
+    rows = [
+        (0, 0, "Ou", "Ou", "Ou", "B"), (0, 0, "W", "W", "Ou", "B"), (0, 0, "W", "W", "Ou", "O"),
+        (1, 0, "W", "W", "W", "B"), (1, 1, "Ou", "Ou", "W", "O"), (1, 1, "W", "Ou", "W", "O"),
+        (1, 0, "Ou", "W", "W", "B"), (1, 1, "Ou", "Ou", "Ou", "O"), (1, 1, "Ou", "Ou", "Ou", "B"),
+        (0, 1, "W", "Ou", "W", "O"), (1, 1, "W", "W", "Ou", "O"), (1, 1, "W", "W", "W", "O"),
+    ]  # fmt: skip
+    values = [PIXEL_VALUES[k] for k in "TTVVV"]
+    codes = np.array([[values[j].index(v) for j, v in enumerate(r[:5])] for r in rows])
+    rb = RuleBase.learn(
+        ("T_RGB", "T_D", "RGB_V", "D_V", "Sp_L"), values, codes, [r[5] == "O" for r in rows]
+    )
+    t = rb.table()
+    assert t.n_objects == 12 and t.dependency() == pytest.approx(8 / 12)
+    assert set(rb.reducts()) == {
+        frozenset({"T_D", "RGB_V", "Sp_L"}),
+        frozenset({"T_D", "D_V", "Sp_L"}),
+    }
+    assert rb.core() == frozenset({"T_D", "Sp_L"})
+    # each inconsistent pair is one class, decided by neither (a tie is background), certainty ½
+    dec, cer, cov = rb.apply(codes[[1, 7]])
+    assert not dec.any() and cer.tolist() == [0.5, 0.5] and cov.all()
+
+
+@pytest.mark.parametrize("variant", ["prb", "ngrrb"])
+def test_rule_base_learnt_on_a_hand_made_scene(variant):
+    # the square's colours are in the model, the grass's are not: the rules need RGB_V
+    # (ℵRGB) alone to decide; the square is found where it is on every frame after learning
+    tr = RuleBaseTracker(RuleBaseConfig(variant=variant, min_area=20))
+    boxes = [tr.update(_square_scene(t)) for t in range(14)]
+    assert tr.trained_at == 6  # the labelling needs P = 6 earlier frames
+    rb = tr.rules
+    assert rb.dependency() == 1.0
+    colour = "RGB_V" if variant == "prb" else "RGB"
+    assert frozenset({colour}) in rb.reducts()
+    for t in range(8, 14):  # tracks are given out from their third frame
+        assert len(boxes[t]) == 1 and boxes[t][0].box.as_array().tolist() == [5 + 3 * t, 20, 12, 12]
+    obj = [r for r in rb.rules() if r.decision == "O"]
+    assert obj and all(r.conditions[colour] in ("W", "Be") for r in obj)
+
+
+def test_gray_and_colour_differences():
+    # a red square on green grass: 11 gray levels apart, below th = 20, so the gray difference
+    # does not see it; the largest channel difference (160) does
+    scene = lambda t: _square_scene(t, ((200, 40, 40), (200, 40, 40)))  # noqa: E731
+    got = {}
+    for diff in ("gray", "rgb"):
+        tr = RuleBaseTracker(RuleBaseConfig(variant="ngrrb", min_area=20, diff=diff))
+        for t in range(12):
+            got[diff] = tr.update(scene(t))
+    assert not got["gray"] and len(got["rgb"]) == 1
+
+
+@pytest.mark.slow
+def test_flow_graph_updates_when_objects_appear():
+    # appear, seeds 0-2: objects enter at frames 41 and 77 (a third of them visible); NRBFG's
+    # Algorithm 1 updates within 3 frames of each (seed 1: at 39-43 and 76-78), in under 30 %
+    # of the frames, where RU relearns on every frame
+    for seed in (0, 1, 2):
+        s = make_scene("appear", frames=150, seed=seed)
+        trs = {v: RuleBaseTracker(RuleBaseConfig(variant=v)) for v in ("nrbfg", "ru")}
+        enters: dict[int, int] = {}
+        for t in range(100):
+            f = Frame(t, t / 15, s.render(t)[0])
+            for tr in trs.values():
+                tr.update(f)
+            for r in s.records[t]:
+                if r["visibility"] > 0.3:
+                    enters.setdefault(r["id"], t)
+        ups = [r["frame"] for r in trs["nrbfg"].log if r.get("updated")]
+        late = sorted(t for t in enters.values() if t > 10)
+        assert len(late) == 2
+        for t0 in late:
+            assert any(t0 - 3 <= u <= t0 + 3 for u in ups), (seed, t0, ups)
+        assert trs["nrbfg"].updates < 0.3 * trs["ru"].updates
+        assert trs["ru"].updates == 100 - 1 - trs["ru"].trained_at
+
+
+@pytest.mark.slow
+def test_ru_and_nrbfg_agree_where_no_update_is_needed():
+    # one walker crossing (single, seeds 0-2): on the frames where NRBFG's flow graph asks for
+    # no update, RU's rule base (relearnt every frame) finds the walker's box where NRBFG's
+    # does (IoU >= 0.9) on most of them (measured: 0.88, 0.74, 1.00)
+    for seed in (0, 1, 2):
+        s = make_scene("single", frames=150, seed=seed)
+        ru, nb = (RuleBaseTracker(RuleBaseConfig(variant=v)) for v in ("ru", "nrbfg"))
+        agree = []
+        for t in range(150):
+            f = Frame(t, t / 15, s.render(t)[0])
+            a, b = ru.update(f), nb.update(f)
+            if nb.log[-1].get("updated") != [] or not (a or b):
+                continue
+            if a and b:
+                iou = iou_matrix(
+                    np.array([x.box.as_array() for x in a]), np.array([x.box.as_array() for x in b])
+                ).max()
+                agree.append(iou >= 0.9)
+            else:
+                agree.append(False)
+        assert len(agree) > 80 and np.mean(agree) >= 0.7, (seed, np.mean(agree))
+
+
+def test_depth_attributes_and_bad_input():
+    s = make_scene("appear", frames=20, seed=1)
+    rgbd = RuleBaseTracker(RuleBaseConfig(variant="nrbfg"))
+    for t in range(20):
+        img, depth, _ = s.render(t)
+        rgbd.update(Frame(t, t / 15, img, depth=depth))
+    assert rgbd.has_depth and rgbd.rules.attributes == ("sp-tmp", "RGB", "D")
+    prb = RuleBaseTracker(RuleBaseConfig(variant="prb"))
+    for t in range(10):
+        img, depth, _ = s.render(t)
+        prb.update(img, depth)
+    assert prb.rules.attributes == ("T_RGB", "T_D", "RGB_V", "D_V", "Sp_L")
+    with pytest.raises(ParameterError, match="depth map with every frame"):
+        prb.update(s.render(10)[0])
+    with pytest.raises(ParameterError, match="frame size changed"):
+        prb.update(np.zeros((10, 10, 3), np.uint8), np.zeros((10, 10), np.uint8))
+    with pytest.raises(ParameterError, match="RGB frames"):
+        RuleBaseTracker().update(np.zeros((10, 10), np.uint8))
+    # nothing moves in the first P frames: no result yet, and a note in the log
+    still = RuleBaseTracker()
+    for _ in range(9):
+        assert still.update(np.full((40, 50, 3), 90, np.uint8)) == []
+    assert still.rules is None and "no moving object yet" in still.log[-1]["note"]
+    for bad, match in (
+        ({"variant": "rbf"}, "variant"),
+        ({"P": 0}, "P must be"),
+        ({"nb": 0.95}, "nb < be"),
+        ({"spread": 0.5}, "spread"),
+        ({"min_hits": 0}, "min_hits"),
+        ({"diff": "hsv"}, "diff"),
+    ):
+        with pytest.raises(ParameterError, match=match):
+            RuleBaseConfig(**bad)
