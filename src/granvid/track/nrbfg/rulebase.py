@@ -186,13 +186,18 @@ def _single_granule_pieces(comp, lab, k, n, out):  # pragma: no cover - compiled
 
 
 def granule_relations(
-    labels: np.ndarray, n: int, region: np.ndarray, be: float, nb: float
+    labels: np.ndarray,
+    n: int,
+    region: np.ndarray,
+    be: float,
+    nb: float,
+    size: np.ndarray | None = None,
 ) -> np.ndarray:
     """Each granule's relation to a model region (SPEC §3.3): ``Be`` (code 2) when at least
     ``be`` of its pixels lie in ``region``, ``NB`` (0) below ``nb``, ``PB`` (1) between, and
     ``CC`` (3) when a connected piece of the region lies wholly inside the granule (the model's
     granule is contained in it) and it is not ``Be``. ``labels`` are the granule labels
-    (``H × W``, ``0..n−1``).
+    (``H × W``, ``0..n−1``); ``size``, their pixel counts, when known.
 
     >>> lab = np.array([[0, 0, 0, 1], [0, 0, 0, 1]])
     >>> region = np.array([[0, 1, 0, 1], [0, 0, 0, 1]], bool)
@@ -201,7 +206,7 @@ def granule_relations(
     """
     lab = np.ascontiguousarray(labels, np.int64).ravel()
     r = np.asarray(region, bool)
-    size = np.bincount(lab, minlength=n)
+    size = np.bincount(lab, minlength=n) if size is None else size
     hit = np.bincount(lab[r.ravel()], minlength=n)
     with np.errstate(invalid="ignore", divide="ignore"):
         kappa = np.where(size > 0, hit / size, 0.0)

@@ -155,17 +155,18 @@ class RuleBaseTracker:
         assert self.models is not None
         c = self.config
         if cache is not None and "sp" in cache:
-            sp, cc = cache["sp"], cache["cc"]
+            sp, cc, size = cache["sp"], cache["cc"], cache["size"]
         else:
-            sp = granule_relations(labels, n, sptmp, c.be, c.nb)
+            size = np.bincount(labels.ravel(), minlength=n)
+            sp = granule_relations(labels, n, sptmp, c.be, c.nb, size)
             cc = self._color_codes(img)
             if cache is not None:
-                cache["sp"], cache["cc"] = sp, cc
-        cols = [sp, granule_relations(labels, n, self.models.colors[cc], c.be, c.nb)]
+                cache["sp"], cache["cc"], cache["size"] = sp, cc, size
+        cols = [sp, granule_relations(labels, n, self.models.colors[cc], c.be, c.nb, size)]
         if self.has_depth:
             assert self.models.depth is not None and depth is not None
             dm = self.models.depth[(depth // self._q).astype(np.int64)]
-            cols.append(granule_relations(labels, n, dm, c.be, c.nb))
+            cols.append(granule_relations(labels, n, dm, c.be, c.nb, size))
         return np.stack(cols, axis=1)
 
     def _learn_rules(self, codes: np.ndarray, labels: np.ndarray, weights=None) -> None:
@@ -333,8 +334,7 @@ class RuleBaseTracker:
         if rec is None and c.variant != "ngrrb":
             evidence = self._label_regions(low, upp) | obj
             new = self._record(img, depth, tau, spl, evidence, (low & evidence) | obj,
-                               (labels, n, sptmp))  # fmt: skip
-            new.update(cache)
+                               (labels, n, sptmp), cache)  # fmt: skip
             self._history.append(new)
             if c.variant == "ru":
                 which = {"RGB", "D", "sp-tmp"}
@@ -351,16 +351,17 @@ class RuleBaseTracker:
         g = self._gran(img)
         return g.labels, g.n
 
-    def _record(self, img, depth, tau, spl, evidence, core, granules=None) -> dict:
+    def _record(self, img, depth, tau, spl, evidence, core, granules=None, cache=None) -> dict:
         """What a frame leaves for relearning (its granules, spatio-temporal region, the
         labels of its granules and the model's core pixels): object when at least
         ``label_share`` of a granule is in ``evidence``."""
         labels, n, sptmp = granules if granules else (*self._granulate(img), self._sptmp(tau, spl))
-        sizes = np.bincount(labels.ravel(), minlength=n)
+        cache = cache or {}
+        sizes = cache["size"] if "size" in cache else np.bincount(labels.ravel(), minlength=n)
         hit = np.bincount(labels.ravel()[evidence.ravel()], minlength=n)
         with np.errstate(invalid="ignore", divide="ignore"):
             lab = np.where(sizes > 0, hit / sizes, 0.0) >= self.config.label_share
-        return {"img": img, "depth": depth, "labels": labels, "n": n, "sptmp": sptmp,
+        return {**cache, "img": img, "depth": depth, "labels": labels, "n": n, "sptmp": sptmp,
                 "lab": lab, "core": core if core.any() else evidence}  # fmt: skip
 
     def _relearn(self, which: set[str], *, first: bool = False) -> None:
