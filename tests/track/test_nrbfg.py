@@ -130,6 +130,42 @@ def test_flow_graph_updates_when_objects_appear():
 
 
 @pytest.mark.slow
+def test_flow_graph_updates_when_the_walker_stops_and_starts_and_not_otherwise():
+    # stop-go, seeds 0-3: the walker stops at frame 51 and walks on at 88. Algorithm 1 updates
+    # at 51 and 89 on every seed, and never while he walks steadily (36-46) or stands (60-85)
+    for seed in (0, 1, 2, 3):
+        s = make_scene("stop-go", frames=150, seed=seed)
+        tr = RuleBaseTracker(RuleBaseConfig(variant="nrbfg"))
+        states = []
+        for t in range(150):
+            tr.update(Frame(t, t / 15, s.render(t)[0]))
+            states.append(s.records[t][0]["state"] if s.records[t] else None)
+        assert states[50] == "moving" and states[51] == "stopped" and states[88] == "moving"
+        ups = {r["frame"] for r in tr.log if r.get("updated")}
+        assert ups & set(range(51, 55)) and ups & set(range(88, 92)), (seed, sorted(ups))
+        assert not ups & (set(range(36, 47)) | set(range(60, 86))), (seed, sorted(ups))
+
+
+def test_book_table_3_2_through_the_rule_base():
+    # SPEC §3.3's twelve granule cases: dependency 10/12 (only the noise pair 8/9), core
+    # {sp-tmp, D} (tests/rough), and which classes the rule base covers
+    from granvid.track.nrbfg.rulebase import GRANULE_VALUES
+    from tests.rough.test_pawlak import TABLE_32
+
+    codes = np.array([[GRANULE_VALUES.index(v) for v in r[:3]] for r in TABLE_32])
+    rb = RuleBase.learn(
+        ("sp-tmp", "RGB", "D"), [GRANULE_VALUES] * 3, codes, [r[3] == "O" for r in TABLE_32]
+    )
+    assert rb.dependency() == pytest.approx(10 / 12)  # over the twelve labelled granules
+    # the table of distinct cases merges the identical rows 11 and 12: 9 of 11 consistent
+    assert rb.table().dependency() == pytest.approx(9 / 11)
+    assert rb.core() == frozenset({"sp-tmp", "D"}) and rb.reducts() == [rb.core()]
+    assert rb.covered.sum() == 10  # ten distinct classes of 64 (rows 8/9 and 11/12 share one)
+    unseen = np.array([[3, 0, 0], [0, 0, 0]])  # CC NB NB is not in the table; NB NB NB is
+    assert rb.apply(unseen)[2].tolist() == [False, True]
+
+
+@pytest.mark.slow
 def test_ru_and_nrbfg_agree_where_no_update_is_needed():
     # one walker crossing (single, seeds 0-2): on the frames where NRBFG's flow graph asks for
     # no update, RU's rule base (relearnt every frame) finds the walker's box where NRBFG's
@@ -186,3 +222,25 @@ def test_depth_attributes_and_bad_input():
     ):
         with pytest.raises(ParameterError, match=match):
             RuleBaseConfig(**bad)
+
+
+def test_track_command_with_depth_and_a_too_short_video(tmp_path, capsys):
+    import json
+
+    from granvid.cli import main
+
+    make_scene("appear", frames=30, seed=1).write(tmp_path / "s")
+    src = str(tmp_path / "s")
+    argv = ["track", src, "--method", "nrbfg", "--depth", f"{src}/depth",
+            "--gt", f"{src}/gt/gt.txt", "-o", str(tmp_path / "a")]  # fmt: skip
+    assert main(argv) == 0
+    summary = json.loads((tmp_path / "a" / "summary.json").read_text())
+    assert summary["method"] == "nrbfg" and summary["config"]["variant"] == "nrbfg"
+    assert 0.5 < summary["coverage"] <= 1 and summary["updates"] >= 0 and summary["tracks"] >= 1
+    # P = 6 needs 7 frames: a 5-frame video gives no track and says why
+    capsys.readouterr()
+    short = ["track", src, "--method", "ngrrb", "--frames", "0:5", "-o", str(tmp_path / "b")]
+    assert main(short) == 0
+    assert "needs at least 7 to label an object" in capsys.readouterr().err
+    assert main([*argv[:6], "--stabilize", "-o", str(tmp_path / "c")]) == 2
+    assert "--depth and --stabilize" in capsys.readouterr().err  # depth is not registered
