@@ -15,10 +15,12 @@ fires on JPEG colour noise, measured in ``docs/results/ch3.md``):
    frames are held: ``τ_p = |f_t − f_{t−p}| > th``, ``low(O) = ∩_p τ_p``, ``upp(O) = low(O) ∪
    τ_P``; the objects are the connected regions of ``upp(O)`` (≥ ``min_area``) holding
    ``low(O)`` pixels. While nothing moves the tracker waits (a note in :attr:`log`). The
-   object model: the colour granules (Eq. 3.5, ``thr_c`` per channel) and depth bins of the
-   objects' ``low(O)`` pixels, and their boxes.
+   object model: the colour granules (Eq. 3.5, :func:`granvid.granules.color_granules`,
+   ``thr_c``) of the objects' ``low(O)`` RGB values and of their depth values
+   (:class:`~.tracker.ColourModel`).
 2. **PRB** (SPEC §3.2, Table 3.1): per pixel ``T_RGB`` (``τ_1``), ``T_D`` (the depth change),
-   ``RGB_V`` / ``D_V`` (the colour granule / depth bin is in the model: ``W``, else ``Ou``),
+   ``RGB_V`` / ``D_V`` (the colour / depth value lies in a granule of the model: ``W``, else
+   ``Ou``),
    ``Sp_L`` (inside the probable location: the difference regions' boxes and last frame's
    objects' boxes scaled by ``spread`` = 1.5). RGB-only video drops ``T_D`` and ``D_V``. The
    rule base is learnt from the labelled frame's pixels (decision ``O`` on its objects); a

@@ -35,8 +35,10 @@ class RuleBaseConfig:
     thr : float, default 30
         ``Thr`` of the spatio-color granules the granular rule base classifies (Eq. 3.1).
     thr_c : float, default 8
-        Colour-granule width per channel (Eq. 3.5) of the RGB model ``RGB_V`` / ``ℵRGB``, and of
-        the depth model (one channel).
+        ``Thr_c`` of the colour granules (Eq. 3.5, :func:`granvid.granules.color_granules`) of
+        the RGB model (``RGB_V`` / ``ℵRGB``) and of the depth model, per channel.
+        **[decision]** 8 rather than the book's 5 (the granules of a model learnt on one frame
+        must hold the object's colours on the next).
     spread : float, default 1.5
         The probable location ``Sp_L``: the boxes of the difference regions between successive
         frames, scaled by this about their centres (the book's "1.5 times").

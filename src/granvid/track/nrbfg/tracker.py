@@ -11,7 +11,7 @@ import numpy as np
 from scipy.optimize import linear_sum_assignment
 
 from granvid.errors import ParameterError
-from granvid.granules import SpatioColor
+from granvid.granules import SpatioColor, color_granules
 from granvid.rough import FlowGraph
 from granvid.segment.granular import open_close
 from granvid.track.nrbfg.config import RuleBaseConfig
@@ -40,13 +40,45 @@ def label_objects(tau: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return low, low | tau[-1]
 
 
+class ColourModel:
+    """A model's colour granules (Eq. 3.5, :func:`granvid.granules.color_granules` over the
+    model's pixels, ``thr_c`` per channel) and the test of whether a pixel's colour lies in one
+    of them: each channel's value in a granule ``[seed, seed + thr_c]`` of that channel, and
+    the channels' granules together one the model holds. Values are 0..255 (a depth map is one
+    channel)."""
+
+    def __init__(self, pixels: np.ndarray, thr_c: float) -> None:
+        px = np.asarray(pixels)
+        px = px[:, None] if px.ndim == 1 else px
+        g = color_granules(px, thr_c)
+        v = np.arange(256)
+        self.tables = []  # per channel: the granule of each value, -1 in none
+        for seeds in g.seeds:
+            i = np.searchsorted(seeds, v, side="right") - 1
+            inside = (i >= 0) & (v <= seeds[np.maximum(i, 0)] + thr_c) if seeds.size else i < -1
+            self.tables.append(np.where(inside, i, -1).astype(np.int64))
+        self.shape = tuple(max(len(s), 1) for s in g.seeds)
+        self.member = np.zeros(int(np.prod(self.shape)), bool)
+        if g.bins.size:
+            self.member[np.ravel_multi_index(tuple(g.bins.T.astype(np.int64)), self.shape)] = True
+        self.granules = int(self.member.sum())
+
+    def contains(self, values: np.ndarray) -> np.ndarray:
+        """Whether each pixel of ``values`` (``... × C``) is in a granule of the model."""
+        v = np.asarray(values)
+        idx = [t[v[..., c]] for c, t in enumerate(self.tables)]
+        ok = np.logical_and.reduce([i >= 0 for i in idx])
+        code = np.ravel_multi_index(tuple(np.maximum(i, 0) for i in idx), self.shape)
+        return ok & self.member[code]
+
+
 @dataclass
 class _Models:
-    """What the rule bases compare against (SPEC §3.1): the colour granules (Eq. 3.5) and depth
-    bins of the object model."""
+    """What the rule bases compare against (SPEC §3.1): the colour granules (Eq. 3.5) of the
+    object model's RGB values and of its depth values."""
 
-    colors: np.ndarray  # bool, one per colour-granule code
-    depth: np.ndarray | None  # bool, one per depth bin
+    colors: ColourModel
+    depth: ColourModel | None
 
 
 @dataclass
@@ -66,8 +98,6 @@ class RuleBaseTracker:
         self._frames: deque[np.ndarray] = deque(maxlen=c.P + 1)  # int16 RGB
         self._depths: deque[np.ndarray] = deque(maxlen=2)
         self._history: deque[dict] = deque(maxlen=c.P)  # the last P frames, for relearning
-        self._q = max(1, int(c.thr_c))
-        self._nb = 255 // self._q + 1
         self._gran = SpatioColor(c.thr)
         self.models: _Models | None = None
         self.rules: RuleBase | None = None
@@ -85,28 +115,21 @@ class RuleBaseTracker:
         self.detections = np.zeros((0, 4))
 
     # -- attributes -------------------------------------------------------------------------------
-    def _color_codes(self, img: np.ndarray) -> np.ndarray:
-        q = (img // self._q).astype(np.int64)
-        return (q[..., 0] * self._nb + q[..., 1]) * self._nb + q[..., 2]
-
     def _learn_models(
         self, img: np.ndarray, depth: np.ndarray | None, core: np.ndarray, which: set[str]
     ) -> None:
-        """(Re)learn the named models from the object pixels ``core``: the colour granules and
-        depth bins present there (SPEC §3.1: the values of ``low(O)`` are the model's core)."""
-        m = self.models
+        """(Re)learn the named models from the object pixels ``core``: the colour granules of
+        their RGB and depth values (SPEC §3.1: the values of ``low(O)`` are the model's core)."""
+        thr_c = self.config.thr_c
         if "RGB" in which:
-            colors = np.zeros(self._nb**3, bool)
-            colors[self._color_codes(img[core])] = True
-            if m is None:
-                self.models = m = _Models(colors, None)
+            colors = ColourModel(img[core], thr_c)
+            if self.models is None:
+                self.models = _Models(colors, None)
             else:
-                m.colors = colors
-        assert self.models is not None
+                self.models.colors = colors
         if "D" in which and depth is not None:
-            d = np.zeros(self._nb, bool)
-            d[(depth[core] // self._q).astype(np.int64)] = True
-            self.models.depth = d
+            assert self.models is not None
+            self.models.depth = ColourModel(depth[core], thr_c)
 
     def _location(self, diff: np.ndarray, H: int, W: int) -> np.ndarray:
         """``Sp_L``: the probable location, the boxes of the difference regions between
@@ -132,11 +155,11 @@ class RuleBaseTracker:
     def _pixel_codes(self, img, depth, tau, d_change, spl) -> np.ndarray:
         """PRB's attributes per pixel (``H × W × m``, codes 0/1 in :data:`PRB_ATTRIBUTES`)."""
         assert self.models is not None
-        rgb_v = self.models.colors[self._color_codes(img)]
+        rgb_v = self.models.colors.contains(img)
         cols = [tau[0], rgb_v, spl]
         if self.has_depth:
             assert self.models.depth is not None and depth is not None
-            d_v = self.models.depth[(depth // self._q).astype(np.int64)]
+            d_v = self.models.depth.contains(depth[..., None])
             cols = [tau[0], d_change, rgb_v, d_v, spl]
         return np.stack(cols, axis=-1).astype(np.int64)
 
@@ -149,23 +172,23 @@ class RuleBaseTracker:
     def _granule_codes(self, img, depth, sptmp, labels, n, cache=None) -> np.ndarray:
         """NGrRB's attributes per granule (``n × m``, codes of :data:`GRANULE_VALUES`):
         ``ℵsp-tmp`` against the spatio-temporal region (:meth:`_sptmp`), ``ℵRGB`` / ``ℵD``
-        against the pixels whose colour granule / depth bin is in the model. ``cache`` (a
+        against the pixels whose colour / depth lies in a granule of the model. ``cache`` (a
         frame's record) holds what does not depend on the models: the ``ℵsp-tmp`` codes and
-        the pixels' colour-granule codes."""
+        the granules' sizes."""
         assert self.models is not None
         c = self.config
         if cache is not None and "sp" in cache:
-            sp, cc, size = cache["sp"], cache["cc"], cache["size"]
+            sp, size = cache["sp"], cache["size"]
         else:
             size = np.bincount(labels.ravel(), minlength=n)
             sp = granule_relations(labels, n, sptmp, c.be, c.nb, size)
-            cc = self._color_codes(img)
             if cache is not None:
-                cache["sp"], cache["cc"], cache["size"] = sp, cc, size
-        cols = [sp, granule_relations(labels, n, self.models.colors[cc], c.be, c.nb, size)]
+                cache["sp"], cache["size"] = sp, size
+        rgb = self.models.colors.contains(img)
+        cols = [sp, granule_relations(labels, n, rgb, c.be, c.nb, size)]
         if self.has_depth:
             assert self.models.depth is not None and depth is not None
-            dm = self.models.depth[(depth // self._q).astype(np.int64)]
+            dm = self.models.depth.contains(depth[..., None])
             cols.append(granule_relations(labels, n, dm, c.be, c.nb, size))
         return np.stack(cols, axis=1)
 
@@ -377,8 +400,9 @@ class RuleBaseTracker:
             if self.has_depth:
                 deps = np.concatenate([h["depth"][h["core"]] for h in hist])
             core = np.ones(imgs.shape[0], bool)
-            self._learn_models(imgs[:, None, :], None if deps is None else deps[:, None],
-                               core[:, None], which)  # fmt: skip
+            if core.size:  # no object pixel in the last P frames: the models stay
+                self._learn_models(imgs[:, None, :], None if deps is None else deps[:, None],
+                                   core[:, None], which)  # fmt: skip
         codes = [self._granule_codes(h["img"], h["depth"], h["sptmp"], h["labels"], h["n"], h)
                  for h in hist]  # fmt: skip
         lab = np.concatenate([h["lab"] for h in hist])
