@@ -48,9 +48,17 @@ class ColourModel:
     channel)."""
 
     def __init__(self, pixels: np.ndarray, thr_c: float) -> None:
-        px = np.asarray(pixels)
+        px = np.asarray(pixels).astype(np.int64)
         px = px[:, None] if px.ndim == 1 else px
-        g = color_granules(px, thr_c)
+        # the granules depend on the set of colours only: granulate each distinct colour once
+        code = np.zeros(len(px), np.int64)
+        for c in range(px.shape[1]):
+            code = code * 256 + px[:, c]
+        distinct = np.unique(code)
+        cols = np.empty((distinct.size, px.shape[1]), np.int64)
+        for c in range(px.shape[1] - 1, -1, -1):
+            distinct, cols[:, c] = np.divmod(distinct, 256)
+        g = color_granules(cols, thr_c)
         v = np.arange(256)
         self.tables = []  # per channel: the granule of each value, -1 in none
         for seeds in g.seeds:
