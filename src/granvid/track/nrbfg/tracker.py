@@ -8,6 +8,7 @@ from dataclasses import dataclass
 
 import cv2
 import numpy as np
+from numba import njit
 from scipy.optimize import linear_sum_assignment
 
 from granvid.errors import ParameterError
@@ -60,24 +61,37 @@ class ColourModel:
             distinct, cols[:, c] = np.divmod(distinct, 256)
         g = color_granules(cols, thr_c)
         v = np.arange(256)
-        self.tables = []  # per channel: the granule of each value, -1 in none
-        for seeds in g.seeds:
+        self.shape = tuple(max(len(s), 1) for s in g.seeds)
+        size = int(np.prod(self.shape))
+        stride = np.cumprod((1, *self.shape[:0:-1]))[::-1]  # row-major strides of the codes
+        # per channel: each value's granule times its stride, ``size`` (no granule) in none
+        self.tables = np.empty((len(g.seeds), 256), np.int64)
+        for c, seeds in enumerate(g.seeds):
             i = np.searchsorted(seeds, v, side="right") - 1
             inside = (i >= 0) & (v <= seeds[np.maximum(i, 0)] + thr_c) if seeds.size else i < -1
-            self.tables.append(np.where(inside, i, -1).astype(np.int64))
-        self.shape = tuple(max(len(s), 1) for s in g.seeds)
-        self.member = np.zeros(int(np.prod(self.shape)), bool)
+            self.tables[c] = np.where(inside, i * stride[c], size)
+        self.member = np.zeros(size + 1, bool)  # the last entry: some channel in no granule
         if g.bins.size:
             self.member[np.ravel_multi_index(tuple(g.bins.T.astype(np.int64)), self.shape)] = True
         self.granules = int(self.member.sum())
 
     def contains(self, values: np.ndarray) -> np.ndarray:
-        """Whether each pixel of ``values`` (``... × C``) is in a granule of the model."""
-        v = np.asarray(values)
-        idx = [t[v[..., c]] for c, t in enumerate(self.tables)]
-        ok = np.logical_and.reduce([i >= 0 for i in idx])
-        code = np.ravel_multi_index(tuple(np.maximum(i, 0) for i in idx), self.shape)
-        return ok & self.member[code]
+        """Whether each pixel of ``values`` (``... × C``, 0..255) is in a granule of the model."""
+        v = np.ascontiguousarray(values)
+        out = np.empty(v.shape[:-1], bool)
+        _contains(v.reshape(-1, v.shape[-1]), self.tables, self.member, out.reshape(-1))
+        return out
+
+
+@njit(cache=True)
+def _contains(values, tables, member, out):  # pragma: no cover - compiled
+    """``out[i]``: the joint granule of pixel ``i``'s channel values is one of ``member``'s."""
+    size = member.size - 1
+    for i in range(values.shape[0]):
+        code = 0
+        for c in range(values.shape[1]):
+            code += tables[c, values[i, c]]
+        out[i] = member[min(code, size)]
 
 
 @dataclass
