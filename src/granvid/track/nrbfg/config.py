@@ -37,8 +37,10 @@ class RuleBaseConfig:
     thr_c : float, default 8
         ``Thr_c`` of the colour granules (Eq. 3.5, :func:`granvid.granules.color_granules`) of
         the RGB model (``RGB_V`` / ``ℵRGB``) and of the depth model, per channel.
-        **[decision]** 8 rather than the book's 5 (the granules of a model learnt on one frame
-        must hold the object's colours on the next).
+        **[decision]** 8 rather than the book's 5. Measured for NGrRB: CDnet highway MOTA / IDF1
+        0.45 / 0.68 at 8 and −0.51 / 0.17 at 5 (JPEG colour noise leaves the narrower
+        granules); mean MOTA on `single`, `appear`, `occlusion` and `stop-go`, seeds 1 and 3,
+        0.08 at 8 and 0.35 at 5. Real footage decided it.
     spread : float, default 1.5
         The probable location ``Sp_L``: the boxes of the difference regions between successive
         frames, scaled by this about their centres (the book's "1.5 times").
