@@ -214,13 +214,13 @@ class RuleBaseTracker:
             cols.append(granule_relations(labels, n, dm, c.be, c.nb, size))
         return np.stack(cols, axis=1)
 
-    def _learn_rules(self, codes: np.ndarray, labels: np.ndarray, weights=None) -> None:
+    def _learn_rules(self, codes: np.ndarray, labels: np.ndarray) -> None:
         attrs = (PRB_ATTRIBUTES if self._pixel else GRANULE_ATTRIBUTES)[bool(self.has_depth)]
         if self._pixel:
             values = [PIXEL_VALUES["T" if a.startswith("T") else "V"] for a in attrs]
         else:
             values = [GRANULE_VALUES] * len(attrs)
-        self.rules = RuleBase.learn(attrs, values, codes, labels, weights)
+        self.rules = RuleBase.learn(attrs, values, codes, labels)
 
     @property
     def _pixel(self) -> bool:
