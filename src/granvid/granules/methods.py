@@ -421,6 +421,9 @@ def color_granules(values: np.ndarray, thr_c: float = 5.0) -> ColorGranules:
         seeds.append(s)
     if v.shape[0] == 0:
         return ColorGranules(bins, seeds, np.zeros(0, np.int32), 0)
-    _, labels = np.unique(bins, axis=0, return_inverse=True)
-    labels = labels.reshape(-1).astype(np.int32)
+    if v.shape[1] == 1:  # one channel: its bins are the joint granules, numbered 0..k-1
+        labels = bins[:, 0].copy()
+    else:
+        _, labels = np.unique(bins, axis=0, return_inverse=True)
+        labels = labels.reshape(-1).astype(np.int32)
     return ColorGranules(bins, seeds, labels, int(labels.max()) + 1)

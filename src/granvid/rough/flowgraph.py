@@ -80,6 +80,12 @@ class FlowGraph:
             if v > 0:
                 self.flows[(m, n)] = float(v)
         self.normalized = normalized
+        # each node's outflow and inflow, summed once (the graph is not changed after this)
+        self._out: dict[Node, float] = {}
+        self._in: dict[Node, float] = {}
+        for (m, n), v in self.flows.items():
+            self._out[m] = self._out.get(m, 0.0) + v
+            self._in[n] = self._in.get(n, 0.0) + v
 
     # -- construction -----------------------------------------------------------------------------
     @classmethod
@@ -132,13 +138,13 @@ class FlowGraph:
 
     def total(self) -> float:
         """``φ(G)``: total flow out of the input layer."""
-        return sum(v for (m, _), v in self.flows.items() if self._layer_of[m] == 0)
+        return sum(self._out.get(x, 0.0) for x in self.inputs)
 
     def outflow(self, node: Node) -> float:
-        return sum(v for (m, _), v in self.flows.items() if m == node)
+        return self._out.get(node, 0.0)
 
     def inflow(self, node: Node) -> float:
-        return sum(v for (_, n), v in self.flows.items() if n == node)
+        return self._in.get(node, 0.0)
 
     def node_flow(self, node: Node) -> float:
         """``φ(n)``: outflow for input nodes, inflow otherwise."""
@@ -189,13 +195,16 @@ class FlowGraph:
             raise ParameterError("input shares must be non-negative and not all zero")
         node_val: dict[Node, float] = {x: distribution[x] / s for x in self.inputs}
         flows: dict[Branch, float] = {}
+        by_layer: list[list[Branch]] = [[] for _ in self.layers]
+        for b in self.flows:
+            by_layer[self._layer_of[b[0]]].append(b)
         for k in range(len(self.layers) - 1):
-            for m in self.layers[k]:
-                for n in self.layers[k + 1]:
-                    if (m, n) in self.flows:
-                        flows[(m, n)] = self.certainty(m, n) * node_val[m]
+            inflow: dict[Node, float] = {}
+            for m, n in by_layer[k]:
+                v = flows[(m, n)] = self.certainty(m, n) * node_val[m]
+                inflow[n] = inflow.get(n, 0.0) + v
             for n in self.layers[k + 1]:
-                node_val[n] = sum(v for (a, b), v in flows.items() if b == n)
+                node_val[n] = inflow.get(n, 0.0)
         return FlowGraph(self.layers, flows, normalized=True)
 
     def values(self) -> dict[Node | Branch, float]:

@@ -83,6 +83,21 @@ def open_close(mask: np.ndarray) -> np.ndarray:
     return cv2.morphologyEx(fg, cv2.MORPH_CLOSE, k3, iterations=2)
 
 
+def regions(mask: np.ndarray) -> tuple[int, np.ndarray, np.ndarray]:
+    """The 8-connected regions of a mask: ``(n, labels, stats)`` as OpenCV's
+    ``connectedComponentsWithStats`` (label 0 the background, ``stats`` rows x, y, w, h, area).
+    The BBDT algorithm is named: it gives the same labels as OpenCV's default choice, which is
+    twice as slow with statistics on our masks (0.71 vs 0.33 ms at 320×240)."""
+    import cv2
+
+    m = np.asarray(mask)
+    m = m.view(np.uint8) if m.dtype == bool else m.astype(np.uint8, copy=False)
+    n, lab, stats, _ = cv2.connectedComponentsWithStatsWithAlgorithm(
+        np.ascontiguousarray(m), 8, cv2.CV_32S, cv2.CCL_BBDT
+    )
+    return n, lab, stats
+
+
 class ThreePointModel:
     """The long-horizon three-point (PERT) background model of step 1 above, per pixel and
     channel: ``c``, ``b``, ``a`` = tracked ``q_lo``, median and ``q_hi`` quantiles;

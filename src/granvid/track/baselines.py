@@ -25,6 +25,7 @@ import cv2
 import numpy as np
 
 from granvid.errors import GranvidError, ParameterError, check_choice
+from granvid.segment.granular import regions
 from granvid.types import Box, Frame, Track, TrackState, as_image
 
 __all__ = [
@@ -89,7 +90,7 @@ class NorfairTracker(abc.ABC):
 def component_boxes(fg: np.ndarray, min_area: int) -> np.ndarray:
     """Boxes (k × 4, x y w h) of the 8-connected components of ``fg`` of at least
     ``min_area`` pixels."""
-    n, _, stats, _ = cv2.connectedComponentsWithStats(fg.astype(np.uint8), connectivity=8)
+    _, _, stats = regions(fg)
     keep = stats[1:, cv2.CC_STAT_AREA] >= min_area
     return stats[1:, :4][keep].astype(float)
 

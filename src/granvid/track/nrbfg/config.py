@@ -41,6 +41,14 @@ class RuleBaseConfig:
         0.45 / 0.68 at 8 and −0.51 / 0.17 at 5 (JPEG colour noise leaves the narrower
         granules); mean MOTA on `single`, `appear`, `occlusion` and `stop-go`, seeds 1 and 3,
         0.08 at 8 and 0.35 at 5. Real footage decided it.
+    sptmp : {"changed", "granules"}, default "changed"
+        **[switch]** the spatio-temporal model region that ``ℵsp-tmp`` relates a granule to.
+        ``"changed"`` (**[decision]**): the pixels changed (``τ_p``) against some of the last
+        ``P`` frames, the current frame's projection of the changed volume of Eq. 3.4.
+        ``"granules"``: the 3-D spatio-temporal granules of Eq. 3.2-3.4
+        (:class:`granvid.granules.SpatioTemporal` over the ``P × H × W`` volume of gray-level
+        differences, adaptive ``Thr_t``); the region is the pixels of the moving granules
+        (mean ``τ`` ≥ ``Thr_t``) in any of the ``P`` planes. Both are taken inside ``Sp_L``.
     spread : float, default 1.5
         The probable location ``Sp_L``: the boxes of the difference regions between successive
         frames, scaled by this about their centres (the book's "1.5 times").
@@ -60,6 +68,13 @@ class RuleBaseConfig:
     tol : float, default 0.05
         Algorithm 1: no update while ``μ`` of both decision nodes is within ``tol`` of 1
         (**[decision]**: the book's "μ = 1" on real counts is never exact).
+    update : {"rules", "ranges"}, default "rules"
+        **[switch]** what NRBFG's update (Algorithm 1) relearns. ``"rules"``: the deviating
+        attributes' models (ranges) from the previous ``P`` frames, then the rule base and the
+        training flow graph from those frames' granules, coded with the new models (RU's
+        relearning, done only when the flow graph asks). ``"ranges"``: the book's words read
+        literally ("update only those attributes' ranges from the previous P frames"): the
+        models alone; the rules and the training flow graph learnt from the first frames stay.
     min_share : float, default 0.01
         **[decision]** Algorithm 1 leaves out the nodes and branches that carry less than this
         share of the flow in both graphs.
@@ -81,6 +96,7 @@ class RuleBaseConfig:
     th_depth: float = 10.0
     thr: float = 30.0
     thr_c: float = 8.0
+    sptmp: str = "changed"
     spread: float = 1.5
     join: int = 9
     be: float = 0.9
@@ -89,6 +105,7 @@ class RuleBaseConfig:
     prb_rules: str = "learnt"
     delta: float = 0.1
     tol: float = 0.05
+    update: str = "rules"
     min_share: float = 0.01
     min_area: int = 40
     match_iou: float = 0.1
@@ -99,6 +116,8 @@ class RuleBaseConfig:
         check_choice("variant", self.variant, VARIANTS)
         check_choice("prb_rules", self.prb_rules, ("learnt", "reduced"))
         check_choice("diff", self.diff, ("gray", "rgb"))
+        check_choice("update", self.update, ("rules", "ranges"))
+        check_choice("sptmp", self.sptmp, ("changed", "granules"))
         if self.P < 1:
             raise ParameterError(f"P must be >= 1, got {self.P}")
         if not self.th > 0 or not self.th_depth > 0 or not self.thr > 0 or not self.thr_c >= 1:

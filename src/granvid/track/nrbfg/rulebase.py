@@ -60,10 +60,19 @@ class RuleBase:
 
     # -- construction ------------------------------------------------------------------------------
     def encode(self, codes: np.ndarray) -> np.ndarray:
-        """The condition class of each coded object (``... × m`` → ``...``)."""
+        """The condition class of each coded object (``... × m`` → ``...``). Codes are not
+        range-checked here (:meth:`learn` checks them); a table of at most 256 classes gives
+        ``uint8`` classes, computed in place, column by column."""
         c = np.asarray(codes)
         if c.shape[-1] != len(self.shape):
             raise ParameterError(f"need {len(self.shape)} attribute codes, got {c.shape[-1]}")
+        if self.counts.shape[0] <= 256:
+            k = np.zeros(c.shape[:-1], np.uint8)
+            for a, s in enumerate(self.shape):
+                if a:
+                    k *= np.uint8(s)
+                np.add(k, c[..., a], out=k, casting="unsafe")
+            return k
         flat = c.reshape(-1, len(self.shape)).T
         return np.ravel_multi_index(tuple(flat), self.shape).reshape(c.shape[:-1])
 
@@ -79,7 +88,11 @@ class RuleBase:
         """Learn from ``codes`` (``N × m``) labelled ``decision`` (``N`` bool, True = object),
         each object counted ``weights`` times (default once)."""
         rb = cls(attributes, values, np.zeros((int(np.prod([len(v) for v in values])), 2)))
-        cls_ = rb.encode(codes).ravel()
+        codes = np.asarray(codes)
+        cls_ = rb.encode(codes).ravel()  # checks the number of attributes
+        flat = codes.reshape(-1, codes.shape[-1])
+        if codes.size and (flat.min() < 0 or (flat >= rb.shape).any()):
+            raise ParameterError(f"attribute codes must lie in 0..{np.subtract(rb.shape, 1)}")
         d = np.asarray(decision, bool).ravel()
         if d.size != cls_.size:
             raise ParameterError(f"{cls_.size} coded objects but {d.size} decisions")
@@ -166,23 +179,31 @@ def reduced_prb(codes: np.ndarray, depth: bool) -> tuple[np.ndarray, np.ndarray]
 
 
 @njit(cache=True)
-def _single_granule_pieces(comp, lab, k, n, out):  # pragma: no cover - compiled
-    """``out[g] = True`` for every granule ``g`` that holds a whole piece of the region (all
-    pixels of component ``c`` of ``comp``, ``1..k-1``, have label ``g``)."""
+def _relations(lab, region, comp, k, size, be, nb, out):  # pragma: no cover - compiled
+    """One pass over the pixels for :func:`granule_relations`: each granule's share of pixels
+    in the region gives NB / PB / Be, then CC for a granule that holds a whole piece of the
+    region (every pixel of component ``c`` of ``comp``, ``1..k-1``, has that granule's label)
+    and is not Be."""
+    n = out.size
+    hit = np.zeros(n, np.int64)
     first = np.full(k, -1, np.int64)
     single = np.ones(k, np.bool_)
-    for i in range(comp.size):
-        c = comp[i]
-        if c == 0:
+    for i in range(lab.size):
+        if not region[i]:
             continue
         g = lab[i]
+        hit[g] += 1
+        c = comp[i]
         if first[c] < 0:
             first[c] = g
         elif first[c] != g:
             single[c] = False
+    for g in range(n):
+        kappa = hit[g] / size[g] if size[g] > 0 else 0.0
+        out[g] = 2 if kappa >= be else (0 if kappa < nb else 1)
     for c in range(1, k):
-        if single[c] and first[c] >= 0:
-            out[first[c]] = True
+        if single[c] and first[c] >= 0 and out[first[c]] != 2:
+            out[first[c]] = 3
 
 
 def granule_relations(
@@ -204,16 +225,10 @@ def granule_relations(
     >>> granule_relations(lab, 2, region, 0.9, 0.1).tolist()  # granule 0 holds a piece: CC
     [3, 2]
     """
-    lab = np.ascontiguousarray(labels, np.int64).ravel()
-    r = np.asarray(region, bool)
+    lab = np.ascontiguousarray(labels).ravel()
+    r = np.ascontiguousarray(region, bool)
     size = np.bincount(lab, minlength=n) if size is None else size
-    hit = np.bincount(lab[r.ravel()], minlength=n)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        kappa = np.where(size > 0, hit / size, 0.0)
-    out = np.where(kappa >= be, 2, np.where(kappa < nb, 0, 1)).astype(np.int64)
-    if hit.any():
-        k, comp = cv2.connectedComponents(r.astype(np.uint8), connectivity=8)
-        whole = np.zeros(n, np.bool_)
-        _single_granule_pieces(comp.ravel(), lab, k, n, whole)
-        out[whole & (out != 2)] = 3
+    k, comp = cv2.connectedComponents(r.view(np.uint8), connectivity=8)
+    out = np.empty(n, np.int64)
+    _relations(lab, r.ravel(), comp.ravel(), k, size, float(be), float(nb), out)
     return out

@@ -12,9 +12,9 @@ from numba import njit
 from scipy.optimize import linear_sum_assignment
 
 from granvid.errors import ParameterError
-from granvid.granules import SpatioColor, color_granules
+from granvid.granules import Granulation, SpatioColor, SpatioTemporal, color_granules
 from granvid.rough import FlowGraph
-from granvid.segment.granular import open_close
+from granvid.segment.granular import open_close, regions
 from granvid.track.nrbfg.config import RuleBaseConfig
 from granvid.track.nrbfg.rulebase import (
     GRANULE_VALUES,
@@ -49,30 +49,28 @@ class ColourModel:
     channel)."""
 
     def __init__(self, pixels: np.ndarray, thr_c: float) -> None:
-        px = np.asarray(pixels).astype(np.int64)
+        px = np.asarray(pixels)
         px = px[:, None] if px.ndim == 1 else px
-        # the granules depend on the set of colours only: granulate each distinct colour once
-        code = np.zeros(len(px), np.int64)
-        for c in range(px.shape[1]):
-            code = code * 256 + px[:, c]
-        distinct = np.unique(code)
-        cols = np.empty((distinct.size, px.shape[1]), np.int64)
-        for c in range(px.shape[1] - 1, -1, -1):
-            distinct, cols[:, c] = np.divmod(distinct, 256)
-        g = color_granules(cols, thr_c)
+        px = np.ascontiguousarray(px, np.uint8 if px.dtype == np.uint8 else np.int64)
+        # a channel's granules depend on the set of its values only (Eq. 3.5 per channel)
+        seeds = [
+            color_granules(np.flatnonzero(np.bincount(px[:, c], minlength=256)), thr_c).seeds[0]
+            for c in range(px.shape[1])
+        ]
         v = np.arange(256)
-        self.shape = tuple(max(len(s), 1) for s in g.seeds)
+        self.shape = tuple(max(len(s), 1) for s in seeds)
         size = int(np.prod(self.shape))
         stride = np.cumprod((1, *self.shape[:0:-1]))[::-1]  # row-major strides of the codes
         # per channel: each value's granule times its stride, ``size`` (no granule) in none
-        self.tables = np.empty((len(g.seeds), 256), np.int64)
-        for c, seeds in enumerate(g.seeds):
-            i = np.searchsorted(seeds, v, side="right") - 1
-            inside = (i >= 0) & (v <= seeds[np.maximum(i, 0)] + thr_c) if seeds.size else i < -1
+        self.tables = np.empty((len(seeds), 256), np.int64)
+        for c, s in enumerate(seeds):
+            i = np.searchsorted(s, v, side="right") - 1
+            inside = (i >= 0) & (v <= s[np.maximum(i, 0)] + thr_c) if s.size else i < -1
             self.tables[c] = np.where(inside, i * stride[c], size)
+        # the joint granules of the model's own colours (every value lies in its channel's)
         self.member = np.zeros(size + 1, bool)  # the last entry: some channel in no granule
-        if g.bins.size:
-            self.member[np.ravel_multi_index(tuple(g.bins.T.astype(np.int64)), self.shape)] = True
+        _mark(px, self.tables, self.member)
+        self.member[size] = False
         self.granules = int(self.member.sum())
 
     def contains(self, values: np.ndarray) -> np.ndarray:
@@ -81,6 +79,17 @@ class ColourModel:
         out = np.empty(v.shape[:-1], bool)
         _contains(v.reshape(-1, v.shape[-1]), self.tables, self.member, out.reshape(-1))
         return out
+
+
+@njit(cache=True)
+def _mark(values, tables, member):  # pragma: no cover - compiled
+    """``member[code] = True`` for the joint granule of every pixel of ``values``."""
+    size = member.size - 1
+    for i in range(values.shape[0]):
+        code = 0
+        for c in range(values.shape[1]):
+            code += tables[c, values[i, c]]
+        member[min(code, size)] = True
 
 
 @njit(cache=True)
@@ -117,10 +126,12 @@ class RuleBaseTracker:
 
     def __init__(self, config: RuleBaseConfig | None = None) -> None:
         self.config = c = config or RuleBaseConfig()
-        self._frames: deque[np.ndarray] = deque(maxlen=c.P + 1)  # int16 RGB
+        self._frames: deque[np.ndarray] = deque(maxlen=c.P + 1)  # uint8 gray or RGB
         self._depths: deque[np.ndarray] = deque(maxlen=2)
         self._history: deque[dict] = deque(maxlen=c.P)  # the last P frames, for relearning
         self._gran = SpatioColor(c.thr)
+        self._volume = SpatioTemporal(c.P) if c.sptmp == "granules" else None
+        self._moving: Granulation | None = None  # the frame's 3-D granules (``sptmp="granules"``)
         self.models: _Models | None = None
         self.rules: RuleBase | None = None
         self.graph: FlowGraph | None = None  # the training flow graph (NRBFG)
@@ -162,7 +173,7 @@ class RuleBaseTracker:
         frame after frame."""
         k = self.config.join
         grouped = cv2.dilate(diff.astype(np.uint8), np.ones((k, k), np.uint8)) if k > 1 else diff
-        n, _, stats, _ = cv2.connectedComponentsWithStats(grouped.astype(np.uint8), connectivity=8)
+        n, _, stats = regions(grouped)
         small = max(4, self.config.min_area // 4)
         out = np.zeros((H, W), bool)
         s = self.config.spread
@@ -183,13 +194,17 @@ class RuleBaseTracker:
             assert self.models.depth is not None and depth is not None
             d_v = self.models.depth.contains(depth[..., None])
             cols = [tau[0], d_change, rgb_v, d_v, spl]
-        return np.stack(cols, axis=-1).astype(np.int64)
+        return np.stack(cols, axis=-1).view(np.uint8)
 
     def _sptmp(self, tau: np.ndarray, spl: np.ndarray) -> np.ndarray:
-        """The spatio-temporal model region (**[decision]**): the pixels changed against some of
-        the last ``P`` frames inside the probable location, the current frame's slice of the
-        3-D changed volume of Eq. 3.4 that the objects can be in."""
-        return np.logical_or.reduce(tau, axis=0) & spl
+        """The spatio-temporal model region inside the probable location (``config.sptmp``):
+        the pixels changed against some of the last ``P`` frames, or those of the moving 3-D
+        spatio-temporal granules (Eq. 3.2-3.4) in any of the ``P`` planes."""
+        if self._moving is None:
+            return np.logical_or.reduce(tau, axis=0) & spl
+        g = self._moving
+        moving = g.mean[:, 0] >= g.params["thr_t"]
+        return np.logical_or.reduce(moving[g.labels], axis=0) & spl
 
     def _granule_codes(self, img, depth, sptmp, labels, n, cache=None) -> np.ndarray:
         """NGrRB's attributes per granule (``n × m``, codes of :data:`GRANULE_VALUES`):
@@ -320,21 +335,24 @@ class RuleBaseTracker:
             self._depths.append(depth)
         self.frame_index = frame.index if isinstance(frame, Frame) else self.frame_index + 1
         c = self.config
+        img8 = np.ascontiguousarray(img, np.uint8)
         if c.diff == "gray":  # the book's weights, as granvid.granules.temporal_differences
-            cur = cv2.cvtColor(np.ascontiguousarray(img, np.uint8), cv2.COLOR_RGB2GRAY)
-            cur = cur.astype(np.int16)[..., None]
+            cur = cv2.cvtColor(img8, cv2.COLOR_RGB2GRAY)
         else:
-            cur = np.asarray(img).astype(np.int16)
+            cur = img8
         self._frames.append(cur)
+        if self._volume is not None:
+            gray = cur if cur.ndim == 2 else cv2.cvtColor(img8, cv2.COLOR_RGB2GRAY)
+            self._moving = self._volume.update(gray)
         info: dict = {"frame": self.frame_index}
         self.log.append(info)
-        c = self.config
         if len(self._frames) <= c.P:
             info["note"] = f"{len(self._frames)} of the {c.P + 1} frames the labelling needs"
             return []
         prev = list(self._frames)[-2::-1]  # f_{t-1}, ..., f_{t-P}
         # ``diff="rgb"``: some colour channel moves by more than ``th`` (L∞)
-        tau = np.stack([np.abs(cur - p).max(axis=2) > c.th for p in prev])
+        absdiff = [cv2.absdiff(cur, p) for p in prev]
+        tau = np.stack([(d if d.ndim == 2 else d.max(axis=2)) > c.th for d in absdiff])
         low, upp = label_objects(tau)
         d_change = None
         if depth is not None:
@@ -387,7 +405,10 @@ class RuleBaseTracker:
                 which = set(self._adapt(codes, new["lab"]))
                 info["flow_graph"] = "update" if which else "no update"
             if which:
-                self._relearn(which)
+                if c.variant == "nrbfg" and c.update == "ranges":
+                    self._relearn_models(which)
+                else:
+                    self._relearn(which)
                 self.updates += 1
             info["updated"] = sorted(which)
         return self._track(obj, certain, info)
@@ -406,8 +427,10 @@ class RuleBaseTracker:
         hit = np.bincount(labels.ravel()[evidence.ravel()], minlength=n)
         with np.errstate(invalid="ignore", divide="ignore"):
             lab = np.where(sizes > 0, hit / sizes, 0.0) >= self.config.label_share
+        core = core if core.any() else evidence
         return {**cache, "img": img, "depth": depth, "labels": labels, "n": n, "sptmp": sptmp,
-                "lab": lab, "core": core if core.any() else evidence}  # fmt: skip
+                "lab": lab, "core_rgb": img[core],
+                "core_d": None if depth is None else depth[core]}  # fmt: skip
 
     def _relearn(self, which: set[str], *, first: bool = False) -> None:
         """Relearn the named models from the cores of the last ``P`` frames (SPEC §3.4: "update
@@ -416,15 +439,8 @@ class RuleBaseTracker:
         its region is each frame's, so its deviation relearns the rules alone), and NRBFG's
         training flow graph. RU calls this on every frame with every attribute."""
         hist = list(self._history)
-        if not first and which & {"RGB", "D"}:
-            imgs = np.concatenate([h["img"][h["core"]] for h in hist])
-            deps = None
-            if self.has_depth:
-                deps = np.concatenate([h["depth"][h["core"]] for h in hist])
-            core = np.ones(imgs.shape[0], bool)
-            if core.size:  # no object pixel in the last P frames: the models stay
-                self._learn_models(imgs[:, None, :], None if deps is None else deps[:, None],
-                                   core[:, None], which)  # fmt: skip
+        if not first:
+            self._relearn_models(which)
         codes = [self._granule_codes(h["img"], h["depth"], h["sptmp"], h["labels"], h["n"], h)
                  for h in hist]  # fmt: skip
         lab = np.concatenate([h["lab"] for h in hist])
@@ -433,15 +449,28 @@ class RuleBaseTracker:
         if self.config.variant == "nrbfg":
             self.graph = self._flow_graph(allc, lab)
 
+    def _relearn_models(self, which: set[str]) -> None:
+        """Relearn the named models (``RGB``, ``D``) from the object cores of the last ``P``
+        frames; with no object pixel in them the models stay."""
+        if not which & {"RGB", "D"}:
+            return
+        hist = list(self._history)
+        imgs = np.concatenate([h["core_rgb"] for h in hist])
+        if not imgs.shape[0]:
+            return
+        deps = np.concatenate([h["core_d"] for h in hist]) if self.has_depth else None
+        core = np.ones((imgs.shape[0], 1), bool)
+        self._learn_models(imgs[:, None, :], None if deps is None else deps[:, None], core, which)
+
     # -- objects and identities -------------------------------------------------------------------
     def _label_regions(self, low: np.ndarray, upp: np.ndarray) -> np.ndarray:
         """The objects of a labelling: the connected regions of ``upp(O)`` of at least
         ``min_area`` pixels that hold ``low(O)`` pixels."""
-        n, lab, stats, _ = cv2.connectedComponentsWithStats(upp.astype(np.uint8), connectivity=8)
+        n, lab, stats = regions(upp)
         keep = np.zeros(n, bool)
         keep[1:] = stats[1:, cv2.CC_STAT_AREA] >= self.config.min_area
         has_low = np.zeros(n, bool)
-        has_low[np.unique(lab[low])] = True
+        has_low[lab[low]] = True
         keep &= has_low
         keep[0] = False
         return keep[lab]
@@ -452,7 +481,7 @@ class RuleBaseTracker:
         else start one; a track without a region for more than ``max_missing`` frames ends."""
         c = self.config
         fg = open_close(obj) > 0
-        n, lab, stats, _ = cv2.connectedComponentsWithStats(fg.astype(np.uint8), connectivity=8)
+        n, lab, stats = regions(fg)
         keep = [k for k in range(1, n) if stats[k, cv2.CC_STAT_AREA] >= c.min_area]
         boxes = np.array([stats[k, :4] for k in keep], float).reshape(-1, 4)
         self.detections = boxes

@@ -15,7 +15,7 @@ from scipy.optimize import linear_sum_assignment
 
 from granvid.errors import ParameterError
 from granvid.granules import _kernels as K
-from granvid.segment.granular import ThreePointModel, open_close
+from granvid.segment.granular import ThreePointModel, open_close, regions
 from granvid.track.nrft.config import NRFTConfig
 from granvid.track.nrft.entropy import granule_entropies
 from granvid.track.nrft.filter import NRSFilter
@@ -262,10 +262,7 @@ class NRFTTracker:
             if k > 1
             else omap.astype(np.uint8)
         )
-        # (BBDT named: OpenCV's default choice with statistics is twice as slow here)
-        n, lab, stats, _ = cv2.connectedComponentsWithStatsWithAlgorithm(
-            grouped, 8, cv2.CV_32S, cv2.CCL_BBDT
-        )
+        n, lab, stats = regions(grouped)
         # each region's pixels, tight box and size are the object map's own, not the dilated
         # grouping's (its boxes were 3 px larger on every side and ``min_area`` counted the
         # dilation)
