@@ -103,6 +103,17 @@ def _contains(values, tables, member, out):  # pragma: no cover - compiled
         out[i] = member[min(code, size)]
 
 
+@njit(cache=True)
+def _regions_holding(lab, low, big, out):  # pragma: no cover - compiled
+    """``out[i]``: pixel ``i``'s region (``lab``) is ``big`` and holds some ``low`` pixel."""
+    has = np.zeros(big.size, np.bool_)
+    for i in range(lab.size):
+        if low[i]:
+            has[lab[i]] = True
+    for i in range(lab.size):
+        out[i] = big[lab[i]] and has[lab[i]]
+
+
 @dataclass
 class _Models:
     """What the rule bases compare against (SPEC §3.1): the colour granules (Eq. 3.5) of the
@@ -242,11 +253,15 @@ class RuleBaseTracker:
         return self.config.variant == "prb"
 
     # -- the flow graph (NRBFG, SPEC §3.4) --------------------------------------------------------
-    def _flow_graph(self, codes: np.ndarray, labels: np.ndarray) -> FlowGraph:
+    def _flow_graph(
+        self, codes: np.ndarray, labels: np.ndarray, dec: np.ndarray | None = None
+    ) -> FlowGraph:
         """Layers: the labelled input (O / B) → each granular attribute's value → whether the
-        rule base decided the granule as labelled (correct / wrong); ``φ`` counts granules."""
+        rule base decided the granule as labelled (correct / wrong); ``φ`` counts granules.
+        ``dec``: the rule base's decisions of ``codes``, when already made."""
         assert self.rules is not None
-        dec, _, _ = self.rules.apply(codes)
+        if dec is None:
+            dec, _, _ = self.rules.apply(codes)
         ok = dec == labels
         rows = np.column_stack([labels, codes, ok]).astype(np.int64)
         shape = (2, *self.rules.shape, 2)
@@ -258,7 +273,7 @@ class RuleBaseTracker:
         table = [[vals[j][v] for j, v in enumerate(r)] for r in uniq]
         return FlowGraph.from_table(table, counts=cnt, layer_names=names)
 
-    def _adapt(self, codes: np.ndarray, labels: np.ndarray) -> list[str]:
+    def _adapt(self, codes: np.ndarray, labels: np.ndarray, dec: np.ndarray) -> list[str]:
         """Algorithm 1: compare the expected flow graph (the training graph with this frame's
         input ratio, Eq. 3.11-3.12) with this frame's test graph through the mutual dependency
         ``μ = σ_expected / σ_test`` (Eq. 3.13). No update while ``μ`` of both decision nodes is
@@ -272,7 +287,7 @@ class RuleBaseTracker:
         with a handful of them: on CDnet highway its median ``|μ − 1|`` was 0.31 while the
         ``correct`` node's was 0.003)."""
         assert self.graph is not None and self.rules is not None
-        test = self._flow_graph(codes, labels)
+        test = self._flow_graph(codes, labels, dec)
         dist = test.input_distribution()
         if set(dist) != set(self.graph.inputs):  # one class only in one of the graphs
             return list(self.rules.attributes)
@@ -391,8 +406,10 @@ class RuleBaseTracker:
         codes = self._granule_codes(img, depth, sptmp, labels, n, cache)
         assert self.rules is not None
         dec, cer, cov = self.rules.apply(codes)
-        obj = (dec & cov)[labels]
-        certain = (dec & cov & (cer >= 1.0))[labels]
+        # one gather: 0 background, 1 object, 2 object by a certain rule
+        state = (dec & cov).view(np.uint8) + (dec & cov & (cer >= 1.0)).view(np.uint8)
+        px = state[labels]
+        obj, certain = px > 0, px > 1
         info["coverage"] = float(cov.mean())
         if rec is None and c.variant != "ngrrb":
             evidence = self._label_regions(low, upp) | obj
@@ -402,7 +419,7 @@ class RuleBaseTracker:
             if c.variant == "ru":
                 which = {"RGB", "D", "sp-tmp"}
             else:
-                which = set(self._adapt(codes, new["lab"]))
+                which = set(self._adapt(codes, new["lab"], dec))
                 info["flow_graph"] = "update" if which else "no update"
             if which:
                 if c.variant == "nrbfg" and c.update == "ranges":
@@ -467,13 +484,11 @@ class RuleBaseTracker:
         """The objects of a labelling: the connected regions of ``upp(O)`` of at least
         ``min_area`` pixels that hold ``low(O)`` pixels."""
         n, lab, stats = regions(upp)
-        keep = np.zeros(n, bool)
-        keep[1:] = stats[1:, cv2.CC_STAT_AREA] >= self.config.min_area
-        has_low = np.zeros(n, bool)
-        has_low[lab[low]] = True
-        keep &= has_low
-        keep[0] = False
-        return keep[lab]
+        big = stats[:, cv2.CC_STAT_AREA] >= self.config.min_area
+        big[0] = False
+        out = np.empty(upp.shape, bool)
+        _regions_holding(lab.ravel(), np.ascontiguousarray(low).ravel(), big, out.ravel())
+        return out
 
     def _track(self, obj: np.ndarray, certain: np.ndarray, info: dict) -> list[Track]:
         """Objects → tracks: the object map's regions (opened and closed) of at least
