@@ -1,6 +1,7 @@
 """Chapter 3: PRB, NGrRB, RU and NRBFG on the synthetic scenes and the real dev sequences.
 
     .venv/bin/python benchmarks/ch3_rulebase.py [--seeds 0,1,2,3] [--real-only | --synthetic-only]
+        [--scenes single,appear] [--methods "ngrrb nrbfg nrbfg:update=ranges"]
 
 Per variant (built by name through :mod:`granvid.track.registry`, as ``granvid track --method
 M`` builds it, with its defaults): CLEAR MOT accuracy and identity F1 at IoU 0.5, the book's
@@ -23,9 +24,10 @@ import numpy as np
 import realdata as R
 from ch4_tracking import _synthetic_gt
 from granvid.bench import mog2_ms, single_thread
+from granvid.commands._common import parse_params
 from granvid.metrics.mot import MOTAccumulator
 from granvid.synth import make_scene
-from granvid.track.registry import RULE_BASES, make_tracker
+from granvid.track.registry import RULE_BASES, make_tracker, param_defaults
 from granvid.types import Frame, iou_matrix
 
 SCENES = ("single", "appear", "stop-go", "occlusion", "overlap", "multi", "sudden-change")
@@ -51,9 +53,17 @@ Book Table 3.4 (coverage in %):
 """
 
 
+def _make(spec: str):
+    """A tracker from ``NAME`` or ``NAME:KEY=VALUE,...`` (``nrbfg:update=ranges``): the
+    registry's method with those parameters, as ``granvid track --method NAME --param``."""
+    name, _, kv = spec.partition(":")
+    params = parse_params(param_defaults(name), filter(None, kv.split(",")))
+    return make_tracker(name, params=params)
+
+
 def run(method: str, frames: list[Frame], gt_at) -> dict:
     """One tracker over the frames: its measures (module docstring)."""
-    tr = make_tracker(method)
+    tr = _make(method)
     acc, cd, cover = MOTAccumulator(), [], []
     t0 = time.perf_counter()
     for f in frames:
@@ -91,19 +101,19 @@ def _row(name: str, r: dict, mog: float, crossing: bool = False) -> str:
     return f"| {name} | {head} | {cov} | {upd} | {r['ms']:.1f} | {r['ms'] / mog:.2f} |"
 
 
-def synthetic(seeds: list[int]) -> None:
+def synthetic(seeds: list[int], methods: tuple[str, ...] = RULE_BASES, scenes=SCENES) -> None:
     print("\n| scene / seed | method | MOTA | IDF1 | CD px | coverage % | updates | ms/frame "
           "| × MOG2 |")  # fmt: skip
     print("|---|---|---:|---:|---:|---:|---:|---:|---:|")
-    means: dict[str, list] = {m: [] for m in RULE_BASES}
-    for sc in SCENES:
+    means: dict[str, list] = {m: [] for m in methods}
+    for sc in scenes:
         for seed in seeds:
             s = make_scene(sc, frames=150, seed=seed)
             frames = [Frame(t, t / 15, s.render(t)[0]) for t in range(150)]
             gt = _synthetic_gt(s)
             with single_thread():
                 mog = mog2_ms([f.image for f in frames])
-                for m in RULE_BASES:
+                for m in methods:
                     r = run(m, frames, gt)
                     means[m].append((r["MOTA"], r["IDF1"], r["ms"] / mog, r.get("coverage")))
                     print(_row(f"{sc} / {seed} | {m}", r, mog), flush=True)
@@ -116,7 +126,7 @@ def synthetic(seeds: list[int]) -> None:
               f"| {100 * cov:.1f} |")  # fmt: skip
 
 
-def real() -> None:
+def real(methods: tuple[str, ...] = (*RULE_BASES, *BASELINES)) -> None:
     for name, load in (("TUD-Campus", R.tud), ("CDnet highway", R.cdnet),
                        ("OTB Crossing", R.crossing)):  # fmt: skip
         seq = load(240)
@@ -130,7 +140,7 @@ def real() -> None:
         print("|---|" + "---:|" * (cols.count("|") + 5))
         with single_thread():
             mog = mog2_ms([f.image for f in seq.frames])
-            for m in (*RULE_BASES, *BASELINES):
+            for m in methods:
                 print(_row(m, run(m, seq.frames, seq.gt_at), mog, crossing), flush=True)
 
 
@@ -140,12 +150,17 @@ def main() -> None:
     g = ap.add_mutually_exclusive_group()
     g.add_argument("--real-only", action="store_true")
     g.add_argument("--synthetic-only", action="store_true")
+    ap.add_argument("--methods", help="NAME or NAME:KEY=VALUE,... specs, space separated "
+                    "(default: the four variants, and the baselines on real video)")  # fmt: skip
+    ap.add_argument("--scenes", default=",".join(SCENES), help="synthetic scenes, comma separated")
     args = ap.parse_args()
     print(BOOK)
+    methods = tuple(args.methods.split()) if args.methods else None
     if not args.real_only:
-        synthetic([int(v) for v in args.seeds.split(",")])
+        synthetic([int(v) for v in args.seeds.split(",")], methods or RULE_BASES,
+                  args.scenes.split(","))  # fmt: skip
     if not args.synthetic_only:
-        real()
+        real(methods or (*RULE_BASES, *BASELINES))
 
 
 if __name__ == "__main__":

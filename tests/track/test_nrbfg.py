@@ -148,6 +148,72 @@ def test_flow_graph_updates_when_the_walker_stops_and_starts_and_not_otherwise()
         assert len(ups & set(range(36, 47))) <= 2, (seed, sorted(ups))
 
 
+def test_spatio_temporal_model_region_from_3d_granules():
+    # sptmp="granules": the model region is the moving 3-D granules of Eq. 3.2-3.4 (any of the
+    # P planes) inside Sp_L; the square's pixels lie in it
+    import cv2
+
+    from granvid.granules import SpatioTemporal
+
+    tr = RuleBaseTracker(RuleBaseConfig(variant="nrbfg", min_area=20, sptmp="granules"))
+    st = SpatioTemporal(6)
+    for t in range(12):
+        f = _square_scene(t)
+        tr.update(f)
+        g = st.update(cv2.cvtColor(f, cv2.COLOR_RGB2GRAY))
+    region = tr._history[-1]["sptmp"]
+    moving = (g.mean[:, 0] >= g.params["thr_t"])[g.labels].any(axis=0)
+    square = np.zeros_like(region)
+    square[20:32, 38:50] = True  # the square at frame 11
+    assert region.any() and not (region & ~moving).any()
+    assert (region & square).sum() == square.sum()
+    with pytest.raises(ParameterError, match="sptmp"):
+        RuleBaseConfig(sptmp="volume")
+
+
+@pytest.mark.slow
+def test_update_of_ranges_keeps_the_rules_and_relearns_the_models():
+    # appear, seed 1 (objects enter at 41 and 77): update="ranges" relearns only the colour
+    # model on Algorithm 1's updates, the rules and the training flow graph stay those of the
+    # first learning; update="rules" (the default) relearns them too
+    s = make_scene("appear", frames=150, seed=1)
+    frames = [Frame(t, t / 15, s.render(t)[0]) for t in range(60)]
+    kept = {}
+    for mode in ("ranges", "rules"):
+        tr = RuleBaseTracker(RuleBaseConfig(variant="nrbfg", update=mode))
+        first = None
+        for f in frames:
+            tr.update(f)
+            if first is None and tr.rules is not None:
+                first = (tr.rules, tr.graph, tr.models.colors)
+        assert tr.updates >= 1, mode
+        kept[mode] = (tr.rules is first[0], tr.graph is first[1], tr.models.colors is first[2])
+    assert kept["ranges"] == (True, True, False)
+    assert kept["rules"] == (False, False, False)
+
+
+def test_flow_graph_of_coded_granules_is_pawlaks_graph_of_their_rows():
+    # the tracker sums the branches with numpy; FlowGraph.from_table over the granules' rows
+    # (input → sp-tmp → RGB → decision correct / wrong) gives the same graph
+    from granvid.rough import FlowGraph
+    from granvid.track.nrbfg.rulebase import GRANULE_VALUES
+
+    rng = np.random.default_rng(3)
+    codes = rng.integers(0, 4, (500, 2))
+    codes[:, 1] = np.minimum(codes[:, 1], 2)  # CC never occurs for RGB here: a missing node
+    labels = rng.random(500) < 0.3
+    tr = RuleBaseTracker(RuleBaseConfig(variant="nrbfg"))
+    tr.rules = RuleBase.learn(("sp-tmp", "RGB"), [GRANULE_VALUES] * 2, codes, labels)
+    got = tr._flow_graph(codes, labels)
+    dec = tr.rules.apply(codes)[0]
+    rows = [[("input", "BO"[int(y)]), ("sp-tmp", GRANULE_VALUES[a]), ("RGB", GRANULE_VALUES[b]),
+             ("decision", "correct" if d == y else "wrong")]
+            for (a, b), y, d in zip(codes, labels, dec)]  # fmt: skip
+    want = FlowGraph.from_table(rows)
+    assert [set(x) for x in got.layers] == [set(x) for x in want.layers]
+    assert got.flows == want.flows and ("RGB", "CC") not in got.layers[2]
+
+
 def test_book_table_3_2_through_the_rule_base():
     # SPEC §3.3's twelve granule cases: dependency 10/12 (only the noise pair 8/9), core
     # {sp-tmp, D} (tests/rough), and which classes the rule base covers
