@@ -15,6 +15,8 @@ fires on JPEG colour noise, measured in ``docs/results/ch3.md``):
    frames are held: ``τ_p = |f_t − f_{t−p}| > th``, ``low(O) = ∩_p τ_p``, ``upp(O) = low(O) ∪
    τ_P``; the objects are the connected regions of ``upp(O)`` (≥ ``min_area``) holding
    ``low(O)`` pixels. While nothing moves the tracker waits (a note in :attr:`log`). The
+   spatio-temporal model region is the changed pixels against some of the last ``P`` frames,
+   or (``sptmp="granules"``) the moving 3-D spatio-temporal granules of Eq. 3.2-3.4. The
    object model: the colour granules (Eq. 3.5, :func:`granvid.granules.color_granules`,
    ``thr_c``) of the objects' ``low(O)`` RGB values and of their depth values
    (:class:`~.tracker.ColourModel`).
@@ -38,9 +40,10 @@ fires on JPEG colour noise, measured in ``docs/results/ch3.md``):
    ``φ`` = granules) when it learns, a test flow graph per frame, the expected graph for the
    frame's input ratio and the mutual dependency ``μ``; Algorithm 1 updates only the
    attributes whose branches deviate (a new object, a stop, a colour change), through
-   :class:`granvid.rough.FlowGraph`. The evidence for a frame is its own unsupervised
-   labelling joined with the objects found (**[decision]**), and a relearning uses the last
-   ``P`` frames (:meth:`RuleBaseTracker._relearn`).
+   :class:`granvid.rough.FlowGraph`: their models, then the rules and the training graph
+   from the last ``P`` frames (``update="ranges"``: the models alone). The evidence for a
+   frame is its own unsupervised labelling joined with the objects found (**[decision]**), and
+   a relearning uses the last ``P`` frames (:meth:`RuleBaseTracker._relearn`).
 5. **Objects → tracks**: the decided object map, opened and closed, its regions of at least
    ``min_area`` px continue the track whose last box they overlap most (Hungarian on IoU);
    each track's lower approximation holds its pixels decided by certain rules, the upper all.
