@@ -270,19 +270,8 @@ class RuleBaseTracker:
         uniq, cnt = np.array(np.unravel_index(nz, shape)).T, cnt[nz]
         names = ("input", *self.rules.attributes, "decision")
         vals = (("B", "O"), *[GRANULE_VALUES] * len(self.rules.attributes), ("wrong", "correct"))
-        # what FlowGraph.from_table builds from these rows, summed per branch with numpy: the
-        # nodes of each layer in the order the rows first pass them, φ(m, n) the granules
-        # through both
-        layers = [[(names[j], vals[j][v]) for v in dict.fromkeys(uniq[:, j].tolist())]
-                  for j in range(len(shape))]  # fmt: skip
-        flows = {}
-        for j in range(len(shape) - 1):
-            pair = np.bincount(uniq[:, j] * shape[j + 1] + uniq[:, j + 1], cnt,
-                               minlength=shape[j] * shape[j + 1])  # fmt: skip
-            for k in np.flatnonzero(pair).tolist():
-                a, b = divmod(k, shape[j + 1])
-                flows[((names[j], vals[j][a]), (names[j + 1], vals[j + 1][b]))] = float(pair[k])
-        return FlowGraph(layers, flows)
+        table = [[vals[j][v] for j, v in enumerate(r)] for r in uniq]
+        return FlowGraph.from_table(table, counts=cnt, layer_names=names)
 
     def _adapt(self, codes: np.ndarray, labels: np.ndarray, dec: np.ndarray) -> list[str]:
         """Algorithm 1: compare the expected flow graph (the training graph with this frame's
