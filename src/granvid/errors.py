@@ -8,7 +8,7 @@ and exit code 2 (:class:`ParameterError`, a usage mistake) or 1 (everything else
 
 from __future__ import annotations
 
-__all__ = ["GranvidError", "SourceError", "FormatError", "ParameterError"]
+__all__ = ["GranvidError", "SourceError", "FormatError", "ParameterError", "DependencyError"]
 
 
 class GranvidError(Exception):
@@ -29,6 +29,10 @@ class ParameterError(GranvidError, ValueError):
     """A parameter has an impossible value (names the parameter and the allowed range)."""
 
     exit_code = 2
+
+
+class DependencyError(GranvidError):
+    """An optional part is used without its extra installed (names the extra to install)."""
 
 
 def check_choice(name: str, value: object, choices: tuple) -> None:

@@ -1,0 +1,38 @@
+"""Granulated deep learning (book ch. 6, SPEC §6).
+
+**Status: the granulated convolution only** (:class:`~granvid.recognize.granulated.
+GranulatedConv2d`, SPEC §6.2). The network, its training, GrDLODT and the Z-number scene
+description of issue 20 are not built yet.
+
+PyTorch is the optional ``dl`` extra (``pip install torch==2.13.0`` first, then
+``granvid[dl]``); everything outside this package works without it, and using this package
+without it raises :class:`granvid.errors.DependencyError` naming the extra.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from granvid.errors import DependencyError
+
+__all__ = ["GranulatedConv2d", "require_torch"]
+
+
+def require_torch() -> Any:
+    """The ``torch`` module, or a one-line :class:`DependencyError` naming the extra."""
+    try:
+        import torch
+    except ImportError:
+        raise DependencyError(
+            "granvid.recognize needs PyTorch: pip install torch==2.13.0, then granvid[dl]"
+        ) from None
+    return torch
+
+
+def __getattr__(name: str) -> Any:  # the layer imports torch: only when it is asked for
+    if name == "GranulatedConv2d":
+        require_torch()
+        from granvid.recognize.granulated import GranulatedConv2d
+
+        return GranulatedConv2d
+    raise AttributeError(name)
