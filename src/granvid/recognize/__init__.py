@@ -1,8 +1,9 @@
 """Granulated deep learning (book ch. 6, SPEC §6).
 
-**Status: the granulated convolution only** (:class:`~granvid.recognize.granulated.
-GranulatedConv2d`, SPEC §6.2). The network, its training, GrDLODT and the Z-number scene
-description of issue 20 are not built yet.
+**Status: two parts of the chapter.** The granulated convolution
+(:class:`~granvid.recognize.granulated.GranulatedConv2d`, SPEC §6.2) and the Z-number scene
+description (:mod:`~granvid.recognize.znumber`, SPEC §6.3, rule bases as data). The network,
+its training, GrDLODT and ``granvid describe`` are not built yet.
 
 PyTorch is the optional ``dl`` extra (``pip install torch==2.13.0`` first, then
 ``granvid[dl]``); everything outside this package works without it, and using this package
@@ -14,8 +15,17 @@ from __future__ import annotations
 from typing import Any
 
 from granvid.errors import DependencyError
+from granvid.recognize.znumber import Region, ZNumber, ZRules, describe_frame, window_scores
 
-__all__ = ["GranulatedConv2d", "require_torch"]
+__all__ = [
+    "GranulatedConv2d",
+    "require_torch",
+    "ZRules",
+    "ZNumber",
+    "Region",
+    "describe_frame",
+    "window_scores",
+]
 
 
 def require_torch() -> Any:
