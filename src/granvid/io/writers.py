@@ -423,6 +423,12 @@ SUMMARY_KEYS: dict[str, str] = {
     "sink_dropped": "messages a sink took but could not deliver (queue full, at exit), by sink",
     "cpu_share": "process CPU time / wall time of the run (granvid watch)",
     "latency_ms": "capture-to-alert (new events) and capture-to-result latency, p50/p95 (ms)",
+    "granules": "the recognizer's first-layer granulation (granvid train)",
+    "epochs": "training epochs (granvid train)",
+    "train_crops": "crops trained on (granvid train)",
+    "test_crops": "held-back crops, from sequences never trained on (granvid train)",
+    "accuracy": "share of held-back crops recognized right (granvid train)",
+    "recall": "per class, the share of its held-back crops recognized (granvid train)",
 }
 
 

@@ -60,9 +60,12 @@ def granule_cells(
         raise ParameterError("granule labels must be non-negative, one per pixel")
     H, W = lab.shape
     Ho, Wo = out_hw
-    rows = np.minimum(np.arange(Ho), H - 1)
-    cols = np.minimum(np.arange(Wo), W - 1)
-    cell_lab = lab[np.ix_(rows, cols)].astype(np.int64)
+    if (Ho, Wo) == (H, W):  # "same" padding: a cell per pixel
+        cell_lab = lab.astype(np.int64)
+    else:
+        rows = np.minimum(np.arange(Ho), H - 1)
+        cols = np.minimum(np.arange(Wo), W - 1)
+        cell_lab = lab[np.ix_(rows, cols)].astype(np.int64)
     n = int(lab.max()) + 1
     if seeds is None:
         present, first = np.unique(lab.ravel(), return_index=True)
@@ -70,13 +73,13 @@ def granule_cells(
         seeds[present] = first
     elif seeds.size < n:
         raise ParameterError(f"{n} granule labels but {seeds.size} seeds")
-    used = np.zeros(n, bool)
-    used[cell_lab.ravel()] = True
-    renumber = np.cumsum(used) - 1
+    used = np.bincount(cell_lab.ravel(), minlength=n) > 0
     ids = np.flatnonzero(used)
     sy, sx = np.divmod(seeds[ids], W)
     anchors = np.stack([np.minimum(sy, Ho - 1), np.minimum(sx, Wo - 1)], axis=1)
-    return renumber[cell_lab], anchors
+    if ids.size == n:  # every granule owns a cell: its label is its number
+        return cell_lab, anchors
+    return (np.cumsum(used) - 1)[cell_lab], anchors
 
 
 class GranulatedConv2d(nn.Module):
@@ -138,5 +141,7 @@ class GranulatedConv2d(nn.Module):
             patches = patches.permute(1, 0, 2).reshape(len(anchors), -1)
             resp = F.linear(patches, weight, conv.bias)  # m × filters: the evaluations
             self.evaluations += resp.shape[0] * resp.shape[1]
-            out.append(resp[torch.from_numpy(cells)].permute(2, 0, 1))
+            # each filter's responses written over its granules' cells, filter-major
+            cell_idx = torch.from_numpy(cells.ravel())
+            out.append(resp.t().contiguous().index_select(1, cell_idx).reshape(-1, Ho, Wo))
         return torch.stack(out)

@@ -1,0 +1,108 @@
+"""``granvid train -o OUT [--data DIR]``: train chapter 6's recognizer on CPU (the dl extra).
+
+Crops (:mod:`granvid.recognize.data`) of the synthetic scenes and, with ``--data``, of the real
+dev sequences there (TUD-Campus, CDnet highway dev, OTB Crossing). Held back, by sequence and
+never trained on: synthetic seed 3 of every scene, OTB Crossing and CDnet highway's later
+stretch (frames 760-900). ``--fine-tune-on real`` (or ``synthetic``) is the book's transfer
+learning: train on the other set first, then ``--fine-tune-epochs`` on this one at a tenth of
+the rate; ``--weights FILE`` starts from a user's own weights. Writes ``weights.pt``,
+``evaluation.json`` (accuracy, recall and confusion per held-back sequence) and
+``summary.json``.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+from granvid.cli import command
+
+HELD_BACK = ("synthetic */3", "OTB Crossing", "CDnet highway 760-900")
+
+
+def held_back(source: str) -> bool:
+    """Whether a crop's sequence is held back for testing (module docstring)."""
+    return source.endswith("/3") or source in HELD_BACK[1:]
+
+
+@command("train", "train the granulated recognizer of ch. 6 on CPU (needs the dl extra)")
+def configure(p: argparse.ArgumentParser) -> None:
+    from granvid.commands import _common as c
+
+    c.add_output_args(p)
+    p.add_argument("--data", metavar="DIR",
+                   help="the real dev data (../shared/data layout); without it, synthetic crops "
+                   "only")  # fmt: skip
+    p.add_argument("--granules", default="spatio-color",
+                   choices=("pixels", "windows", "quadtree", "spatio-color"),
+                   help="the first layer's granulation (pixels: ungranulated)")  # fmt: skip
+    p.add_argument("--epochs", type=int, default=12, help="training epochs")
+    p.add_argument("--lr", type=float, default=3e-3, help="Adam's learning rate")
+    p.add_argument("--seed", type=int, default=0, help="random seed (same seed, same weights)")
+    p.add_argument("--weights", metavar="FILE", help="start from these weights (granvid train's)")
+    p.add_argument("--fine-tune-on", choices=("real", "synthetic"),
+                   help="train on the other set, then fine-tune on this one")  # fmt: skip
+    p.add_argument("--fine-tune-epochs", type=int, default=6, help="epochs of the fine-tuning")
+
+
+def run(args: argparse.Namespace) -> int:
+    import json
+    import sys
+    import time
+
+    import numpy as np
+
+    from granvid.commands import _common as c
+    from granvid.errors import ParameterError
+    from granvid.io.writers import write_summary
+    from granvid.recognize import require_torch
+
+    require_torch()
+    from granvid.recognize.data import Crops, real_crops, synthetic_crops
+    from granvid.recognize.network import GrNet, evaluate, load_weights, save_weights, train
+
+    if args.epochs < 0 or args.fine_tune_epochs < 0 or not args.lr > 0:
+        raise ParameterError("--epochs and --fine-tune-epochs must be >= 0 and --lr > 0")
+    if args.fine_tune_on and not args.data:
+        raise ParameterError("--fine-tune-on needs real crops: give --data DIR")
+    import torch
+
+    torch.set_num_threads(1)  # reproducible: the same seed gives the same weights
+    t0 = time.perf_counter()
+    out = c.output_folder(args)
+    parts = [synthetic_crops()]
+    if args.data:
+        parts.append(real_crops(args.data))
+    else:
+        print("train: synthetic crops only (give --data DIR for the real dev sequences)",
+              file=sys.stderr)  # fmt: skip
+    crops = Crops.concat(parts)
+    test = np.array([held_back(s) for s in crops.source.astype(str)])
+    tr, te = crops.select(~test), crops.select(test)
+    model = (load_weights(args.weights, args.granules) if args.weights
+             else GrNet(args.granules, seed=args.seed))  # fmt: skip
+    log = lambda m: print(f"train: {m}", file=sys.stderr)  # noqa: E731
+    synthetic = np.char.startswith(tr.source.astype(str), "synthetic")
+    if args.fine_tune_on:
+        first = tr.select(synthetic if args.fine_tune_on == "real" else ~synthetic)
+        second = tr.select(~synthetic if args.fine_tune_on == "real" else synthetic)
+        losses = train(model, first, epochs=args.epochs, lr=args.lr, seed=args.seed, log=log)
+        losses += train(model, second, epochs=args.fine_tune_epochs, lr=args.lr / 10,
+                        seed=args.seed + 1, log=log)  # fmt: skip
+    else:
+        losses = train(model, tr, epochs=args.epochs, lr=args.lr, seed=args.seed, log=log)
+    weights = save_weights(model, out / "weights.pt")
+    res = evaluate(model, te)
+    res["by_source"] = {s: evaluate(model, te.select(te.source.astype(str) == s))
+                        for s in sorted(set(te.source.astype(str)))}  # fmt: skip
+    res["train_counts"], res["test_counts"], res["losses"] = tr.counts(), te.counts(), losses
+    (out / "evaluation.json").write_text(json.dumps(res, indent=2) + "\n", encoding="utf-8")
+    write_summary(out, {
+        "command": "train", "source": args.data or "synthetic", "output": str(out),
+        "granules": args.granules, "epochs": args.epochs, "seed": args.seed,
+        "train_crops": len(tr), "test_crops": len(te), "accuracy": res["accuracy"],
+        "recall": res["recall"], "seconds": round(time.perf_counter() - t0, 3),
+        "files": {"weights": str(weights), "evaluation": str(out / "evaluation.json")},
+    })  # fmt: skip
+    print(f"train: {len(tr)} crops, held-back accuracy {res['accuracy']:.3f} on {len(te)} "
+          f"-> {weights}")  # fmt: skip
+    return 0

@@ -1,0 +1,183 @@
+"""The recognizer of chapter 6: a small CNN whose first convolution is granulated
+(:class:`~granvid.recognize.granulated.GranulatedConv2d`), trained here on CPU.
+
+**[reconstruction]** (SPEC §6.2: "then max-pooling, ReLU, the remaining layers and a fully
+connected classifier"): on ``32 × 32`` RGB crops, conv 3→16 (3×3, granulated) → ReLU → max-pool
+2 → conv 16→32 → ReLU → max-pool 2 → conv 32→64 → ReLU → global average → linear to the four
+classes of :data:`~granvid.recognize.data.CLASSES`. ``granules`` picks the first layer's
+granulation: ``"pixels"`` (ungranulated: the ordinary convolution, the book's pixel-level
+baseline), ``"windows"`` (equal 3×3), ``"quadtree"`` or ``"spatio-color"`` (Eq. 3.1, ``Thr``
+30). Training is seeded and deterministic on one thread: Adam, cross-entropy weighted by the
+inverse class frequency (the classes are unbalanced), no augmentation.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+
+from granvid.errors import FormatError, ParameterError, SourceError, check_choice
+from granvid.granules import Granulation, Quadtree, SpatioColor, windows
+from granvid.recognize import require_torch
+from granvid.recognize.data import CLASSES, Crops
+from granvid.recognize.granulated import GranulatedConv2d
+
+torch = require_torch()
+nn = torch.nn
+
+__all__ = ["GRANULES", "GrNet", "train", "evaluate", "save_weights", "load_weights"]
+
+GRANULES = ("pixels", "windows", "quadtree", "spatio-color")
+_FORMAT = "granvid-grnet-1"
+
+
+class GrNet(nn.Module):
+    """The recognizer (module docstring). ``model(x, granulations)``: logits of ``x``
+    (``N × 3 × 32 × 32`` float, :meth:`tensor`); :meth:`predict` takes uint8 crops."""
+
+    def __init__(self, granules: str = "spatio-color", thr: float = 30.0, seed: int = 0) -> None:
+        super().__init__()
+        check_choice("granules", granules, GRANULES)
+        self.granules, self.thr = granules, float(thr)
+        with torch.random.fork_rng():  # the initial weights are the seed's, global state kept
+            torch.manual_seed(seed)
+            self._build()
+
+    def _build(self) -> None:
+        self.first = GranulatedConv2d(nn.Conv2d(3, 16, 3, padding=1))
+        self.body = nn.Sequential(
+            nn.ReLU(), nn.MaxPool2d(2),
+            nn.Conv2d(16, 32, 3, padding=1), nn.ReLU(), nn.MaxPool2d(2),
+            nn.Conv2d(32, 64, 3, padding=1), nn.ReLU(),
+            nn.AdaptiveAvgPool2d(1), nn.Flatten(), nn.Linear(64, len(CLASSES)),
+        )  # fmt: skip
+
+    @staticmethod
+    def tensor(crops: np.ndarray):  # noqa: ANN205 - a torch tensor
+        """uint8 ``N × S × S × 3`` crops → the network's float input."""
+        return torch.from_numpy(np.ascontiguousarray(crops)).permute(0, 3, 1, 2).float() / 255 - 0.5
+
+    def granulate(self, crops: np.ndarray) -> list[Granulation] | None:
+        """The first layer's granulation of each crop (``None`` at pixel level)."""
+        if self.granules == "pixels":
+            return None
+        if self.granules == "spatio-color":
+            sc = SpatioColor(self.thr)
+            return [sc(c) for c in crops]
+        if self.granules == "windows":
+            return [windows(crops.shape[1:3], 3)] * len(crops)
+        qt = Quadtree()
+        return [qt(c.mean(axis=2)) for c in crops]
+
+    def forward(self, x, granulations: list[Granulation] | None = None):  # noqa: ANN001, ANN201
+        h = self.first.conv(x) if granulations is None else self.first(x, granulations)
+        return self.body(h)
+
+    def predict(self, crops: np.ndarray, batch: int = 256) -> tuple[np.ndarray, np.ndarray]:
+        """Class index and softmax score of each uint8 crop."""
+        self.eval()
+        labels, scores = [], []
+        with torch.no_grad():
+            for i in range(0, len(crops), batch):
+                c = crops[i : i + batch]
+                p = torch.softmax(self(self.tensor(c), self.granulate(c)), dim=1)
+                s, k = p.max(dim=1)
+                labels.append(k.numpy())
+                scores.append(s.numpy())
+        if not labels:
+            return np.zeros(0, np.int64), np.zeros(0)
+        return np.concatenate(labels), np.concatenate(scores)
+
+
+def train(
+    model: GrNet,
+    crops: Crops,
+    *,
+    epochs: int = 10,
+    lr: float = 3e-3,
+    batch: int = 64,
+    seed: int = 0,
+    log: Callable[[str], None] | None = None,
+) -> list[float]:
+    """Train ``model`` on ``crops`` (module docstring); returns each epoch's mean loss."""
+    if epochs < 0 or batch < 1 or not lr > 0:
+        raise ParameterError("need epochs >= 0, batch >= 1 and lr > 0")
+    if not len(crops):
+        raise ParameterError("no crops to train on")
+    torch.manual_seed(seed)
+    rng = np.random.default_rng(seed)
+    x, y = model.tensor(crops.x), torch.from_numpy(crops.y)
+    grans = model.granulate(crops.x)
+    counts = np.bincount(crops.y, minlength=len(CLASSES)).astype(float)
+    w = np.where(counts > 0, counts.sum() / np.maximum(counts, 1) / (counts > 0).sum(), 0.0)
+    loss_fn = nn.CrossEntropyLoss(weight=torch.tensor(w, dtype=torch.float32))
+    opt = torch.optim.Adam(model.parameters(), lr=lr)
+    losses = []
+    for ep in range(epochs):
+        model.train()
+        t0, tot = time.perf_counter(), 0.0
+        order = rng.permutation(len(y))
+        for i in range(0, len(order), batch):
+            idx = order[i : i + batch]
+            g = None if grans is None else [grans[j] for j in idx]
+            opt.zero_grad()
+            loss = loss_fn(model(x[idx], g), y[idx])
+            loss.backward()
+            opt.step()
+            tot += float(loss.detach()) * len(idx)
+        losses.append(tot / len(order))
+        if log:
+            log(
+                f"epoch {ep + 1}/{epochs}: loss {losses[-1]:.4f} ({time.perf_counter() - t0:.1f} s)"
+            )
+    return losses
+
+
+def evaluate(model: GrNet, crops: Crops) -> dict:
+    """Accuracy, each class's recall (``None`` when the class is absent) and the confusion
+    matrix (rows: truth, columns: predicted) on ``crops``; ``ms_per_crop`` of inference."""
+    t0 = time.perf_counter()
+    pred, _ = model.predict(crops.x)
+    ms = 1000 * (time.perf_counter() - t0) / max(len(crops), 1)
+    k = len(CLASSES)
+    conf = np.bincount(crops.y * k + pred, minlength=k * k).reshape(k, k)
+    recall = {c: (float(conf[i, i] / conf[i].sum()) if conf[i].sum() else None)
+              for i, c in enumerate(CLASSES)}  # fmt: skip
+    acc = float(np.trace(conf) / conf.sum()) if conf.sum() else float("nan")
+    return {"accuracy": acc, "recall": recall, "confusion": conf.tolist(), "crops": len(crops),
+            "ms_per_crop": ms}  # fmt: skip
+
+
+def save_weights(model: GrNet, path: str | Path) -> Path:
+    p = Path(path)
+    p.parent.mkdir(parents=True, exist_ok=True)
+    torch.save({"format": _FORMAT, "granules": model.granules, "thr": model.thr,
+                "classes": list(CLASSES), "state": model.state_dict()}, p)  # fmt: skip
+    return p
+
+
+def load_weights(path: str | Path, granules: str | None = None) -> GrNet:
+    """A network from a weights file of :func:`save_weights`; ``granules`` overrides the
+    file's first-layer granulation (the weights are the same layer's)."""
+    p = Path(path)
+    if not p.is_file():
+        raise SourceError(f"{p}: no such weights file")
+    try:
+        doc = torch.load(p, map_location="cpu", weights_only=True)
+    except Exception as e:  # noqa: BLE001 - torch raises many kinds on a corrupt file
+        raise FormatError(f"{p}: not a granvid weights file ({type(e).__name__})") from None
+    if not isinstance(doc, dict) or doc.get("format") != _FORMAT:
+        raise FormatError(f"{p}: not a granvid weights file (format {_FORMAT} expected)")
+    if list(doc.get("classes", [])) != list(CLASSES):
+        raise FormatError(f"{p}: trained for classes {doc.get('classes')}, not {list(CLASSES)}")
+    model = GrNet(granules or doc["granules"], doc.get("thr", 30.0))
+    try:
+        model.load_state_dict(doc["state"])
+    except (RuntimeError, KeyError) as e:
+        raise FormatError(
+            f"{p}: weights do not fit the network ({str(e).splitlines()[0]})"
+        ) from None
+    return model

@@ -1,0 +1,102 @@
+"""The recognizer of ch. 6: crops, training, weights, `granvid train`."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+torch = pytest.importorskip("torch", reason="the dl extra (torch) is not installed")
+
+from granvid.errors import FormatError, SourceError  # noqa: E402
+from granvid.recognize.data import CLASSES, crop, synthetic_crops  # noqa: E402
+from granvid.recognize.network import (  # noqa: E402
+    GrNet,
+    evaluate,
+    load_weights,
+    save_weights,
+    train,
+)
+
+DATA = Path(__file__).resolve().parents[2] / ".." / "shared" / "data"
+SCENES = ("multi", "random-motion", "appear")
+
+
+@pytest.fixture(scope="module")
+def crops():
+    torch.set_num_threads(1)
+    return (synthetic_crops(SCENES, (0, 1), frames=90, step=3),
+            synthetic_crops(SCENES, (2,), frames=90, step=3))  # fmt: skip
+
+
+def test_crops_have_exact_labels_and_sources(crops):
+    a, b = crops
+    assert a.x.shape[1:] == (32, 32, 3) and a.x.dtype == np.uint8
+    assert a.counts() == {"background": 180, "person": 242, "vehicle": 78, "clutter": 180}
+    assert set(b.source) == {f"synthetic {s}/2" for s in SCENES}
+    img = np.zeros((40, 60, 3), np.uint8)
+    img[10:20, 30:40] = 255
+    assert crop(img, (30, 10, 10, 10), size=8, pad=0.0).min() == 255  # the box, resized
+
+
+def test_a_tiny_training_run_recognizes_held_back_scenes(crops):
+    # trained on seeds 0-1 for 10 epochs, tested on seed 2 (measured: 0.850; pixel level 0.706,
+    # 3×3 windows 0.932, quadtree 0.779)
+    a, b = crops
+    model = GrNet("spatio-color")
+    losses = train(model, a, epochs=10, seed=0)
+    assert losses[-1] < 0.5 * losses[0]
+    r = evaluate(model, b)
+    assert r["accuracy"] >= 0.8, r
+    assert r["recall"]["person"] >= 0.75 and r["recall"]["background"] >= 0.9
+    assert np.sum(r["confusion"]) == len(b)
+
+
+def test_same_seed_same_weights_and_weights_round_trip(crops, tmp_path):
+    a, b = crops
+    small = a.select(np.arange(len(a)) < 200)
+    m1, m2 = GrNet("windows"), GrNet("windows")
+    train(m1, small, epochs=1, seed=5)
+    train(m2, small, epochs=1, seed=5)
+    for (k, v1), v2 in zip(m1.state_dict().items(), m2.state_dict().values()):
+        assert torch.equal(v1, v2), k
+    p = save_weights(m1, tmp_path / "w.pt")
+    back = load_weights(p)
+    assert back.granules == "windows"
+    assert (back.predict(b.x[:50])[0] == m1.predict(b.x[:50])[0]).all()
+    assert load_weights(p, "pixels").granules == "pixels"  # the same layer, ungranulated
+
+
+def test_missing_corrupt_and_foreign_weights(tmp_path):
+    with pytest.raises(SourceError, match="no such weights file"):
+        load_weights(tmp_path / "none.pt")
+    bad = tmp_path / "bad.pt"
+    bad.write_bytes(b"not a checkpoint")
+    with pytest.raises(FormatError, match="not a granvid weights file"):
+        load_weights(bad)
+    torch.save({"format": "granvid-grnet-1", "classes": ["cat", "dog"], "state": {}}, bad)
+    with pytest.raises(FormatError, match="trained for classes"):
+        load_weights(bad)
+    torch.save({"format": "granvid-grnet-1", "classes": list(CLASSES), "granules": "pixels",
+                "state": {"first.conv.weight": torch.zeros(1)}}, bad)  # fmt: skip
+    with pytest.raises(FormatError, match="do not fit"):
+        load_weights(bad)
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not (DATA / "otb").is_dir(), reason="../shared/data is not there")
+def test_train_command_on_the_real_dev_data(tmp_path, capsys):
+    import json
+
+    from granvid.cli import main
+
+    out = tmp_path / "tr"
+    assert main(["train", "-o", str(out), "--data", str(DATA), "--epochs", "2",
+                 "--fine-tune-on", "real", "--fine-tune-epochs", "1"]) == 0  # fmt: skip
+    s = json.loads((out / "summary.json").read_text())
+    assert s["command"] == "train" and s["granules"] == "spatio-color"
+    ev = json.loads((out / "evaluation.json").read_text())
+    assert set(ev["by_source"]) >= {"OTB Crossing", "CDnet highway 760-900"}
+    assert len(ev["losses"]) == 3 and s["test_crops"] == sum(ev["test_counts"].values())
+    assert load_weights(out / "weights.pt").granules == "spatio-color"
+    assert main(["train", "-o", str(tmp_path / "b"), "--weights", str(tmp_path / "x.pt")]) == 1
+    assert "no such weights file" in capsys.readouterr().err
