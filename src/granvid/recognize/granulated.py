@@ -127,21 +127,25 @@ class GranulatedConv2d(nn.Module):
             mode = _PAD_MODES[conv.padding_mode]
             x = F.pad(x, (pw, pw, ph, ph), mode=mode) if mode != "constant" else F.pad(
                 x, (pw, pw, ph, ph))  # fmt: skip
-        Wp = x.shape[3]
+        Hp, Wp = x.shape[2], x.shape[3]
         offsets = (np.arange(kh)[:, None] * dh * Wp + np.arange(kw)[None, :] * dw).ravel()
-        weight = conv.weight.reshape(conv.out_channels, -1)  # C·kh·kw, channel-major
-        out = []
+        # the whole batch at once: anchors index the images' padded planes laid end to end,
+        # cells index the batch's granules laid end to end
+        idx, cell_idx, m = [], [], 0
         for b, g in enumerate(per_image):
             labels = g.labels if isinstance(g, Granulation) else np.asarray(g)
             if labels.shape != (H, W):
                 raise ParameterError(f"granulation {labels.shape} does not match the {H}×{W} input")
             cells, anchors = granule_cells(g, (Ho, Wo))
-            idx = torch.from_numpy((anchors[:, :1] * Wp + anchors[:, 1:]) + offsets[None, :])
-            patches = x[b].reshape(C, -1)[:, idx]  # C × m × kh·kw
-            patches = patches.permute(1, 0, 2).reshape(len(anchors), -1)
-            resp = F.linear(patches, weight, conv.bias)  # m × filters: the evaluations
-            self.evaluations += resp.shape[0] * resp.shape[1]
-            # each filter's responses written over its granules' cells, filter-major
-            cell_idx = torch.from_numpy(cells.ravel())
-            out.append(resp.t().contiguous().index_select(1, cell_idx).reshape(-1, Ho, Wo))
-        return torch.stack(out)
+            idx.append(b * Hp * Wp + (anchors[:, :1] * Wp + anchors[:, 1:]) + offsets[None, :])
+            cell_idx.append(cells.ravel() + m)
+            m += len(anchors)
+        planes = x.permute(1, 0, 2, 3).reshape(C, -1)  # C × (N·Hp·Wp)
+        patches = planes[:, torch.from_numpy(np.concatenate(idx))]  # C × m × kh·kw
+        patches = patches.permute(1, 0, 2).reshape(m, -1)  # channel-major, as the weight
+        weight = conv.weight.reshape(conv.out_channels, -1)
+        resp = F.linear(patches, weight, conv.bias)  # m × filters: the evaluations
+        self.evaluations += resp.shape[0] * resp.shape[1]
+        # each filter's responses written over its granules' cells
+        out = resp.t().contiguous().index_select(1, torch.from_numpy(np.concatenate(cell_idx)))
+        return out.reshape(-1, N, Ho, Wo).permute(1, 0, 2, 3).contiguous()
