@@ -1,9 +1,16 @@
 """Granulated deep learning (book ch. 6, SPEC §6).
 
-**Status: two parts of the chapter.** The granulated convolution
-(:class:`~granvid.recognize.granulated.GranulatedConv2d`, SPEC §6.2) and the Z-number scene
-description (:mod:`~granvid.recognize.znumber`, SPEC §6.3, rule bases as data). The network,
-its training, GrDLODT and ``granvid describe`` are not built yet.
+**Status: part of the chapter** (measured in ``docs/results/ch6.md``):
+
+* the granulated convolution (:class:`~granvid.recognize.granulated.GranulatedConv2d`,
+  SPEC §6.2);
+* labelled crops split by sequence (:mod:`~granvid.recognize.data`);
+* the recognizer with a granulated first layer, its seeded training and weights files
+  (:mod:`~granvid.recognize.network`, ``granvid train``);
+* the Z-number scene description (:mod:`~granvid.recognize.znumber`, SPEC §6.3, rule bases
+  as data).
+
+GrDLODT (SPEC §6.1), ``granvid describe`` and the clutter filter are not built yet.
 
 PyTorch is the optional ``dl`` extra (``pip install torch==2.13.0`` first, then
 ``granvid[dl]``); everything outside this package works without it, and using this package
