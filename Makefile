@@ -7,7 +7,7 @@ TSTAMP   := $(VENV)/.granvid-test-installed
 DEMO_OUT ?= out/demo
 PYTEST_ARGS ?=
 
-.PHONY: demo test test-fast bench lint clean venv services
+.PHONY: demo test test-fast bench lint clean venv services weights
 
 # Root installs directly; anyone else through sudo (when there is one).
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
@@ -52,6 +52,12 @@ test-fast: $(TSTAMP) services
 
 bench: $(STAMP)
 	$(BIN)/granvid bench all -o out/bench
+
+# The recognizer's shipped weights (src/granvid/recognize/grnet.pt): granvid train's defaults on
+# the synthetic scenes and the real dev data (seeded, one thread: the same file every time).
+weights: $(TSTAMP)
+	$(BIN)/granvid train --data ../shared/data -o build/weights
+	cp build/weights/weights.pt src/granvid/recognize/grnet.pt
 
 lint: $(TSTAMP)
 	$(BIN)/ruff check src tests benchmarks

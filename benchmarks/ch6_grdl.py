@@ -1,15 +1,24 @@
-"""Chapter 6: the granulated first convolution against the same layer at pixel level.
+"""Chapter 6: the granulated first convolution, GrDLODT tracking and the clutter filter.
 
-    .venv/bin/python benchmarks/ch6_grdl.py [--frames 10]
+    .venv/bin/python benchmarks/ch6_grdl.py [--frames 10] [--tracking] [--clutter]
 
-Book Tables 6.1-6.4 style, first layer only (the network, its training and GrDLODT are not
-built yet; their accuracy columns wait for them). On synthetic `multi` frames at 320×240 and on
-CDnet highway / TUD-Campus frames at 240 px (when ``../shared/data`` is there), for first layers
-of 8 filters 3×3, 32 filters 7×7 and 96 filters 11×11 (AlexNet's first layer, with stride 1 and
-"same" padding), one thread: kernel evaluations and ms/frame of the ordinary convolution
-(``torch.nn.Conv2d``) and of the granulated one over equal 3×3 windows, quadtree blocks and
-spatio-color granules (Thr 30). The granulation's own cost is a column of its own (MOG2 on the
-same frames in the same run for scale).
+* **First layer** (Book Tables 6.1-6.4 style): on synthetic `multi` frames at 320×240 and on
+  CDnet highway / TUD-Campus frames at 240 px (when ``../shared/data`` is there), for first
+  layers of 8 filters 3×3, 32 filters 7×7 and 96 filters 11×11 (AlexNet's first layer, with
+  stride 1 and "same" padding), one thread: kernel evaluations and ms/frame of the ordinary
+  convolution (``torch.nn.Conv2d``) and of the granulated one over equal 3×3 windows, quadtree
+  blocks and spatio-color granules (Thr 30). The granulation's own cost is a column of its own
+  (MOG2 on the same frames in the same run for scale).
+* ``--tracking``: GrDLODT (``granvid track --method grdl``) with its defaults (the granular
+  evidence, whose granules are spatio-color), with the book's frame-difference evidence over each
+  granulation, without the variable precision (``beta=0``: the upper approximation) and with the
+  static hold, beside ``mog2-norfair`` and ``granular-norfair``, on the three real dev
+  sequences at 240 px (:mod:`realdata`: CLEAR MOT / identity / HOTA at IoU 0.5; Crossing: the
+  annotated walker covered), ms/frame and its ratio to MOG2 on the same frames in the same run.
+* ``--clutter``: the clutter filter (:class:`granvid.recognize.clutter.ClutterFilter`) on every
+  unsupervised tracker's tracks: a track is *true* when its box matches a ground-truth object at
+  IoU ≥ 0.5 in at least half of its scored frames, else *false*; a track is *removed* when the
+  filter drops it in more than half of them. Printed: true tracks kept and false tracks removed.
 """
 
 from __future__ import annotations
@@ -21,6 +30,7 @@ import numpy as np
 import torch
 
 import realdata as R
+from ch4_real import score
 from granvid.bench import mog2_ms, single_thread
 from granvid.granules import Quadtree, SpatioColor, windows
 from granvid.recognize.granulated import GranulatedConv2d
@@ -79,12 +89,100 @@ def table(name: str, frames: list[np.ndarray]) -> None:
                       f"| {g_ms:.2f} | {ms:.2f} | {ms / dense:.2f} |")  # fmt: skip
 
 
+SEQUENCES = {"TUD-Campus": R.tud, "CDnet highway": R.cdnet, "OTB Crossing": R.crossing}
+TRACKERS = (
+    ("grdl", {}),
+    ("grdl", {"evidence": "difference"}),
+    ("grdl", {"evidence": "difference", "granules": "quadtree"}),
+    ("grdl", {"evidence": "difference", "granules": "windows"}),
+    ("grdl", {"evidence": "difference", "beta": 0.0}),
+    ("grdl", {"hold_static": True}),
+    ("mog2-norfair", {}),
+    ("granular-norfair", {}),
+)
+
+
+def _cell(r: dict) -> str:
+    if "found" in r:
+        return f"{r['found']:.3f} | {r['iou']:.3f} | — | {r['ids']}"
+    return f"{r['MOTA']:.3f} | {r['IDF1']:.3f} | {r['HOTA']:.3f} | {r['IDSW']}"
+
+
+def tracking() -> None:
+    from granvid.track.registry import make_tracker
+
+    for name, load in SEQUENCES.items():
+        seq = load(240)
+        if seq is None:
+            print(f"\n{name}: not in ../shared/data, skipped")
+            continue
+        mog = mog2_ms([f.image for f in seq.frames])
+        w, h = seq.size
+        cols = ("found | mean IoU | — | ids" if name == "OTB Crossing"
+                else "MOTA | IDF1 | HOTA | IDSW")  # fmt: skip
+        print(f"\n{name} at {w}×{h}, {len(seq.frames)} frames (MOG2 {mog:.2f} ms/frame)")
+        print(f"| tracker | {cols} | ms/frame | × MOG2 |\n|---|---:|---:|---:|---:|---:|---:|")
+        for method, params in TRACKERS:
+            r = score(seq, lambda m=method, p=params: make_tracker(m, params=p))
+            label = method + "".join(f" {k}={v}" for k, v in params.items())
+            print(f"| {label} | {_cell(r)} | {r['ms']:.1f} | {r['ms'] / mog:.2f} |", flush=True)
+
+
+def clutter() -> None:
+    from collections import Counter
+
+    from granvid.recognize.clutter import ClutterFilter
+    from granvid.track.registry import make_tracker
+    from granvid.types import iou_matrix
+
+    print("\n| sequence | tracker | true tracks kept | false tracks removed |\n|---|---|---:|---:|")
+    for name, load in SEQUENCES.items():
+        seq = load(240)
+        if seq is None:
+            print(f"| {name} | not in ../shared/data | | |")
+            continue
+        for method in ("grdl", "nrft", "mog2-norfair", "granular-norfair"):
+            cf = ClutterFilter(make_tracker(method))
+            seen, hits, kept = Counter(), Counter(), Counter()
+            inner_update = cf.inner.update
+
+            def record(f, up=inner_update):  # noqa: ANN001, ANN202 - the unfiltered tracks
+                record.tracks = up(f)
+                return record.tracks
+
+            cf.inner.update = record
+            for f in seq.frames:
+                out = {t.id for t in cf.update(f)}
+                g = seq.gt_at(f.index)
+                if g is None:
+                    continue
+                boxes = g[1][:1] if name == "OTB Crossing" else g[1]  # one annotated walker
+                for t in record.tracks:
+                    seen[t.id] += 1
+                    hits[t.id] += bool(len(boxes)) and iou_matrix(
+                        t.box.as_array()[None], boxes).max() >= 0.5  # fmt: skip
+                    kept[t.id] += t.id in out
+            true = {i for i in seen if hits[i] >= seen[i] / 2}
+            tk = sum(kept[i] >= seen[i] / 2 for i in true)
+            fr = sum(kept[i] < seen[i] / 2 for i in seen if i not in true)
+            print(f"| {name} | {method} | {tk} of {len(true)} | {fr} of {len(seen) - len(true)} |",
+                  flush=True)  # fmt: skip
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--frames", type=int, default=10)
+    ap.add_argument("--tracking", action="store_true", help="GrDLODT on the real sequences")
+    ap.add_argument("--clutter", action="store_true", help="the clutter filter's effect")
     args = ap.parse_args()
     torch.set_num_threads(1)
     with single_thread():
+        if args.tracking or args.clutter:
+            if args.tracking:
+                tracking()
+            if args.clutter:
+                clutter()
+            return
         s = make_scene("multi", frames=150, seed=1)
         table("synthetic multi", [s.render(t)[0] for t in range(30, 30 + args.frames)])
         for name, load in (("CDnet highway dev", R.cdnet), ("TUD-Campus", R.tud)):

@@ -129,6 +129,7 @@ def add_tracker_args(p: argparse.ArgumentParser, *, from_box: bool = False) -> N
         "(NRFTConfig.crowd, chosen on TUD-Campus); literal: re-sptmp's steps as printed "
         "(RESpTmpConfig.literal)",
     )
+    add_clutter_arg(p)
     if not from_box:
         return
     p.add_argument(
@@ -141,6 +142,16 @@ def add_tracker_args(p: argparse.ArgumentParser, *, from_box: bool = False) -> N
     p.add_argument(
         "--self-correct", type=float, metavar="B_MAX",
         help="re-sptmp: re-track frames whose b-index exceeds B_MAX (book Fig. 5.3)",
+    )  # fmt: skip
+
+
+def add_clutter_arg(p: argparse.ArgumentParser) -> None:
+    """``--drop-clutter``: the recognizer of book ch. 6 drops tracks (and events) it classes as
+    clutter or background (:mod:`granvid.recognize.clutter`; needs the dl extra)."""
+    p.add_argument(
+        "--drop-clutter", action="store_true",
+        help="drop the tracks and events whose regions the ch. 6 recognizer classes as clutter "
+        "or background, likely or better (needs the dl extra; granvid.recognize.clutter)",
     )  # fmt: skip
 
 
@@ -168,6 +179,10 @@ def open_tracking(args: argparse.Namespace):  # noqa: ANN201 - (VideoSource, tra
         init = init_box(args, src.scale, start) if box else None
         tracker = make_tracker(args.method, args.preset, params, init,
                                self_correct=getattr(args, "self_correct", None))  # fmt: skip
+        if getattr(args, "drop_clutter", False):
+            from granvid.recognize.clutter import ClutterFilter
+
+            tracker = ClutterFilter(tracker)
     except BaseException:
         src.close()
         raise

@@ -40,7 +40,13 @@ def run(args: argparse.Namespace) -> int:
 
     src, tracker, _ = c.open_tracking(args)
     out = c.output_folder(args)
-    analyzer = Analyzer(tracker=tracker)
+    concept = None
+    if args.drop_clutter:  # the events of clutter objects go too, labelled by the same network
+        from granvid.concept import Conceptualizer
+        from granvid.recognize.clutter import ConceptClutterFilter
+
+        concept = ConceptClutterFilter(Conceptualizer(), tracker.tracker.labels.model)
+    analyzer = Analyzer(tracker=tracker, conceptualizer=concept)
 
     def draw(s):  # noqa: ANN001, ANN202
         event = any(e.type == "new" for e in s.result.events)

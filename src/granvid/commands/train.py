@@ -3,7 +3,10 @@
 Crops (:mod:`granvid.recognize.data`) of the synthetic scenes and, with ``--data``, of the real
 dev sequences there (TUD-Campus, CDnet highway dev, OTB Crossing). Held back, by sequence and
 never trained on: synthetic seed 3 of every scene, OTB Crossing and CDnet highway's later
-stretch (frames 760-900). ``--fine-tune-on real`` (or ``synthetic``) is the book's transfer
+stretch (frames 760-900); ``--augment K`` (default 2) adds K crops per training object from
+moved and rescaled boxes, half mirrored (a tracker's boxes are not the ground truth's), and is
+never applied to the held-back crops. ``make weights`` runs it with its defaults to regenerate
+the shipped weights (``src/granvid/recognize/grnet.pt``). ``--fine-tune-on real`` (or ``synthetic``) is the book's transfer
 learning: train on the other set first, then ``--fine-tune-epochs`` on this one at a tenth of
 the rate; ``--weights FILE`` starts from a user's own weights. Writes ``weights.pt``,
 ``evaluation.json`` (accuracy, recall and confusion per held-back sequence) and
@@ -38,6 +41,10 @@ def configure(p: argparse.ArgumentParser) -> None:
     p.add_argument("--epochs", type=int, default=12, help="training epochs")
     p.add_argument("--lr", type=float, default=3e-3, help="Adam's learning rate")
     p.add_argument("--seed", type=int, default=0, help="random seed (same seed, same weights)")
+    p.add_argument("--augment", type=int, default=2, metavar="K",
+                   help="K more crops per object from moved, rescaled (half mirrored) boxes, "
+                   "as a tracker's boxes are, and K more backgrounds per frame (default 2)",
+                   )  # fmt: skip
     p.add_argument("--weights", metavar="FILE", help="start from these weights (granvid train's)")
     p.add_argument("--fine-tune-on", choices=("real", "synthetic"),
                    help="train on the other set, then fine-tune on this one")  # fmt: skip
@@ -60,8 +67,8 @@ def run(args: argparse.Namespace) -> int:
     from granvid.recognize.data import Crops, real_crops, synthetic_crops
     from granvid.recognize.network import GrNet, evaluate, load_weights, save_weights, train
 
-    if args.epochs < 0 or args.fine_tune_epochs < 0 or not args.lr > 0:
-        raise ParameterError("--epochs and --fine-tune-epochs must be >= 0 and --lr > 0")
+    if args.epochs < 0 or args.fine_tune_epochs < 0 or not args.lr > 0 or args.augment < 0:
+        raise ParameterError("--epochs, --fine-tune-epochs, --augment must be >= 0, --lr > 0")
     if args.fine_tune_on and not args.data:
         raise ParameterError("--fine-tune-on needs real crops: give --data DIR")
     import torch
@@ -69,15 +76,15 @@ def run(args: argparse.Namespace) -> int:
     torch.set_num_threads(1)  # reproducible: the same seed gives the same weights
     t0 = time.perf_counter()
     out = c.output_folder(args)
-    parts = [synthetic_crops()]
+    parts = [synthetic_crops(augment=args.augment)]
     if args.data:
-        parts.append(real_crops(args.data))
+        parts.append(real_crops(args.data, augment=args.augment))
     else:
         print("train: synthetic crops only (give --data DIR for the real dev sequences)",
               file=sys.stderr)  # fmt: skip
     crops = Crops.concat(parts)
     test = np.array([held_back(s) for s in crops.source.astype(str)])
-    tr, te = crops.select(~test), crops.select(test)
+    tr, te = crops.select(~test), crops.select(test & ~crops.augmented)
     model = (load_weights(args.weights, args.granules) if args.weights
              else GrNet(args.granules, seed=args.seed))  # fmt: skip
     log = lambda m: print(f"train: {m}", file=sys.stderr)  # noqa: E731
@@ -99,6 +106,7 @@ def run(args: argparse.Namespace) -> int:
     write_summary(out, {
         "command": "train", "source": args.data or "synthetic", "output": str(out),
         "granules": args.granules, "epochs": args.epochs, "seed": args.seed,
+        "augment": args.augment,
         "train_crops": len(tr), "test_crops": len(te), "accuracy": res["accuracy"],
         "recall": res["recall"], "seconds": round(time.perf_counter() - t0, 3),
         "files": {"weights": str(weights), "evaluation": str(out / "evaluation.json")},

@@ -39,6 +39,9 @@ def configure(p: argparse.ArgumentParser) -> None:
         "doubling to 10 s), at start-up too; give up after N attempts in a row (default: "
         "never give up)",
     )  # fmt: skip
+    from granvid.commands._common import add_clutter_arg
+
+    add_clutter_arg(p)
     p.add_argument("--gpio-pin", type=int, default=None, help="BCM pin of the LED (e.g. 18)")
     p.add_argument("--led-ms", type=int, default=None, help="LED on-time per event (ms)")
     p.add_argument("--mqtt", help="mqtt://[user@]host[:port]/prefix")
@@ -101,6 +104,7 @@ def run(args: argparse.Namespace) -> int:
             speed=args.speed,
             every_frame=args.every_frame,
             reconnect=args.reconnect_max,
+            drop_clutter=args.drop_clutter,
         ),
         sinks,
     )

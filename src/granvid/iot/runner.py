@@ -69,6 +69,9 @@ class WatchConfig:
     every_frame: bool = False
     P_max: int = 6
     concept: dict[str, Any] = field(default_factory=dict)
+    #: drop the objects (and their events) the ch. 6 recognizer classes as clutter or
+    #: background (:class:`granvid.recognize.clutter.ConceptClutterFilter`; the dl extra)
+    drop_clutter: bool = False
 
     def __post_init__(self) -> None:
         if not self.speed > 0 or not self.fps > 0:
@@ -206,7 +209,11 @@ class LiveRunner:
     def __init__(self, config: WatchConfig, sinks: Sequence[Sink] = ()) -> None:
         self.config = config
         self.sinks = list(sinks)
-        self.conceptualizer = Conceptualizer(P_max=config.P_max, **config.concept)
+        self.conceptualizer: Any = Conceptualizer(P_max=config.P_max, **config.concept)
+        if config.drop_clutter:
+            from granvid.recognize.clutter import ConceptClutterFilter
+
+            self.conceptualizer = ConceptClutterFilter(self.conceptualizer)
         self.run_id = time.strftime("%Y%m%dT%H%M%S")
         self._stop = threading.Event()
         self._cond = threading.Condition()

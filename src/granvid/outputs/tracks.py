@@ -76,7 +76,8 @@ class TrackerInfo:
     tracker's) and, for the rule bases of book ch. 3, ``coverage`` (the mean share of a
     frame's granules or pixels that a rule covers) and ``updates`` (rule-base updates after
     the first learning). Counts the frames in which the tracker's object map held a region
-    (``moving``: NRFT's ``detections``), for the verb's notes."""
+    (``moving``: NRFT's ``detections``), for the verb's notes. With ``--drop-clutter``,
+    ``clutter_dropped``: the track ids the recognizer dropped."""
 
     def __init__(self, tracker: Any, method: str) -> None:
         self.tracker, self.method = tracker, method
@@ -92,6 +93,10 @@ class TrackerInfo:
             out["config"] = dataclasses.asdict(config)
         out["camera_motion_frames"] = list(getattr(self.tracker, "camera_motion_frames", []))
         inner = getattr(self.tracker, "tracker", self.tracker)  # Stabilized wraps it
+        from granvid.recognize.clutter import ClutterFilter
+
+        if isinstance(inner, ClutterFilter):  # --drop-clutter
+            out["clutter_dropped"] = len(inner.ever_dropped)
         if hasattr(inner, "updates"):  # a rule base (book ch. 3)
             cov = [r["coverage"] for r in inner.log if "coverage" in r]
             out["coverage"] = round(float(sum(cov) / len(cov)), 6) if cov else None

@@ -40,17 +40,23 @@ HIGHWAY_SPLIT = 760
 @dataclass
 class Crops:
     """``x``: ``N × size × size × 3`` uint8 RGB; ``y``: class index (:data:`CLASSES`);
-    ``source``: the sequence (or synthetic scene and seed) each crop comes from."""
+    ``source``: the sequence (or synthetic scene and seed) each crop comes from;
+    ``augmented``: the crop is one of the ``augment`` extras (never tested on)."""
 
     x: np.ndarray
     y: np.ndarray
     source: np.ndarray
+    augmented: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        if self.augmented is None:
+            self.augmented = np.zeros(len(self.y), bool)
 
     def __len__(self) -> int:
         return len(self.y)
 
     def select(self, mask: np.ndarray) -> Crops:
-        return Crops(self.x[mask], self.y[mask], self.source[mask])
+        return Crops(self.x[mask], self.y[mask], self.source[mask], self.augmented[mask])
 
     def counts(self) -> dict[str, int]:
         return {c: int((self.y == k).sum()) for k, c in enumerate(CLASSES)}
@@ -60,7 +66,8 @@ class Crops:
         ps = [p for p in parts if len(p)]
         if not ps:
             raise ParameterError("no crops to train or test on")
-        return Crops(*(np.concatenate([getattr(p, f) for p in ps]) for f in ("x", "y", "source")))
+        fields = ("x", "y", "source", "augmented")
+        return Crops(*(np.concatenate([getattr(p, f) for p in ps]) for f in fields))
 
 
 def crop(img: np.ndarray, box: Sequence[float], size: int = 32, pad: float = 0.1) -> np.ndarray:
@@ -95,22 +102,46 @@ def _backgrounds(rng, boxes: np.ndarray, W: int, H: int, k: int) -> list[np.ndar
     return out
 
 
-def _from_frames(frames, size, seed, source, min_side) -> Crops:
-    """Crops of ``(image, [(box, class)], all_boxes)`` frames plus one background each."""
+def _jittered(rng, box: np.ndarray, W: int, H: int) -> np.ndarray:
+    """``box`` moved by up to 15 % of its size and each side scaled by 0.8-1.25, clipped."""
+    x, y, w, h = (float(v) for v in box)
+    w2, h2 = w * np.exp(rng.uniform(-0.22, 0.22)), h * np.exp(rng.uniform(-0.22, 0.22))
+    cx = x + w / 2 + rng.uniform(-0.15, 0.15) * w
+    cy = y + h / 2 + rng.uniform(-0.15, 0.15) * h
+    x0, y0 = max(0.0, cx - w2 / 2), max(0.0, cy - h2 / 2)
+    return np.array([x0, y0, min(W - x0, w2), min(H - y0, h2)])
+
+
+def _from_frames(frames, size, seed, source, min_side, augment=0) -> Crops:
+    """Crops of ``(image, [(box, class)], all_boxes)`` frames plus one background each; with
+    ``augment`` k, each object also gives k crops of jittered boxes (:func:`_jittered`, half
+    of them mirrored) and each frame k more backgrounds."""
     rng = np.random.default_rng(seed)
-    xs, ys = [], []
+    xs, ys, aug = [], [], []
     for img, objects, every in frames:
         H, W = img.shape[:2]
         for box, cls in objects:
             if min(box[2], box[3]) >= min_side:
                 xs.append(crop(img, box, size))
                 ys.append(cls)
-        for b in _backgrounds(rng, np.asarray(every, float).reshape(-1, 4), W, H, 1):
+                aug.append(False)
+                for k in range(augment):
+                    b = _jittered(rng, np.asarray(box, float), W, H)
+                    if min(b[2], b[3]) < 2:
+                        continue
+                    c = crop(img, b, size)
+                    xs.append(c[:, ::-1] if k % 2 == 0 else c)
+                    ys.append(cls)
+                    aug.append(True)
+        bgs = _backgrounds(rng, np.asarray(every, float).reshape(-1, 4), W, H, 1 + augment)
+        for k, b in enumerate(bgs):
             xs.append(crop(img, b, size, pad=0.0))
             ys.append(0)
+            aug.append(k > 0)
     n = len(ys)
     x = np.stack(xs) if xs else np.zeros((0, size, size, 3), np.uint8)
-    return Crops(x, np.asarray(ys, np.int64), np.full(n, source, dtype=object))
+    return Crops(x, np.asarray(ys, np.int64), np.full(n, source, dtype=object),
+                 np.asarray(aug, bool))  # fmt: skip
 
 
 def synthetic_crops(
@@ -122,9 +153,10 @@ def synthetic_crops(
     size: int = 32,
     min_visibility: float = 0.8,
     min_side: int = 6,
+    augment: int = 0,
 ) -> Crops:
     """Crops of the synthetic scenes, every ``step``-th frame (module docstring); the source
-    of a crop is ``"synthetic SCENE/SEED"``."""
+    of a crop is ``"synthetic SCENE/SEED"``; ``augment`` as :func:`real_crops`."""
     from granvid.synth import make_scene
 
     parts = []
@@ -139,16 +171,25 @@ def synthetic_crops(
                     objs = [(r["visible"], _KIND[r["kind"]]) for r in keep if r["kind"] in _KIND]
                     yield s.render(t)[0], objs, [r["amodal"] for r in recs]
 
-            parts.append(_from_frames(gen(), size, seed, f"synthetic {sc}/{seed}", min_side))
+            parts.append(_from_frames(gen(), size, seed, f"synthetic {sc}/{seed}", min_side,
+                                      augment))  # fmt: skip
     return Crops.concat(parts)
 
 
 def real_crops(
-    root: str | Path, *, step: int = 2, size: int = 32, min_area: int = 100, min_side: int = 8
+    root: str | Path,
+    *,
+    step: int = 2,
+    size: int = 32,
+    min_area: int = 100,
+    min_side: int = 8,
+    augment: int = 0,
 ) -> Crops:
     """Crops of the real dev data under ``root`` (``../shared/data``), every ``step``-th
     frame; sources ``"TUD-Campus"``, ``"CDnet highway 470-699"``, ``"CDnet highway 760-900"``
-    and ``"OTB Crossing"``. A sequence that is not there is left out; none there is an error."""
+    and ``"OTB Crossing"``. A sequence that is not there is left out; none there is an error.
+    ``augment`` k adds, per object, k crops of its box moved and rescaled (as a tracker's
+    boxes are; half mirrored) and, per frame, k more backgrounds."""
     from granvid.io import open_source
     from granvid.io.groundtruth import CDnetGroundTruth, read_mot, read_otb, scale_boxes
 
@@ -167,7 +208,7 @@ def real_crops(
                 _, boxes = gt.at(f.index + 1)
                 yield f.image, [(b, 1) for b in boxes], boxes
 
-        parts.append(_from_frames(tud_frames(), size, 0, "TUD-Campus", min_side))
+        parts.append(_from_frames(tud_frames(), size, 0, "TUD-Campus", min_side, augment))
     hw = root / "cdnet_highway_dev"
     if (hw / "input").is_dir():
         cd = CDnetGroundTruth(hw)
@@ -185,7 +226,7 @@ def real_crops(
         # sequence: a split by time, not by camera)
         for lo, hi in ((a, HIGHWAY_SPLIT - 61), (HIGHWAY_SPLIT, b)):
             parts.append(_from_frames(hw_frames(lo, hi), size, 1, f"CDnet highway {lo}-{hi}",
-                                      min_side))  # fmt: skip
+                                      min_side, augment))  # fmt: skip
     cr = root / "otb" / "data" / "Crossing"
     if (cr / "img").is_dir():
         with open_source(cr / "img", height=240, step=step) as src:
@@ -198,7 +239,7 @@ def real_crops(
                 if f.index < len(gt):
                     yield f.image, [(gt[f.index], 1)], gt[f.index : f.index + 1]
 
-        parts.append(_from_frames(cr_frames(), size, 2, "OTB Crossing", min_side))
+        parts.append(_from_frames(cr_frames(), size, 2, "OTB Crossing", min_side, augment))
     if not parts:
         raise SourceError(f"{root}: none of TUD-Campus, CDnet highway dev, OTB Crossing is there")
     return Crops.concat(parts)

@@ -8,7 +8,8 @@ classes of :data:`~granvid.recognize.data.CLASSES`. ``granules`` picks the first
 granulation: ``"pixels"`` (ungranulated: the ordinary convolution, the book's pixel-level
 baseline), ``"windows"`` (equal 3×3), ``"quadtree"`` or ``"spatio-color"`` (Eq. 3.1, ``Thr``
 30). Training is seeded and deterministic on one thread: Adam, cross-entropy weighted by the
-inverse class frequency (the classes are unbalanced), no augmentation.
+inverse class frequency (the classes are unbalanced); the crops' augmentation (moved, rescaled,
+mirrored boxes) is :mod:`~granvid.recognize.data`'s.
 """
 
 from __future__ import annotations
@@ -28,10 +29,22 @@ from granvid.recognize.granulated import GranulatedConv2d
 torch = require_torch()
 nn = torch.nn
 
-__all__ = ["GRANULES", "GrNet", "train", "evaluate", "save_weights", "load_weights"]
+__all__ = [
+    "GRANULES",
+    "SHIPPED",
+    "GrNet",
+    "train",
+    "evaluate",
+    "save_weights",
+    "load_weights",
+    "shipped_model",
+]
 
 GRANULES = ("pixels", "windows", "quadtree", "spatio-color")
 _FORMAT = "granvid-grnet-1"
+#: the weights shipped with the package (98 KB): ``make weights`` regenerates them, which runs
+#: ``granvid train --data ../shared/data`` with its defaults (spatio-color, 12 epochs, seed 0)
+SHIPPED = Path(__file__).with_name("grnet.pt")
 
 
 class GrNet(nn.Module):
@@ -76,20 +89,20 @@ class GrNet(nn.Module):
         h = self.first.conv(x) if granulations is None else self.first(x, granulations)
         return self.body(h)
 
-    def predict(self, crops: np.ndarray, batch: int = 256) -> tuple[np.ndarray, np.ndarray]:
-        """Class index and softmax score of each uint8 crop."""
+    def probabilities(self, crops: np.ndarray, batch: int = 256) -> np.ndarray:
+        """Softmax class probabilities (``N × len(CLASSES)``) of uint8 crops."""
         self.eval()
-        labels, scores = [], []
+        out = [np.zeros((0, len(CLASSES)), np.float32)]
         with torch.no_grad():
             for i in range(0, len(crops), batch):
                 c = crops[i : i + batch]
-                p = torch.softmax(self(self.tensor(c), self.granulate(c)), dim=1)
-                s, k = p.max(dim=1)
-                labels.append(k.numpy())
-                scores.append(s.numpy())
-        if not labels:
-            return np.zeros(0, np.int64), np.zeros(0)
-        return np.concatenate(labels), np.concatenate(scores)
+                out.append(torch.softmax(self(self.tensor(c), self.granulate(c)), dim=1).numpy())
+        return np.concatenate(out)
+
+    def predict(self, crops: np.ndarray, batch: int = 256) -> tuple[np.ndarray, np.ndarray]:
+        """Class index and softmax score of each uint8 crop."""
+        p = self.probabilities(crops, batch)
+        return p.argmax(axis=1), p.max(axis=1, initial=0.0)
 
 
 def train(
@@ -181,3 +194,10 @@ def load_weights(path: str | Path, granules: str | None = None) -> GrNet:
             f"{p}: weights do not fit the network ({str(e).splitlines()[0]})"
         ) from None
     return model
+
+
+def shipped_model() -> GrNet:
+    """The recognizer of the shipped weights (:data:`SHIPPED`)."""
+    if not SHIPPED.is_file():
+        raise SourceError(f"{SHIPPED}: the shipped weights are missing; run make weights")
+    return load_weights(SHIPPED)

@@ -6,7 +6,8 @@ trackers here, so a method, its presets and its ``--param`` fields are named onc
 Whatever the method, the object returned has ``update(frame) -> list[Track]``:
 
 * unsupervised: ``nrft`` (book ch. 4), the rule bases ``prb``, ``ngrrb``, ``ru``, ``nrbfg``
-  (book ch. 3, :mod:`granvid.track.nrbfg`), ``mog2-norfair``, ``granular-norfair``, ``hog-norfair``
+  (book ch. 3, :mod:`granvid.track.nrbfg`), ``grdl`` (book ch. 6, GrDLODT,
+  :mod:`granvid.track.grdl`), ``mog2-norfair``, ``granular-norfair``, ``hog-norfair``
   (:mod:`granvid.track.baselines`);
 * from a first box (``init`` required): ``re-sptmp`` (book ch. 2), OpenCV's ``csrt`` and
   ``kcf``; the box starts the tracker on the first frame given (:class:`FromBox`).
@@ -14,8 +15,8 @@ Whatever the method, the object returned has ``update(frame) -> list[Track]``:
 Presets: ``book`` (every method's defaults), ``granular`` (nrft: the granular object evidence
 for real video, :meth:`NRFTConfig.granular`), ``crowd`` (nrft: :meth:`NRFTConfig.crowd`),
 ``literal`` (re-sptmp: :meth:`RESpTmpConfig.literal`). ``params`` are fields of the method's
-config dataclass (nrft, re-sptmp) or keyword arguments of its constructor (the baselines),
-each named and typed by :func:`param_defaults`.
+config dataclass (nrft, re-sptmp, the rule bases, grdl) or keyword arguments of its
+constructor (the baselines), each named and typed by :func:`param_defaults`.
 """
 
 from __future__ import annotations
@@ -42,7 +43,7 @@ __all__ = [
 
 #: the rule-base trackers of book ch. 3 (:mod:`granvid.track.nrbfg`)
 RULE_BASES = ("prb", "ngrrb", "ru", "nrbfg")
-UNSUPERVISED = ("nrft", *RULE_BASES, "mog2-norfair", "granular-norfair", "hog-norfair")
+UNSUPERVISED = ("nrft", *RULE_BASES, "grdl", "mog2-norfair", "granular-norfair", "hog-norfair")
 FROM_BOX = ("re-sptmp", "csrt", "kcf")
 METHODS = UNSUPERVISED + FROM_BOX
 #: the presets each method has (``book`` is every method's defaults)
@@ -74,6 +75,10 @@ def _target(name: str) -> Any:
         from granvid.track.nrbfg import RuleBaseConfig
 
         return RuleBaseConfig
+    if name == "grdl":
+        from granvid.track.grdl import GrDLConfig
+
+        return GrDLConfig
     return {
         "mog2-norfair": B.MOG2NorfairTracker,
         "granular-norfair": B.GranularNorfairTracker,
@@ -173,6 +178,10 @@ def make_tracker(
         from granvid.track.nrbfg import RuleBaseTracker
 
         return RuleBaseTracker(target(variant=name, **params))
+    if name == "grdl":
+        from granvid.track.grdl import GrDLTracker
+
+        return GrDLTracker(target(**params))
     if name in ("csrt", "kcf"):
         return FromBox(target(name), init)
     return target(**params)
