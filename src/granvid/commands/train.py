@@ -6,11 +6,11 @@ never trained on: synthetic seed 3 of every scene, OTB Crossing and CDnet highwa
 stretch (frames 760-900); ``--augment K`` (default 2) adds K crops per training object from
 moved and rescaled boxes, half mirrored (a tracker's boxes are not the ground truth's), and is
 never applied to the held-back crops. ``make weights`` runs it with its defaults to regenerate
-the shipped weights (``src/granvid/recognize/grnet.pt``). ``--fine-tune-on real`` (or ``synthetic``) is the book's transfer
-learning: train on the other set first, then ``--fine-tune-epochs`` on this one at a tenth of
-the rate; ``--weights FILE`` starts from a user's own weights. Writes ``weights.pt``,
-``evaluation.json`` (accuracy, recall and confusion per held-back sequence) and
-``summary.json``.
+the shipped weights (``src/granvid/recognize/grnet.pt``). ``--fine-tune-on real`` (or
+``synthetic``) is the book's transfer learning: train on the other set first, then
+``--fine-tune-epochs`` on this one at a tenth of the rate; ``--weights FILE`` starts from a
+user's own weights. Writes ``weights.pt``, ``evaluation.json`` (accuracy, recall and
+confusion per held-back sequence) and ``summary.json``.
 """
 
 from __future__ import annotations

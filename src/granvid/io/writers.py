@@ -77,7 +77,8 @@ def annotate(
     ----------
     image : ndarray, uint8, H × W × 3
     tracks : sequence of Track
-        Each is drawn as its box with ``#id``; its ``approx`` (if any) as the lower approximation
+        Each is drawn as its box with ``#id`` (and its motion class and recognized ``label``
+        when it has them); its ``approx`` (if any) as the lower approximation
         filled translucent and the upper approximation's outline.
     frame_index : int, optional
         Printed in the top-left corner.
@@ -114,6 +115,8 @@ def annotate(
         else:
             cv2.rectangle(out, p0, p1, col, 2)
         text = f"#{t.id}" + (f" {t.motion_class}" if t.motion_class else "")
+        if t.diagnostics.get("label"):  # the ch. 6 recognizer's
+            text += f" {t.diagnostics['label']}"
         cv2.putText(
             out,
             text,
@@ -424,6 +427,8 @@ SUMMARY_KEYS: dict[str, str] = {
     "cpu_share": "process CPU time / wall time of the run (granvid watch)",
     "latency_ms": "capture-to-alert (new events) and capture-to-result latency, p50/p95 (ms)",
     "clutter_dropped": "track ids dropped as clutter or background (--drop-clutter)",
+    "described_frames": "frames with at least one Z-number sentence (granvid describe)",
+    "scenes": "frames per described scene, e.g. street, outdoor (granvid describe)",
     "granules": "the recognizer's first-layer granulation (granvid train)",
     "epochs": "training epochs (granvid train)",
     "augment": "extra crops per object from moved, rescaled boxes (granvid train --augment)",

@@ -10,6 +10,7 @@ each is tested alone (``tests/test_outputs.py``).
 * :class:`MaskFiles`, :class:`CDnetMeasures` — PNG masks, CDnet measures;
 * :class:`ConceptFiles` — ``events.jsonl``, ``frames.csv``, ``objects.csv``, highlights;
 * :class:`TrustFiles` — ``trust.csv`` (and ``frames.csv``, ``trust.png``), flagged frames;
+* :class:`Descriptions` — ``descriptions.jsonl``/``.csv``, ``windows.csv`` (Z-numbers, ch. 6);
 * :class:`TrackLives`, :class:`Report` — ``report.html`` from the other outputs' sections.
 
 Compute packages never write files; everything that does lives here, in :mod:`granvid.io`
@@ -18,6 +19,7 @@ Compute packages never write files; everything that does lives here, in :mod:`gr
 
 from granvid.outputs.common import AnnotatedVideo, PictureFiles, Table, tracks_of
 from granvid.outputs.concept import ConceptFiles
+from granvid.outputs.describe import Descriptions
 from granvid.outputs.report import Report, StageTimes, TrackLives
 from granvid.outputs.segment import CDnetMeasures, MaskFiles
 from granvid.outputs.tracks import MOTMeasures, OTBMeasures, TrackerInfo, TrackFile
@@ -27,6 +29,7 @@ __all__ = [
     "AnnotatedVideo",
     "CDnetMeasures",
     "ConceptFiles",
+    "Descriptions",
     "MOTMeasures",
     "MaskFiles",
     "OTBMeasures",

@@ -52,9 +52,8 @@ Per frame ``f_t`` (with ``f_{t−1}``):
    frames without a moving or static match.
 
 Each :class:`~granvid.types.Track` carries ``label``, ``label_score`` (the recognizer's mean
-probability of the label, also the track's ``score``) and ``static`` in its diagnostics;
-:attr:`GrDLTracker.regions` holds the frame's recognized regions for the Z-number description
-(``granvid describe``).
+probability of the label, also the track's ``score``) and ``static`` in its diagnostics, which
+``granvid describe`` turns into Z-numbers (:mod:`granvid.outputs.describe`).
 """
 
 from __future__ import annotations
@@ -183,8 +182,6 @@ class GrDLTracker:
         self.threshold: int | None = None
         #: the frame's object model ``Ob_t`` (H × W bool)
         self.object_mask: np.ndarray | None = None
-        #: the frame's recognized regions: dicts with id, box, label, score, moving
-        self.regions: list[dict[str, Any]] = []
 
     # -- steps 1-3 ----------------------------------------------------------------------------
     def _granulation(self, img: np.ndarray, gray: np.ndarray) -> Any:
@@ -329,7 +326,7 @@ class GrDLTracker:
         self._index += 1
         if self.labels is not None:
             self.labels.update(img, [(t.id, t.box) for t in live], index)
-        out, self.regions = [], []
+        out = []
         for t in live:
             if not t.confirmed:
                 continue
@@ -338,6 +335,4 @@ class GrDLTracker:
             state = TrackState.STOPPED if t.static else TrackState.MOVING
             diag = {"label": label, "label_score": score, "static": t.static}
             out.append(Track(t.id, t.box, state, score=score, diagnostics=diag))
-            self.regions.append({"id": t.id, "box": t.box, "label": label, "score": score,
-                                 "moving": not t.static})  # fmt: skip
         return out
