@@ -18,7 +18,8 @@
 * ``--clutter``: the clutter filter (:class:`granvid.recognize.clutter.ClutterFilter`) on every
   unsupervised tracker's tracks: a track is *true* when its box matches a ground-truth object at
   IoU ≥ 0.5 in at least half of its scored frames, else *false*; a track is *removed* when the
-  filter drops it in more than half of them. Printed: true tracks kept and false tracks removed.
+  filter drops it in more than half of them. Printed: true tracks kept and false tracks removed;
+  then the conceptualizer's events (ch. 7) without and with the filter.
 """
 
 from __future__ import annotations
@@ -167,6 +168,26 @@ def clutter() -> None:
             fr = sum(kept[i] < seen[i] / 2 for i in seen if i not in true)
             print(f"| {name} | {method} | {tk} of {len(true)} | {fr} of {len(seen) - len(true)} |",
                   flush=True)  # fmt: skip
+    events()
+
+
+def events() -> None:
+    """The conceptualizer's events (book ch. 7) on each real sequence, without and with the
+    clutter filter (:class:`~granvid.recognize.clutter.ConceptClutterFilter`). None of the
+    three sequences has a sudden change, so every sudden-change event is false."""
+    from granvid.concept import Conceptualizer
+    from granvid.recognize.clutter import ConceptClutterFilter
+
+    print("\n| sequence | events | events with --drop-clutter |\n|---|---:|---:|")
+    for name, load in SEQUENCES.items():
+        seq = load(240)
+        if seq is None:
+            continue
+        counts = []
+        for cz in (Conceptualizer(), ConceptClutterFilter(Conceptualizer())):
+            n = sum(e.type == "new" for f in seq.frames for e in cz.update(f).events)
+            counts.append(n)
+        print(f"| {name} | {counts[0]} | {counts[1]} |", flush=True)
 
 
 def main() -> None:

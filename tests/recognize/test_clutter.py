@@ -139,3 +139,23 @@ def test_analyze_drop_clutter_cli(scene, tmp_path, capsys):
     assert rc == 0, capsys.readouterr().err
     s = json.loads((out / "summary.json").read_text())
     assert s["tracks"] >= 1 and "clutter_dropped" in s
+
+
+def test_watch_drop_clutter_keeps_the_real_objects_events(tmp_path):
+    pytest.importorskip("torch", reason="the dl extra (torch) is not installed")
+    from granvid.iot import JSONLSink, LiveRunner, WatchConfig
+    from granvid.synth import make_scene
+    from granvid.synth.overlay import write_videos
+
+    scene = make_scene("sudden-change", frames=120, seed=0)  # a car stops, a walker turns
+    scene.write(tmp_path)
+    write_videos(scene, tmp_path)
+    out = {}
+    for drop in (False, True):
+        jl = JSONLSink(tmp_path / f"events_{drop}.jsonl")
+        cfg = WatchConfig(str(tmp_path / "video.mp4"), speed=4, every_frame=True,
+                          drop_clutter=drop)  # fmt: skip
+        runner = LiveRunner(cfg, [jl])
+        assert isinstance(runner.conceptualizer, ConceptClutterFilter) == drop
+        out[drop] = runner.run()["event_frames"]
+    assert out[True] == out[False] and len(out[True]) == 2  # both changes are real objects'

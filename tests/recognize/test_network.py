@@ -100,3 +100,30 @@ def test_train_command_on_the_real_dev_data(tmp_path, capsys):
     assert load_weights(out / "weights.pt").granules == "spatio-color"
     assert main(["train", "-o", str(tmp_path / "b"), "--weights", str(tmp_path / "x.pt")]) == 1
     assert "no such weights file" in capsys.readouterr().err
+
+
+def test_interrupted_training_keeps_the_last_whole_epoch(crops, tmp_path, monkeypatch):
+    import json
+
+    import granvid.recognize.data as data
+    import granvid.recognize.network as network
+    from granvid.cli import main
+
+    small = crops[0].select(np.arange(len(crops[0])) % 4 == 0)
+    monkeypatch.setattr(data, "synthetic_crops", lambda **kw: small)
+    real_save, saves = network.save_weights, []
+
+    def save_then_interrupt(model, path):
+        real_save(model, path)
+        saves.append(path)
+        if len(saves) == 2:
+            raise KeyboardInterrupt  # Ctrl-C right after the second epoch's weights
+
+    monkeypatch.setattr(network, "save_weights", save_then_interrupt)
+    out = tmp_path / "t"
+    rc = main(["train", "-o", str(out), "--epochs", "5"])
+    assert rc == 130
+    s = json.loads((out / "summary.json").read_text())
+    assert s["interrupted"] is True and s["epochs_done"] == 2 and "accuracy" not in s
+    assert load_weights(s["files"]["weights"]).granules == "spatio-color"
+    assert not list(out.glob("*.part"))  # written atomically

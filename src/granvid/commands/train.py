@@ -89,26 +89,44 @@ def run(args: argparse.Namespace) -> int:
              else GrNet(args.granules, seed=args.seed))  # fmt: skip
     log = lambda m: print(f"train: {m}", file=sys.stderr)  # noqa: E731
     synthetic = np.char.startswith(tr.source.astype(str), "synthetic")
-    if args.fine_tune_on:
-        first = tr.select(synthetic if args.fine_tune_on == "real" else ~synthetic)
-        second = tr.select(~synthetic if args.fine_tune_on == "real" else synthetic)
-        losses = train(model, first, epochs=args.epochs, lr=args.lr, seed=args.seed, log=log)
-        losses += train(model, second, epochs=args.fine_tune_epochs, lr=args.lr / 10,
-                        seed=args.seed + 1, log=log)  # fmt: skip
-    else:
-        losses = train(model, tr, epochs=args.epochs, lr=args.lr, seed=args.seed, log=log)
-    weights = save_weights(model, out / "weights.pt")
+    weights = out / "weights.pt"
+    done = {"epochs": 0}
+
+    def keep(_: int) -> None:  # each whole epoch's weights: an interrupt loses at most one
+        done["epochs"] += 1
+        save_weights(model, weights)
+
+    base = {"command": "train", "source": args.data or "synthetic", "output": str(out),
+            "granules": args.granules, "epochs": args.epochs, "seed": args.seed,
+            "augment": args.augment, "train_crops": len(tr), "test_crops": len(te)}  # fmt: skip
+    try:
+        if args.fine_tune_on:
+            first = tr.select(synthetic if args.fine_tune_on == "real" else ~synthetic)
+            second = tr.select(~synthetic if args.fine_tune_on == "real" else synthetic)
+            losses = train(model, first, epochs=args.epochs, lr=args.lr, seed=args.seed,
+                           log=log, on_epoch=keep)  # fmt: skip
+            losses += train(model, second, epochs=args.fine_tune_epochs, lr=args.lr / 10,
+                            seed=args.seed + 1, log=log, on_epoch=keep)  # fmt: skip
+        else:
+            losses = train(model, tr, epochs=args.epochs, lr=args.lr, seed=args.seed, log=log,
+                           on_epoch=keep)  # fmt: skip
+    except KeyboardInterrupt:
+        files = {"weights": str(weights)} if weights.is_file() else {}
+        write_summary(out, {**base, "interrupted": True, "epochs_done": done["epochs"],
+                            "seconds": round(time.perf_counter() - t0, 3), "files": files})  # fmt: skip
+        print(f"train: interrupted after {done['epochs']} epoch(s); weights of the last one in "
+              f"{weights}" if files else "train: interrupted before the first epoch ended",
+              file=sys.stderr)  # fmt: skip
+        raise
+    save_weights(model, weights)
     res = evaluate(model, te)
     res["by_source"] = {s: evaluate(model, te.select(te.source.astype(str) == s))
                         for s in sorted(set(te.source.astype(str)))}  # fmt: skip
     res["train_counts"], res["test_counts"], res["losses"] = tr.counts(), te.counts(), losses
     (out / "evaluation.json").write_text(json.dumps(res, indent=2) + "\n", encoding="utf-8")
     write_summary(out, {
-        "command": "train", "source": args.data or "synthetic", "output": str(out),
-        "granules": args.granules, "epochs": args.epochs, "seed": args.seed,
-        "augment": args.augment,
-        "train_crops": len(tr), "test_crops": len(te), "accuracy": res["accuracy"],
-        "recall": res["recall"], "seconds": round(time.perf_counter() - t0, 3),
+        **base, "accuracy": res["accuracy"], "recall": res["recall"],
+        "seconds": round(time.perf_counter() - t0, 3),
         "files": {"weights": str(weights), "evaluation": str(out / "evaluation.json")},
     })  # fmt: skip
     print(f"train: {len(tr)} crops, held-back accuracy {res['accuracy']:.3f} on {len(te)} "

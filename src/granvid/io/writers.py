@@ -431,6 +431,7 @@ SUMMARY_KEYS: dict[str, str] = {
     "scenes": "frames per described scene, e.g. street, outdoor (granvid describe)",
     "granules": "the recognizer's first-layer granulation (granvid train)",
     "epochs": "training epochs (granvid train)",
+    "epochs_done": "whole epochs whose weights were saved before an interrupt (granvid train)",
     "augment": "extra crops per object from moved, rescaled boxes (granvid train --augment)",
     "train_crops": "crops trained on (granvid train)",
     "test_crops": "held-back crops, from sequences never trained on (granvid train)",

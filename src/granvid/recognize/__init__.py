@@ -1,16 +1,17 @@
-"""Granulated deep learning (book ch. 6, SPEC §6).
-
-**Status: part of the chapter** (measured in ``docs/results/ch6.md``):
+"""Granulated deep learning (book ch. 6, SPEC §6; measured in ``docs/results/ch6.md``).
 
 * the granulated convolution (:class:`~granvid.recognize.granulated.GranulatedConv2d`,
   SPEC §6.2);
 * labelled crops split by sequence (:mod:`~granvid.recognize.data`);
-* the recognizer with a granulated first layer, its seeded training and weights files
-  (:mod:`~granvid.recognize.network`, ``granvid train``);
+* the recognizer with a granulated first layer, its seeded training, weights files and the
+  shipped weights (:mod:`~granvid.recognize.network`, ``granvid train``, ``make weights``);
 * the Z-number scene description (:mod:`~granvid.recognize.znumber`, SPEC §6.3, rule bases
-  as data).
+  as data; ``granvid describe``);
+* each track's label and the clutter filter for tracks and events
+  (:mod:`~granvid.recognize.clutter`, ``--drop-clutter``).
 
-GrDLODT (SPEC §6.1), ``granvid describe`` and the clutter filter are not built yet.
+GrDLODT itself (SPEC §6.1) is a tracker: :mod:`granvid.track.grdl`, ``granvid track --method
+grdl``.
 
 PyTorch is the optional ``dl`` extra (``pip install torch==2.13.0`` first, then
 ``granvid[dl]``); everything outside this package works without it, and using this package

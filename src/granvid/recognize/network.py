@@ -114,8 +114,11 @@ def train(
     batch: int = 64,
     seed: int = 0,
     log: Callable[[str], None] | None = None,
+    on_epoch: Callable[[int], None] | None = None,
 ) -> list[float]:
-    """Train ``model`` on ``crops`` (module docstring); returns each epoch's mean loss."""
+    """Train ``model`` on ``crops`` (module docstring); returns each epoch's mean loss.
+    ``on_epoch(k)`` is called after the k-th epoch (``granvid train`` saves the weights there,
+    so an interrupted run keeps its last whole epoch)."""
     if epochs < 0 or batch < 1 or not lr > 0:
         raise ParameterError("need epochs >= 0, batch >= 1 and lr > 0")
     if not len(crops):
@@ -146,6 +149,8 @@ def train(
             log(
                 f"epoch {ep + 1}/{epochs}: loss {losses[-1]:.4f} ({time.perf_counter() - t0:.1f} s)"
             )
+        if on_epoch:
+            on_epoch(ep + 1)
     return losses
 
 
@@ -165,10 +170,15 @@ def evaluate(model: GrNet, crops: Crops) -> dict:
 
 
 def save_weights(model: GrNet, path: str | Path) -> Path:
+    """Write the weights file (atomically: an interrupt never leaves half a file)."""
+    import os
+
     p = Path(path)
     p.parent.mkdir(parents=True, exist_ok=True)
+    tmp = p.with_name(p.name + ".part")
     torch.save({"format": _FORMAT, "granules": model.granules, "thr": model.thr,
-                "classes": list(CLASSES), "state": model.state_dict()}, p)  # fmt: skip
+                "classes": list(CLASSES), "state": model.state_dict()}, tmp)  # fmt: skip
+    os.replace(tmp, p)
     return p
 
 
