@@ -112,8 +112,9 @@ def run(args: argparse.Namespace) -> int:
                            on_epoch=keep)  # fmt: skip
     except KeyboardInterrupt:
         files = {"weights": str(weights)} if weights.is_file() else {}
+        seconds = round(time.perf_counter() - t0, 3)
         write_summary(out, {**base, "interrupted": True, "epochs_done": done["epochs"],
-                            "seconds": round(time.perf_counter() - t0, 3), "files": files})  # fmt: skip
+                            "seconds": seconds, "files": files})  # fmt: skip
         print(f"train: interrupted after {done['epochs']} epoch(s); weights of the last one in "
               f"{weights}" if files else "train: interrupted before the first epoch ended",
               file=sys.stderr)  # fmt: skip
