@@ -21,10 +21,27 @@ def test_k_f_b_by_hand():
     assert b_index(model, same) == pytest.approx(0.0, abs=1e-12)
     # region: one model colour and one unseen colour (30 away from the nearest model colour)
     roi = np.array([[10, 10, 10], [10, 10, 40]], float)
-    # U = 3 model + 2 region elements; the region's second colour is unexplained
-    assert k_index(model, roi) == pytest.approx(4 / 5)
+    # U = 3 model + 2 region elements; the grey granule is on both sides (2 + 1 elements), the
+    # red one only in the model, the blue-grey one only in the region
+    assert k_index(model, roi) == pytest.approx(3 / 5)
+    # the reading before put every model pixel in the positive region
+    assert k_index(model, roi, positive="model", granules="grid") == pytest.approx(4 / 5)
     assert f_index(model, roi) == pytest.approx((0 + 30) / 2)
     assert 0 < b_index(model, roi) <= 1
+
+
+def test_k_index_is_zero_on_disjoint_colours_and_uses_eq_3_5_granules():
+    rng = np.random.default_rng(0)
+    model = rng.integers(0, 100, (200, 3)).astype(float)
+    other = rng.integers(150, 256, (300, 3)).astype(float)
+    assert k_index(model, other) == 0.0  # nothing of the region is explained by the model
+    assert k_index(model, other, positive="model") == pytest.approx(200 / 500)  # the old floor
+    # Eq. 3.5 granules follow the colours: 12 and 16 are one granule (within 5 of the seed 12),
+    # while the fixed 8-wide grid splits them (bins 1 and 2)
+    m, r = np.array([[12.0, 0, 0]]), np.array([[16.0, 0, 0]])
+    assert k_index(m, r) == 1.0 and k_index(m, r, granules="grid") == 0.0
+    with pytest.raises(ParameterError):
+        k_index(m, r, positive="both")
 
 
 def test_indices_rank_a_good_region_above_a_bad_one():

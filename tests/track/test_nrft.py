@@ -37,11 +37,11 @@ def test_filter_finds_the_walker_and_logs_snr():
         assert np.all(low <= upp)
 
 
-def _occlusion_run(seed):
+def _occlusion_run(seed, **config):
     from granvid.metrics.tracking import corner_rmse
 
     s = make_scene("occlusion", frames=150, seed=seed)
-    tr = NRFTTracker()
+    tr = NRFTTracker(NRFTConfig(**config))
     hidden_states, ids, err = [], set(), []
     for t in range(150):
         tracks = tr.update(Frame(t, t / 15, s.render(t)[0]))
@@ -64,6 +64,38 @@ def test_total_occlusion():
         assert len(ids) == 1  # one identity before, through and after the occlusion
         assert max(err) <= 5.0  # corners within 5 px of the truth while hidden
     # measured: 2.7, 2.7, 2.1, 0.8 px on seeds 1-4 (ch. 4 notes)
+
+
+def test_step_6_with_the_overlapping_cardinality():
+    """Eq. 4.14/4.17: ``RO = 1 − ‖O_m − ℵ‖/‖O_m‖`` counts granules (each pixel once) instead
+    of pixels; the tracker still holds the occluded object."""
+    from granvid.granules import Granulation
+    from granvid.track.nrft.entropy import _overlapping_ro, granule_entropies
+
+    # three crisp granules in a row (4, 4 and 2 pixels); the model holds the first wholly and
+    # half of the second
+    labels = np.array([[0, 0, 0, 0, 1, 1, 1, 1, 2, 2]], np.int32)
+    g = Granulation(labels, 3, np.array([0, 4, 8]))
+    mask = np.zeros((1, 10), bool)
+    mask[0, :6] = True
+    ri = np.arange(10)
+    gids, inv, size = np.unique(labels.ravel(), return_inverse=True, return_counts=True)
+    inside = np.bincount(inv, mask.ravel(), 3)
+    np.testing.assert_allclose(_overlapping_ro(inside, size, g.csr(), gids), [0.5, 0.5, 0.0])
+    box = Box(0, 0, 10, 1)
+    args = (mask, [mask], ri, inv, size, 10, box, np.zeros((4, 2)), 6)
+    px, _ = granule_entropies(*args)
+    ov, _ = granule_entropies(*args, cardinality="overlapping", csr=g.csr(), gids=gids)
+    assert not np.allclose(px, ov)  # RO 4/6, 2/6, 0 by pixels; 1/2, 1/2, 0 by granules
+    # overlapping granules: the first two share two pixels, so the one counted last adds only
+    # half of itself: ‖O_m‖ = 1 + 1/2, ‖O_m − ℵ‖ = 1, RO = 1/3 for either
+    indptr = np.array([0, 4, 8, 10])
+    pixels = np.array([0, 1, 2, 3, 2, 3, 4, 5, 8, 9])
+    ro = _overlapping_ro(np.array([4, 2, 0]), np.array([4, 4, 2]), (indptr, pixels), gids)
+    np.testing.assert_allclose(ro, [1 / 3, 1 / 3, 0.0])
+    for seed in (1, 2):
+        states, ids, err = _occlusion_run(seed, cardinality="overlapping")
+        assert states and all(st == TrackState.OCCLUDED for st in states) and len(ids) == 1
 
 
 def test_no_motion_no_tracks_and_bad_input():
@@ -354,7 +386,8 @@ def test_background_share_kernel_matches_the_band_test():
 
 @pytest.mark.parametrize(
     "switch",
-    [{"overlap": True}, {"past": "frames"}, {"complement": "one-minus"}, {"object_maps": 2}],
+    [{"overlap": True}, {"past": "frames"}, {"complement": "one-minus"}, {"object_maps": 2},
+     {"overlap": True, "cardinality": "overlapping"}],
 )
 def test_switchable_readings_track_the_walker(switch):
     # the documented alternatives (overlapping granules take the general granule-mean and

@@ -7,10 +7,15 @@ depth segment against the depth edges. None needs ground truth.
 RGB (Pal & Chakraborty 2013):
 
 * :func:`k_index` — rough-set dependency ``k = γ_TMod(ROI_t) = |POS| / |U|``, ``U = TMod ∪
-  ROI_t`` (elements of both, as pixels). **[decision]** The condition attribute is a pixel's
-  colour granule (bins of ``bin_width`` per channel, Eq. 3.5's granules); an element is in the
-  positive region when its colour granule occurs in TMod (it is explained by the model). Higher
-  is better; 1 when every colour of the tracked region belongs to the model.
+  ROI_t`` (elements of both, as pixels). The condition attribute is a pixel's colour granule:
+  Eq. 3.5's colour neighborhood granules (``thr_c`` 5, per channel, over the pixels of ``U``;
+  ``granules="grid"``: fixed bins of ``bin_width``, the reading before). **[decision]** SPEC
+  §5.1's "in the positive region when its colour granule occurs only on the object side" is
+  read as: an element is in ``POS`` when its colour granule occurs in both TMod and ROI_t — the
+  part of the tracked object the model explains and the part of the model found again
+  (``positive="shared"``); so ``k = 0`` when the colours are disjoint and 1 when they are the
+  same. ``positive="model"`` is the reading before, which put every TMod pixel in ``POS``, so
+  that ``k ≥ |TMod| / |U|`` (about 0.5) even with disjoint colours. Higher is better.
 * :func:`f_index` — ``f = (1/F) Σ_i Dist(M_i, N_i)``: for each of the ``F`` pixel colours ``M_i``
   of ``ROI_t`` the Euclidean RGB distance to the nearest colour ``N_i`` of TMod. Lower is better.
 * :func:`b_index` — ``b = 1 − Σ_j sqrt(p_j q_j)`` (Bhattacharyya) over *unequal* bins whose widths
@@ -76,19 +81,42 @@ def _pair(model_px: np.ndarray, roi_px: np.ndarray) -> tuple[np.ndarray, np.ndar
     return m, r
 
 
-def k_index(model_px: np.ndarray, roi_px: np.ndarray, *, bin_width: float = 8.0) -> float:
-    """``k = |POS_TMod(ROI_t)| / |TMod ∪ ROI_t|`` over colour granules (module docstring)."""
+def k_index(
+    model_px: np.ndarray,
+    roi_px: np.ndarray,
+    *,
+    granules: str = "color",
+    thr_c: float = 5.0,
+    bin_width: float = 8.0,
+    positive: str = "shared",
+) -> float:
+    """``k = |POS_TMod(ROI_t)| / |TMod ∪ ROI_t|`` over colour granules (module docstring).
+
+    >>> a, b, c = [10, 10, 10], [200, 0, 0], [10, 10, 40]
+    >>> k_index(np.array([a, a, b]), np.array([a, c]))  # a is on both sides: 3 of 5 elements
+    0.6
+    >>> k_index(np.array([a, a, b]), np.array([a, c]), positive="model", granules="grid")
+    0.8
+    """
+    from granvid.granules.methods import color_granules
+
     m, r = _pair(model_px, roi_px)
-    if not bin_width > 0:
-        raise ParameterError(f"bin_width must be > 0, got {bin_width}")
-
-    def codes(x: np.ndarray) -> np.ndarray:
-        q = np.floor(x / bin_width).astype(np.int64)
-        return np.ravel_multi_index(q.T, (int(256 // bin_width) + 2,) * x.shape[1], mode="clip")
-
-    model_codes = np.unique(codes(m))
-    explained = np.isin(codes(r), model_codes, assume_unique=False)
-    return float((m.shape[0] + np.count_nonzero(explained)) / (m.shape[0] + r.shape[0]))
+    if granules not in ("color", "grid") or positive not in ("shared", "model"):
+        raise ParameterError("granules must be 'color' or 'grid', positive 'shared' or 'model'")
+    if not bin_width > 0 or not thr_c >= 0:
+        raise ParameterError(f"need bin_width > 0 and thr_c >= 0, got {bin_width}, {thr_c}")
+    if granules == "color":
+        lab = color_granules(np.concatenate([m, r]), thr_c).labels
+    else:
+        q = np.floor(np.concatenate([m, r]) / bin_width).astype(np.int64)
+        lab = np.ravel_multi_index(q.T, (int(256 // bin_width) + 2,) * m.shape[1], mode="clip")
+    lm, lr = lab[: m.shape[0]], lab[m.shape[0] :]
+    in_r = np.isin(lr, lm)  # ROI elements whose granule occurs in TMod
+    if positive == "model":
+        pos = m.shape[0] + np.count_nonzero(in_r)
+    else:
+        pos = np.count_nonzero(np.isin(lm, lr)) + np.count_nonzero(in_r)
+    return float(pos / (m.shape[0] + r.shape[0]))
 
 
 def _is_8bit(x: np.ndarray) -> bool:

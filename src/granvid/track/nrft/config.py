@@ -66,6 +66,10 @@ class NRFTConfig:
         Overlapping spatio-color granules (**[decision]** non-overlapping for speed).
     complement : {"recompute", "one-minus"}, default "recompute"
         ``EI_B`` recomputed for the granule put in the background, or ``1 − EI_O`` (step 6).
+    cardinality : {"pixels", "overlapping"}, default "pixels"
+        What ``‖·‖`` counts in step 6's ``RO`` (Eq. 4.14/4.17): **[decision]** pixels, or the
+        overlapping cardinality of the model's granules (:mod:`granvid.rough.cardinality`;
+        :func:`granvid.track.nrft.entropy.granule_entropies`).
     object_map : {"upper", "lower", "granular"}, default "upper"
         Objects split from the upper or the lower NRS filter maps (step 2), or **[switch]**
         from the granular segmenter's decision on this frame's granules (:meth:`granular`).
@@ -133,6 +137,7 @@ class NRFTConfig:
     past: str = "background"
     overlap: bool = False
     complement: str = "recompute"
+    cardinality: str = "pixels"
     object_map: str = "upper"
     upper_share: float = 0.7
     corners: int = 4
@@ -197,6 +202,7 @@ class NRFTConfig:
         check_choice("past", self.past, ("background", "frames"))
         check_choice("border", self.border, ("free", "all"))
         check_choice("complement", self.complement, ("recompute", "one-minus"))
+        check_choice("cardinality", self.cardinality, ("pixels", "overlapping"))
         if not 0.0 <= self.upper_share <= 1.0:
             raise ParameterError(f"upper_share must be in [0, 1], got {self.upper_share}")
         if self.accel_min < 1:

@@ -434,15 +434,18 @@ class NRFTTracker:
         out = [np.zeros(H * W, bool) for _ in ts]
         if ri.size == 0:
             return [o.reshape(H, W) for o in out]
-        _, inv, size = np.unique(
+        gids, inv, size = np.unique(
             self._gran.labels.ravel()[ri], return_inverse=True, return_counts=True
         )
+        card = self.config.cardinality
+        csr = self._gran.csr() if card == "overlapping" else None
         scores = np.empty((len(ts), size.size))
         for k, t in enumerate(ts):
             nm = np.count_nonzero(t.mask) if t.mask is not None else 0
             ei_o, ei_b = granule_entropies(
                 t.mask, list(t.models), ri, inv, size, W, t.predicted or t.box,
                 self._motion(t)[0], nm, self.config.complement,
+                cardinality=card, csr=csr, gids=gids,
             )  # fmt: skip
             scores[k] = ei_b - ei_o
             t.diag["ei_o"], t.diag["ei_b"] = float(ei_o.mean()), float(ei_b.mean())
