@@ -386,8 +386,13 @@ def test_background_share_kernel_matches_the_band_test():
 
 @pytest.mark.parametrize(
     "switch",
-    [{"overlap": True}, {"past": "frames"}, {"complement": "one-minus"}, {"object_maps": 2},
-     {"overlap": True, "cardinality": "overlapping"}],
+    [
+        {"overlap": True},
+        {"past": "frames"},
+        {"complement": "one-minus"},
+        {"object_maps": 2},
+        {"overlap": True, "cardinality": "overlapping"},
+    ],
 )
 def test_switchable_readings_track_the_walker(switch):
     # the documented alternatives (overlapping granules take the general granule-mean and
