@@ -76,28 +76,37 @@ def _run(make, frames, gt_at, det_quality: list | None = None) -> tuple[dict, fl
 
 
 def table_4_1(out: Path) -> str:
-    """Book Table 4.1 style, per object: frames NRFT needed to label it (its P), the corner RMSE
-    of the box when labelled (RMSE_L) and the mean corner RMSE while tracked (RMSE_P); plus a
-    frame strip like Fig. 4.7."""
+    """Book Table 4.1, per object: ``P``, the NRS filter's window (frames of history) when the
+    object was labelled, and the frames from its appearance to its label; ``RMSE_L``, the corner
+    RMSE of the box when labelled; ``RMSE_P``, as the book defines it, the corner RMSE of the
+    location predicted for the next frame (``L̃``, the track's ``predicted_box`` there)
+    against that frame's ground truth; and, beside them, the mean corner RMSE while tracked
+    (what this table called RMSE_P before). Plus a frame strip like Fig. 4.7."""
     import cv2
 
     from granvid.io.writers import annotate
     from granvid.metrics.tracking import corner_rmse
 
     lines = [
-        "| scene | object | P (frames to label) | RMSE_L (px) | RMSE_P (px) | frames tracked |",
-        "|---|---:|---:|---:|---:|---:|",
+        "| scene | object | P | frames to label | RMSE_L (px) | RMSE_P (px) | mean corner RMSE "
+        "tracked (px) | frames tracked |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|",
     ]
     for sc in ("occlusion", "overlap", "appear"):
         s = make_scene(sc, frames=150, seed=1)
         tr = NRFTTracker()
         hist: dict[int, dict[int, np.ndarray]] = {}
+        pred: dict[int, dict[int, np.ndarray]] = {}
+        window: dict[int, int] = {}  # the filter's P when the track was first reported
         strip = []
         for t in range(150):
             img = s.render(t)[0]
             ts = tr.update(Frame(t, t / 15, img))
             for k in ts:
                 hist.setdefault(k.id, {})[t] = k.box.as_array()
+                window.setdefault(k.id, tr.P)
+                if k.predicted_box is not None:
+                    pred.setdefault(k.id, {})[t] = k.predicted_box.as_array()
             if sc == "occlusion" and t in (40, 52, 58, 70):
                 strip.append(annotate(img, ts, frame_index=t))
         if strip:
@@ -126,15 +135,18 @@ def table_4_1(out: Path) -> str:
             best = max(hist, key=lambda i: len(hits(i)), default=None)
             common = hits(best) if best is not None else []
             if not common:
-                lines.append(f"| {sc} | {obj.id} | — | — | — | 0 |")
+                lines.append(f"| {sc} | {obj.id} | — | — | — | — | — | 0 |")
                 continue
             first = common[0]
             e = corner_rmse(
                 np.array([hist[best][t] for t in common]), np.array([gt[t] for t in common])
             )
+            nxt = next((t for t in sorted(pred.get(best, {})) if t > first and t in gt), None)
+            rp = ("—" if nxt is None
+                  else f"{corner_rmse(pred[best][nxt][None], gt[nxt][None])[0]:.1f}")  # fmt: skip
             lines.append(
-                f"| {sc} | {obj.id} | {first - min(gt)} | {e[0]:.1f} | {e.mean():.1f} "
-                f"| {len(common)} |"
+                f"| {sc} | {obj.id} | {window[best]} | {first - min(gt)} | {e[0]:.1f} | {rp} "
+                f"| {e.mean():.1f} | {len(common)} |"
             )
     return "\n".join(lines)
 

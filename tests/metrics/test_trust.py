@@ -109,8 +109,17 @@ def test_aleph_i_prefers_the_moving_region():
         a_good = aleph_i_index(frames, good)
         assert a_good < aleph_i_index(frames, wrong)
         assert a_good < aleph_i_index(frames, shifted)
+        # one value per granule (SPEC to the letter): right on the clean scene, wrong where
+        # sensor noise makes many small background granules (measured 0.40 against 0.13)
+        per_granule = aleph_i_index(frames, good, weight="granules")
+        if scene == "single":
+            assert per_granule < aleph_i_index(frames, wrong, weight="granules")
+        else:
+            assert per_granule > aleph_i_index(frames, wrong, weight="granules")
     with pytest.raises(ParameterError):
         aleph_i_index(frames[-1:], good)
+    with pytest.raises(ParameterError, match="weight"):
+        aleph_i_index(frames, good, weight="area")
 
 
 def test_8bit_fast_paths_equal_the_general_definitions():

@@ -74,5 +74,10 @@ def test_beta_and_db_by_hand():
     # S = mean |x - c| = 1 for both, |c0 - c1| = 10: DB = (1 + 1) / 10
     assert davies_bouldin(img, lab) == pytest.approx(0.2)
     assert np.isnan(davies_bouldin(img, np.zeros_like(lab)))
+    # the book's S is the variance (Eq. 2.11): 4 and 1 for (0, 4) and (10, 12), means 2 and 11;
+    # the mean absolute deviation (2 and 1) was the reading before
+    wide = np.array([[0, 4, 10, 12]], float)
+    assert davies_bouldin(wide, lab) == pytest.approx((4 + 1) / 9)
+    assert davies_bouldin(wide, lab, scatter="mad") == pytest.approx((2 + 1) / 9)
     good = _bimodal(0)
     assert beta_index(good, good > 120) > beta_index(good, good > 70)

@@ -98,6 +98,19 @@ def test_step_6_with_the_overlapping_cardinality():
         assert states and all(st == TrackState.OCCLUDED for st in states) and len(ids) == 1
 
 
+def test_location_roughness_over_eq_3_5_colour_granules():
+    """Eq. 4.13's RÕ over Eq. 3.5's granules: colours within thr_c of a seed are one granule
+    wherever they fall, while the fixed grid splits 9 | 11 at its bin edge 10."""
+    from granvid.track.nrft.tracker import colour_roughness
+
+    model = np.array([[9, 9, 9]] * 3 + [[200, 0, 0]], np.uint8)
+    region = np.array([[11, 11, 11]] * 5, np.uint8)
+    assert colour_roughness(model, region, 5.0) == pytest.approx(1 / 4)  # only red is missing
+    assert colour_roughness(model, region[:0]) == 1.0 and colour_roughness(model[:0], region) == 0
+    states, ids, _ = _occlusion_run(1, colour_granules="eq3.5")
+    assert states and all(st == TrackState.OCCLUDED for st in states) and len(ids) == 1
+
+
 def test_no_motion_no_tracks_and_bad_input():
     tr = NRFTTracker()
     still = np.full((40, 50, 3), 90, np.uint8)

@@ -247,14 +247,24 @@ def ed_index(
 
 
 def aleph_i_index(
-    frames: list[np.ndarray], segment: np.ndarray, *, thr_t: float | None = None, floor: float = 1.0
+    frames: list[np.ndarray],
+    segment: np.ndarray,
+    *,
+    thr_t: float | None = None,
+    floor: float = 1.0,
+    weight: str = "pixels",
 ) -> float:
     """ℵI index (Eq. 5.9–5.11) of a foreground segment over the last frames (``frames[-1]`` is
     the current one; at least two). Higher means worse.
 
     ``τ_med = median_p |f_t − f_{t−p}|`` is granulated (spatio-temporal granules, one layer, Eq.
-    3.4); every pixel carries its granule's value. ``O_I`` are the values of the segment's pixels,
-    ``B_I`` those of the rest; ``d = mean / (maxdev + floor)`` and ``ℵI = d_b / d_o``.
+    3.4). **[decision]** ``weight="pixels"`` (default): every pixel carries its granule's value,
+    ``O_I`` the segment's pixels, ``B_I`` the rest's, so a granule weighs by its size.
+    ``weight="granules"`` is SPEC §5.2 to the letter, one value per granule (object granules:
+    at least half their pixels in the segment): on the synthetic ``noise`` scene its many small
+    noise granules swamp ``B_I`` and the index prefers a static patch to the walker (0.13
+    against 0.40), where the pixel weighting ranks them right (0.32 against 0.18; a test pins
+    both). ``d = mean / (maxdev + floor)`` and ``ℵI = d_b / d_o``.
     **[decision]** ``floor`` (1 gray level, the quantisation step) keeps ``d`` defined on a still
     background, whose values are all equal (the book's ``mean / maxdev`` is then 0/0).
     """
@@ -272,13 +282,26 @@ def aleph_i_index(
     if not fs.any() or fs.all():
         raise ParameterError("ℵI needs both object and background pixels")
     thr = thr_t if thr_t is not None else max(0.2 * float(tmed.max()), 1.0)
+    if weight not in ("granules", "pixels"):
+        raise ParameterError(f"weight must be 'granules' or 'pixels', got {weight!r}")
     g = SpatioTemporal(1, adapt=False).granulate(tmed, thr)
-    per_pixel = g.mean[:, 0][g.labels[0]]
+    value = g.mean[:, 0]
 
     def d(v: np.ndarray) -> float:
         return float(v.mean() / (np.abs(v - v.mean()).max() + floor))
 
-    do, db = d(per_pixel[fs]), d(per_pixel[~fs])
+    if weight == "pixels":
+        per_pixel = value[g.labels[0]]
+        do, db = d(per_pixel[fs]), d(per_pixel[~fs])
+    else:
+        lab = g.labels[0].ravel()
+        share = np.bincount(lab, fs.ravel(), g.n) / np.maximum(np.bincount(lab, None, g.n), 1)
+        obj = share >= 0.5
+        if not obj.any():
+            obj = share > 0
+        if obj.all():
+            obj = share >= share.max()
+        do, db = d(value[obj]), d(value[~obj])
     return db / do if do > 0 else float("inf")
 
 

@@ -32,13 +32,21 @@ def beta_index(image: np.ndarray, labels: np.ndarray) -> float:
     return total / within if within > 0 else float("inf")
 
 
-def davies_bouldin(image: np.ndarray, labels: np.ndarray) -> float:
+def davies_bouldin(image: np.ndarray, labels: np.ndarray, *, scatter: str = "variance") -> float:
     """Davies–Bouldin index over the segments (book Eq. 2.11) — lower is better.
 
     ``DB = (1/C) Σ_i max_{j≠i} (S_i + S_j) / |c_i − c_j|`` with ``c_i`` the mean gray level of
-    segment ``i`` and ``S_i`` the mean absolute deviation from it. Segments that are empty are
+    segment ``i`` and ``S_i`` its scatter: the book's "S(.) represents the variance"
+    (``scatter="variance"``, the default), or ``"mad"``, the mean absolute deviation from
+    ``c_i`` (Davies & Bouldin's ``q = 1``, the reading before). Segments that are empty are
     ignored; fewer than two segments give ``nan``.
+
+    >>> img, lab = np.array([0.0, 2, 10, 14]), np.array([0, 0, 1, 1])
+    >>> davies_bouldin(img, lab), davies_bouldin(img, lab, scatter="mad")  # (1 + 4) / 11, 3 / 11
+    (0.45454545454545453, 0.2727272727272727)
     """
+    if scatter not in ("variance", "mad"):
+        raise ParameterError(f"scatter must be 'variance' or 'mad', got {scatter!r}")
     x, lab = _classes(image, labels)
     k = lab.max() + 1 if lab.size else 0
     cnt = np.bincount(lab, minlength=k)
@@ -46,8 +54,9 @@ def davies_bouldin(image: np.ndarray, labels: np.ndarray) -> float:
     if keep.size < 2:
         return float("nan")
     means = np.bincount(lab, weights=x, minlength=k) / np.maximum(cnt, 1)
-    scatter = np.bincount(lab, weights=np.abs(x - means[lab]), minlength=k) / np.maximum(cnt, 1)
-    c, s = means[keep], scatter[keep]
+    dev = (x - means[lab]) ** 2 if scatter == "variance" else np.abs(x - means[lab])
+    spread = np.bincount(lab, weights=dev, minlength=k) / np.maximum(cnt, 1)
+    c, s = means[keep], spread[keep]
     d = np.abs(c[:, None] - c[None, :])
     with np.errstate(divide="ignore", invalid="ignore"):
         r = (s[:, None] + s[None, :]) / d

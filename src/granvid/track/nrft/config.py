@@ -36,6 +36,12 @@ class NRFTConfig:
         steps 5–6).
     thr_c : float, default 5
         Colour-granule bin width per channel (Eq. 3.5) of ``RÕ``.
+    colour_granules : {"grid", "eq3.5"}, default "grid"
+        ``RÕ``'s colour granules: **[decision]** fixed bins of ``thr_c`` per channel (compiled),
+        or Eq. 3.5's neighborhood granules over the model's and the predicted region's pixels
+        (:func:`granvid.track.nrft.tracker.colour_roughness`): the same tracks on TUD-Campus
+        and CDnet highway, a little better on OTB Crossing (walker found 0.117 against 0.058 of
+        frames), 2–3× slower (``docs/deviations.md``).
     min_area : int, default 40
         Smallest object-map region taken as a detection, px.
     min_low : int, default 20
@@ -69,7 +75,8 @@ class NRFTConfig:
     cardinality : {"pixels", "overlapping"}, default "pixels"
         What ``‖·‖`` counts in step 6's ``RO`` (Eq. 4.14/4.17): **[decision]** pixels, or the
         overlapping cardinality of the model's granules (:mod:`granvid.rough.cardinality`;
-        :func:`granvid.track.nrft.entropy.granule_entropies`).
+        :func:`granvid.track.nrft.entropy.granule_entropies`). The same tracks on TUD-Campus,
+        CDnet highway and OTB Crossing either way (``docs/deviations.md``).
     object_map : {"upper", "lower", "granular"}, default "upper"
         Objects split from the upper or the lower NRS filter maps (step 2), or **[switch]**
         from the granular segmenter's decision on this frame's granules (:meth:`granular`).
@@ -138,6 +145,7 @@ class NRFTConfig:
     overlap: bool = False
     complement: str = "recompute"
     cardinality: str = "pixels"
+    colour_granules: str = "grid"
     object_map: str = "upper"
     upper_share: float = 0.7
     corners: int = 4
@@ -203,6 +211,7 @@ class NRFTConfig:
         check_choice("border", self.border, ("free", "all"))
         check_choice("complement", self.complement, ("recompute", "one-minus"))
         check_choice("cardinality", self.cardinality, ("pixels", "overlapping"))
+        check_choice("colour_granules", self.colour_granules, ("grid", "eq3.5"))
         if not 0.0 <= self.upper_share <= 1.0:
             raise ParameterError(f"upper_share must be in [0, 1], got {self.upper_share}")
         if self.accel_min < 1:

@@ -67,6 +67,7 @@ class _Track:
     models: deque = field(default_factory=deque)
     areas: deque = field(default_factory=deque)  # pixel counts of ``models``
     colors: tuple[np.ndarray, np.ndarray] | None = None  # model's colour granules, counts
+    model_px: np.ndarray | None = None  # the model's pixels (colour_granules="eq3.5")
     hits: int = 1
     missing: int = 0
     confirmed: bool = False
@@ -80,6 +81,29 @@ class _Track:
     stop_pred: Box | None = None  # the box predicted at that stop, if it was a lone one
     diag: dict = field(default_factory=dict)
     path: list = field(default_factory=list)  # box centres while tentative (``straight``)
+
+
+def colour_roughness(model_px: np.ndarray, region_px: np.ndarray, thr_c: float = 5.0) -> float:
+    """``RÕ`` of Eq. 4.13 over Eq. 3.5's colour neighborhood granules
+    (:func:`granvid.granules.methods.color_granules`, ``thr_c`` per channel) of the model's and
+    the predicted region's pixels together: the share of the model's pixels whose granule does
+    not occur in the region (each model granule weighted by its pixels, as the grid reading).
+
+    >>> m = np.array([[9, 9, 9]] * 4, np.uint8)
+    >>> colour_roughness(m, np.array([[11, 11, 11]], np.uint8))  # 9 and 11: one granule
+    0.0
+    >>> colour_roughness(m, np.array([[90, 11, 11]], np.uint8))
+    1.0
+    """
+    from granvid.granules.methods import color_granules
+
+    if not len(model_px):
+        return 0.0
+    if not len(region_px):
+        return 1.0
+    lab = color_granules(np.concatenate([model_px, region_px]), thr_c).labels
+    lm, lr = lab[: len(model_px)], lab[len(model_px) :]
+    return float(1.0 - np.count_nonzero(np.isin(lm, lr)) / len(lm))
 
 
 class NRFTTracker:
@@ -191,8 +215,15 @@ class NRFTTracker:
     def _roughness(self, img: np.ndarray, t: _Track, pred: Box) -> float:
         """Eq. 4.13, ``RÕ = 1 − |colorgran(L̃) ∩ colorgran(O_m)| / |colorgran(O_m)|``, with
         **[decision]** each model granule weighted by its pixels (textured objects have many
-        rare colour granules that come and go with noise)."""
+        rare colour granules that come and go with noise). ``colour_granules="grid"``: fixed
+        bins of ``thr_c`` per channel (compiled, the default); ``"eq3.5"``:
+        :func:`colour_roughness`."""
         H, W = img.shape[:2]
+        if self.config.colour_granules == "eq3.5":
+            rs, cs = pred.pixel_slices(W, H)
+            if t.model_px is None or not len(t.model_px):
+                return 0.0
+            return colour_roughness(t.model_px, img[rs, cs].reshape(-1, 3), self.config.thr_c)
         if t.colors is None or not t.colors[1].sum():
             return 0.0
         keys, counts = t.colors
@@ -362,6 +393,8 @@ class NRFTTracker:
             t.models.popleft()
             t.areas.popleft()
         t.colors = self._colorgran(img, mask, box)
+        if self.config.colour_granules == "eq3.5":
+            t.model_px = img[mask]
 
     def _assign(self, img: np.ndarray, t: _Track, region: np.ndarray) -> None:
         """One region for one track. Step 5: when the predicted location's colour granules do
@@ -553,6 +586,8 @@ class NRFTTracker:
         t.models.append(region)
         t.areas.append(int(np.count_nonzero(region)))
         t.colors = self._colorgran(self._frames[-1], region, box)
+        if self.config.colour_granules == "eq3.5":
+            t.model_px = self._frames[-1][region]
         self._tracks.append(t)
 
     def _confirm(self, t: _Track) -> None:
