@@ -9,8 +9,11 @@ here) and the shipped MEEM / MUSTer / STRUCK results: per frame the trust indice
 Reports (a) Spearman rank correlation of each index with the overlap, (b) how well the index
 flags (k < 0.7, f > 25, b > 0.5) find the frames with overlap < 0.5 (precision / recall),
 (c) the method ranking by mean index against the ranking by mean overlap. Nothing is tuned.
-Then the same per (frame, track) on TUD-Campus and CDnet highway (NRFT and MOG2+Norfair), and
-the Fig. 5.3 self-correction of RE-SpTmp on Crossing.
+Then the same per (frame, track) on TUD-Campus and CDnet highway for every unsupervised
+tracker (nrft, mog2-norfair, granular-norfair, grdl; hog-norfair on TUD-Campus), and the
+Fig. 5.3 self-correction of RE-SpTmp on Crossing. Beside the book's indices, ``s``
+(:func:`granvid.metrics.trust.support_index`, not the book's): the share of the box the granular
+foreground finds moving, with its own flags (s < 0.1).
 """
 
 from __future__ import annotations
@@ -65,111 +68,107 @@ def main() -> None:
     gt1 = read_otb(seq / "groundtruth_rect.txt")
     frames = list(open_source(seq))
     methods = boxes_of_methods(frames, gt1)
-    print(
-        "| method | mean IoU | mean k | mean f | mean b | ρ(k, IoU) | ρ(f, IoU) | ρ(b, IoU) "
-        "| flags P | flags R |"
-    )
-    print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+    print(HEAD.replace("sequence / method", "method"))
+    print(RULE)
     summary = {}
     for name, b1 in methods.items():
-        sc = TrustScorer()
-        ks, fs, bs, ious, flags = [], [], [], [], []
+        sc = TrustScorer(support=True)
+        rows = []
         for f, box in zip(frames, b1):
-            rows = sc.update(f.image, {1: Box(*(box - [1, 1, 0, 0]))})
-            if rows:
-                r = rows[0]
-                ks.append(r["k"])
-                fs.append(r["f"])
-                bs.append(r["b"])
-                flags.append(r["flagged"])
-                ious.append(float(otb_overlap(box[None], gt1[f.index][None])[0]))
-        ks, fs, bs, ious, flags = map(np.array, (ks, fs, bs, ious, flags))
-        bad = ious < 0.5
+            r = sc.update(f.image, {1: Box(*(box - [1, 1, 0, 0]))})
+            if r:
+                iou = float(otb_overlap(box[None], gt1[f.index][None])[0])
+                rows.append((iou, r[0]))
+        cells, summary[name] = _cells(rows)
+        print(f"| {name} | {cells} |")
+    print()
+    _rankings(summary)
+
+
+HEAD = ("| sequence / method | rows | mean IoU | mean k | mean f | mean b | mean s | ρ(k, IoU) "
+        "| ρ(f, IoU) | ρ(b, IoU) | ρ(s, IoU) | book flags P / R | s flags P / R |")  # fmt: skip
+RULE = "|---|" + "---:|" * (HEAD.count("|") - 2)
+
+
+def _cells(rows: list) -> tuple[str, tuple[float, ...]]:
+    """The table cells of ``(IoU, trust row)`` pairs and the means (IoU, k, f, b, s). The
+    book's flags are k < 0.7, f > 25 or b > 0.5; the support flags s < 0.1."""
+    ious = np.array([i for i, _ in rows])
+    ks, fs, bs, ss = (np.array([r[c] for _, r in rows]) for c in ("k", "f", "b", "s"))
+    bad = ious < 0.5
+
+    def pr(flags: np.ndarray) -> str:
         tp = int(np.sum(flags & bad))
-        prec = tp / flags.sum() if flags.sum() else float("nan")
-        rec = tp / bad.sum() if bad.sum() else float("nan")
+        p = tp / flags.sum() if flags.sum() else float("nan")
+        r = tp / bad.sum() if bad.sum() else float("nan")
+        return f"{p:.2f} / {r:.2f}"
 
-        def rho(x, y=ious):
-            return spearmanr(x, y).statistic if np.ptp(x) > 0 and np.ptp(y) > 0 else np.nan
+    def rho(x: np.ndarray) -> float:
+        return spearmanr(x, ious).statistic if np.ptp(x) > 0 and np.ptp(ious) > 0 else np.nan
 
-        summary[name] = (ious.mean(), ks.mean(), fs.mean(), bs.mean())
-        print(
-            f"| {name} | {ious.mean():.3f} | {ks.mean():.3f} | {fs.mean():.2f} | "
-            f"{bs.mean():.3f} | {rho(ks):.2f} | {rho(fs):.2f} | {rho(bs):.2f} | "
-            f"{prec:.2f} | {rec:.2f} |"
-        )
+    book = (ks < 0.7) | (fs > 25) | (bs > 0.5)
+    cells = (f"{len(ious)} | {ious.mean():.3f} | {ks.mean():.3f} | {fs.mean():.2f} | "
+             f"{bs.mean():.3f} | {ss.mean():.3f} | {rho(ks):.2f} | {rho(fs):.2f} | "
+             f"{rho(bs):.2f} | {rho(ss):.2f} | {pr(book)} | {pr(ss < 0.1)}")  # fmt: skip
+    return cells, (ious.mean(), ks.mean(), fs.mean(), bs.mean(), ss.mean())
+
+
+def _rankings(summary: dict, prefix: str = "") -> None:
     by = {
         "IoU": sorted(summary, key=lambda n: -summary[n][0]),
         "k": sorted(summary, key=lambda n: -summary[n][1]),
         "f": sorted(summary, key=lambda n: summary[n][2]),
         "b": sorted(summary, key=lambda n: summary[n][3]),
+        "s": sorted(summary, key=lambda n: -summary[n][4]),
     }
-    print()
     for k, order in by.items():
-        print(f"ranking by {k}: {' > '.join(order)}")
+        print(f"{prefix}ranking by {k}: {' > '.join(order)}")
 
 
 def _study(name: str, frames, tracker, gt_boxes_at) -> tuple[str, tuple[float, ...]]:
-    """Per (frame, track) rows of k/f/b beside the track's best IoU with a ground-truth box
+    """Per (frame, track) rows of k/f/b/s beside the track's best IoU with a ground-truth box
     (0 for a false positive); the row of the Markdown table and the means for the ranking."""
     from granvid.types import iou_matrix
 
-    sc = TrustScorer()
-    ks, fs, bs, ious, flags = [], [], [], [], []
+    sc = TrustScorer(support=True)
+    rows = []
     for f in frames:
         tracks = [t for t in tracker.update(f) if t.state.value != "occluded"]
-        rows = sc.update(f.image, {t.id: t.box for t in tracks})
-        if not rows:
-            continue
+        scored = sc.update(f.image, {t.id: t.box for t in tracks})
         g = gt_boxes_at(f.index)
+        if g is None:  # a frame that is not scored
+            continue
         by_id = {t.id: t.box for t in tracks}
-        for r in rows:
+        for r in scored:
             b = by_id[r["id"]].as_array()[None]
-            iou = float(iou_matrix(b, g).max()) if len(g) else 0.0
-            ks.append(r["k"])
-            fs.append(r["f"])
-            bs.append(r["b"])
-            flags.append(r["flagged"])
-            ious.append(iou)
-    if not ious:
-        return f"| {name} | – | no track rows | | | | | | | |", (np.nan,) * 4
-    ks, fs, bs, ious, flags = map(np.array, (ks, fs, bs, ious, flags))
-    bad = ious < 0.5
-    tp = int(np.sum(flags & bad))
-    prec = tp / flags.sum() if flags.sum() else float("nan")
-    rec = tp / bad.sum() if bad.sum() else float("nan")
-
-    def rho(x):
-        return spearmanr(x, ious).statistic if np.ptp(x) > 0 and np.ptp(ious) > 0 else np.nan
-
-    row = (
-        f"| {name} | {len(ious)} | {ious.mean():.3f} | {ks.mean():.3f} | {fs.mean():.2f} | "
-        f"{bs.mean():.3f} | {rho(ks):.2f} | {rho(fs):.2f} | {rho(bs):.2f} | "
-        f"{prec:.2f} | {rec:.2f} |"
-    )
-    return row, (ious.mean(), ks.mean(), fs.mean(), bs.mean())
+            rows.append((float(iou_matrix(b, g).max()) if len(g) else 0.0, r))
+    if not rows:
+        return f"| {name} | – | no track rows |" + " |" * 10, (np.nan,) * 5
+    cells, means = _cells(rows)
+    return f"| {name} | {cells} |", means
 
 
 def multi_object() -> None:
     """TUD-Campus (MOT ground truth) and CDnet highway (boxes of the ground-truth mask's
     connected components, ≥ 50 px at 240 px height) with NRFT and MOG2+Norfair at 240 px."""
     from granvid.io.groundtruth import CDnetGroundTruth, read_mot
-    from granvid.track.baselines import MOG2NorfairTracker
-    from granvid.track.nrft import NRFTTracker
+    from granvid.track.registry import make_tracker
 
-    print(
-        "\n| sequence / method | rows | mean IoU | mean k | mean f | mean b | ρ(k, IoU) "
-        "| ρ(f, IoU) | ρ(b, IoU) | flags P | flags R |"
-    )
-    print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+    print("\n" + HEAD)
+    print(RULE)
+    methods = ("nrft", "mog2-norfair", "granular-norfair", "grdl", "hog-norfair")
+    rankings = {}
     root = DATA / "mot" / "TUD-Campus"
     if root.is_dir():
         src = open_source(root, height=240)
         gt = read_mot(root / "gt" / "gt.txt", zero_based=True).scaled(*src.scale)
         frames = list(src)
-        for name, make in (("NRFT", NRFTTracker), ("MOG2+Norfair", MOG2NorfairTracker)):
-            row, _ = _study(f"TUD-Campus / {name}", frames, make(), lambda i: gt.at(i + 1)[1])
-            print(row)
+        summary = {}
+        for m in methods:
+            row, summary[m] = _study(f"TUD-Campus / {m}", frames, make_tracker(m),
+                                     lambda i: gt.at(i + 1)[1])  # fmt: skip
+            print(row, flush=True)
+        rankings["TUD-Campus: "] = {m: v for m, v in summary.items() if np.isfinite(v[0])}
     root = DATA / "cdnet_highway_dev"
     if root.is_dir():
         src = open_source(root / "input", height=240)
@@ -180,10 +179,16 @@ def multi_object() -> None:
             return cd.boxes(i + 1, size=frames[0].image.shape[1::-1])
 
         a, b = cd.temporal_roi
-        roi = [f for f in frames if a <= f.index + 1 <= b]
-        for name, make in (("NRFT", NRFTTracker), ("MOG2+Norfair", MOG2NorfairTracker)):
-            row, _ = _study(f"CDnet highway / {name}", roi, make(), gt_boxes)
-            print(row)
+        summary = {}
+        for m in methods[:4]:  # HOG is a pedestrian detector
+            # every frame goes through (background models warm up); only the ROI is scored
+            scored = lambda i: gt_boxes(i) if a <= i + 1 <= b else None  # noqa: E731
+            row, summary[m] = _study(f"CDnet highway / {m}", frames, make_tracker(m), scored)
+            print(row, flush=True)
+        rankings["CDnet highway: "] = {m: v for m, v in summary.items() if np.isfinite(v[0])}
+    for prefix, summary in rankings.items():
+        print()
+        _rankings(summary, prefix)
 
 
 def self_correction() -> None:

@@ -557,6 +557,16 @@ def test_compare_writes_the_trust_table(tmp_path, capsys):
     table = (tmp_path / "c" / "trust.md").read_text()
     assert "| nrft |" in table and "| mog2-norfair |" in table and "MOTA" in table
     assert (tmp_path / "c" / "nrft" / "tracks.txt").exists()
+    # --support adds the mean s (the share of each box the granular foreground finds moving)
+    rc, _, err = run(capsys, "compare", str(tmp_path / "occ"), "--methods", "mog2-norfair",
+                     "--support", "-o", str(tmp_path / "s"))  # fmt: skip
+    assert rc == 0, err
+    import csv
+
+    (row,) = csv.DictReader((tmp_path / "s" / "trust.csv").open())
+    assert 0.2 < float(row["s"]) <= 1  # the tracks sit on the moving walker
+    rows = list(csv.DictReader((tmp_path / "s" / "mog2-norfair" / "trust.csv").open()))
+    assert rows and "s" in rows[0]
     rc, _, err = run(
         capsys, "compare", str(tmp_path / "occ"), "--methods", "kalman", "-o", str(tmp_path / "d")
     )

@@ -146,3 +146,31 @@ def test_scorer_keeps_its_own_copy_of_a_reused_frame_buffer():
     for f in frames:
         buf[...] = f
         assert fresh.update(f.copy(), boxes) == reused.update(buf, boxes)
+
+
+def test_support_index_puts_a_box_left_on_the_background_last():
+    """s (not the book's): the share of the box the granular foreground finds moving. A box on
+    the walker keeps s high; the same box left where the walker was is flagged."""
+    from granvid.metrics.trust import TrustScorer, support_index
+
+    s = make_scene("single", frames=60, seed=1)
+    sc = TrustScorer(support=True)
+    stuck = None
+    on, off = [], []
+    for t in range(40):
+        img = s.render(t)[0]
+        walker = Box(*s.records[t][0]["visible"]) if s.records[t] else None
+        if walker is not None and stuck is None and t >= 20:
+            stuck = walker  # a tracker that stops following at frame 20
+        boxes = {1: walker} if walker is not None else {}
+        if stuck is not None:
+            boxes[2] = stuck
+        for r in sc.update(img, boxes):
+            (on if r["id"] == 1 else off).append((r["s"], r["flagged"]))
+    assert on and off
+    assert np.mean([v for v, _ in on[-10:]]) > 0.3  # measured 0.73 on the walker, 0 off it
+    assert np.mean([v for v, _ in off[-10:]]) < 0.1 and all(f for _, f in off[-10:])
+    with pytest.raises(ParameterError):
+        TrustScorer(support=True, s_min=2)
+    with pytest.raises(ParameterError):
+        support_index(np.zeros((2, 2, 3)), Box(0, 0, 1, 1))

@@ -5,7 +5,10 @@ Per method, in ``OUT/<method>/``: its tracks, trust rows and ``summary.json`` (e
 same loop as ``granvid track``); in ``OUT``: ``trust.md`` / ``trust.csv`` with the
 ground-truth-free indices k, f, b averaged over tracks and frames, the share of flagged frames,
 the time per frame and, with ``--gt`` (MOT ``gt.txt``), MOTA, IDF1 and HOTA. From-box methods
-(``re-sptmp``, ``csrt``, ``kcf``) need ``--init-gt`` or ``--init-box``.
+(``re-sptmp``, ``csrt``, ``kcf``) need ``--init-gt`` or ``--init-box``. ``--support`` adds the
+mean ``s`` (:func:`granvid.metrics.trust.support_index`: the share of each box the granular
+foreground finds moving; not the book's, ``docs/results/ch5.md``), whose flags (s < 0.1) count
+in the flagged share.
 """
 
 from __future__ import annotations
@@ -28,6 +31,10 @@ def configure(p: argparse.ArgumentParser) -> None:
     p.add_argument("--init-box", help="from-box methods: x,y,w,h of the target, first frame")
     p.add_argument("--height", type=int, default=240,
                    help="processing height (0: the source's own size)")  # fmt: skip
+    p.add_argument("--support", action="store_true",
+                   help="add s, the share of each box the granular foreground finds moving "
+                   "(not the book's index; it ranks a tracker that sits on the wrong thing "
+                   "last)")  # fmt: skip
     c.add_output_args(p)
 
 
@@ -56,11 +63,12 @@ def run(args: argparse.Namespace) -> int:
             ns.init_box = ns.init_gt = None
         src, tracker, _ = c.open_tracking(ns)
         sub = prepare_output(out / method, force=True)
-        trust = o.TrustFiles(sub)
+        trust = o.TrustFiles(sub, columns=("s",) if args.support else ())
         outs = [o.TrackFile(sub, src.scale), trust]
         if args.gt:
             outs.append(o.MOTMeasures(args.gt, src.scale, sub))
-        s = run_loop(src, Tracking(tracker, TrustScorer()), outs, command="compare", out=sub,
+        scorer = TrustScorer(support=args.support)
+        s = run_loop(src, Tracking(tracker, scorer), outs, command="compare", out=sub,
                      name=args.source, desc=method)  # fmt: skip
         rows.append({"method": method, "frames": s["frames"], "tracks": s["tracks"],
                      **trust.means(), "ms_per_frame": 1000 / s["method_fps"]

@@ -8,7 +8,9 @@ per track and frame (:mod:`granvid.metrics.trust`). A frame is flagged when any 
 mark mis-tracked frames). With ``--depth`` (a paired depth video or folder, Kinect or IR
 convention) every track also gets the ED index (its box as the foreground segment, Eq. 5.7–5.8)
 and every frame the ℵI index of the union of its boxes over the last three depth maps (Eq.
-5.9–5.11). Writes ``trust.csv`` (per track and frame), ``frames.csv`` (per frame
+5.9–5.11). ``--support`` adds ``s``, the share of each box that the granular foreground finds
+moving (not the book's index; ``docs/results/ch5.md``), flagged below ``--s-min``. Writes
+``trust.csv`` (per track and frame), ``frames.csv`` (per frame
 means and flags), ``trust.png`` (the three curves) and ``summary.json``.
 """
 
@@ -36,6 +38,11 @@ def configure(p: argparse.ArgumentParser) -> None:
     p.add_argument("--k-min", type=float, default=0.7, help="flag a track with k below (0..1)")
     p.add_argument("--f-max", type=float, default=25.0, help="flag a track with f above (≥ 0)")
     p.add_argument("--b-max", type=float, default=0.5, help="flag a track with b above (0..1)")
+    p.add_argument("--support", action="store_true",
+                   help="add s, the share of each box the granular foreground finds moving (not "
+                   "the book's; ranks trackers that sit on the wrong thing last), and flag s below "
+                   "--s-min")  # fmt: skip
+    p.add_argument("--s-min", type=float, default=0.1, help="flag a track with s below (0..1)")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -48,14 +55,17 @@ def run(args: argparse.Namespace) -> int:
     from granvid.pipeline import Scoring
     from granvid.run import run as run_loop
 
-    if not 0 <= args.k_min <= 1 or not 0 <= args.b_max <= 1 or args.f_max < 0:
-        raise ParameterError("--k-min and --b-max lie in 0..1 and --f-max is >= 0; got "
-                             f"{args.k_min}, {args.b_max}, {args.f_max}")  # fmt: skip
+    if (not 0 <= args.k_min <= 1 or not 0 <= args.b_max <= 1 or args.f_max < 0
+            or not 0 <= args.s_min <= 1):  # fmt: skip
+        raise ParameterError("--k-min, --b-max and --s-min lie in 0..1 and --f-max is >= 0; got "
+                             f"{args.k_min}, {args.b_max}, {args.s_min}, {args.f_max}")  # fmt: skip
     out = c.output_folder(args)
     tracks = read_mot(args.tracks, zero_based=True)
-    scorer = TrustScorer(k_min=args.k_min, f_max=args.f_max, b_max=args.b_max)
+    scorer = TrustScorer(k_min=args.k_min, f_max=args.f_max, b_max=args.b_max,
+                         support=args.support, s_min=args.s_min)  # fmt: skip
     src = open_source(args.source, height=args.height, depth=args.depth)
-    files = o.TrustFiles(out, columns=("ed",) if args.depth else (), per_frame=True,
+    cols = (("ed",) if args.depth else ()) + (("s",) if args.support else ())
+    files = o.TrustFiles(out, columns=cols, per_frame=True,
                          frame_columns=("aleph_i",) if args.depth else (),
                          limits=(args.k_min, args.f_max, args.b_max))  # fmt: skip
     depth = args.depth_convention if args.depth else None

@@ -22,6 +22,15 @@ RGB (Pal & Chakraborty 2013):
   follow TMod's occurrences: **[decision]** per channel, ``n_bins`` equal-frequency bins of TMod,
   the three channels' coefficients averaged. Lower is better.
 
+Not the book's, added because the three above compare consecutive boxes only, so a tracker that
+sits consistently on the wrong thing looks trustworthy (issue "Evidence", item 3;
+``docs/results/ch5.md``):
+
+* :func:`support_index` — ``s = |ROI_t ∩ FG_t| / |ROI_t|``, the share of the tracked region
+  that the granular foreground (:class:`~granvid.segment.granular.GranularSegmenter`, the
+  project's best measured foreground) finds moving. A box left on the road or on a wall has
+  ``s ≈ 0``. Higher is better; ``TrustScorer(support=True)`` adds it and flags ``s < s_min``.
+
 Depth (Pal & Chakraborty 2017):
 
 * :func:`ed_index` (Eq. 5.7–5.8) — for each edge pixel ``e`` of the foreground segment ``FS``, in a
@@ -48,6 +57,7 @@ __all__ = [
     "b_index",
     "ed_index",
     "aleph_i_index",
+    "support_index",
     "region_pixels",
     "TrustScorer",
 ]
@@ -305,21 +315,55 @@ def aleph_i_index(
     return db / do if do > 0 else float("inf")
 
 
+def support_index(foreground: np.ndarray, region: np.ndarray | Box) -> float:
+    """``s = |ROI_t ∩ FG_t| / |ROI_t|`` (module docstring): the share of the region's pixels
+    (a box or a mask) in the foreground mask; 0 for an empty region.
+
+    >>> fg = np.zeros((4, 4), bool)
+    >>> fg[:2, :2] = True
+    >>> support_index(fg, Box(0, 0, 2, 4)), support_index(fg, Box(2, 2, 2, 2))
+    (0.5, 0.0)
+    """
+    fg = np.asarray(foreground, bool)
+    if fg.ndim != 2:
+        raise ParameterError(f"the foreground must be an H × W mask, got shape {fg.shape}")
+    px = region_pixels(fg, region)
+    return float(px.mean()) if px.size else 0.0
+
+
 class TrustScorer:
     """Per-frame k, f, b of tracks without ground truth (book Figs. 5.5–5.8).
 
     Feed ``update(image, {id: box})`` frame by frame; for every id present in the previous
     frame too, the target model is its previous box's pixels and the tracked region its box now.
     Returns the rows ``{"id", "k", "f", "b", "flagged"}`` of the frame; a row is flagged when
-    ``k < k_min``, ``f > f_max`` or ``b > b_max``.
+    ``k < k_min``, ``f > f_max`` or ``b > b_max``. With ``support`` every frame also goes through
+    a :class:`~granvid.segment.granular.GranularSegmenter` (so it must see every frame, in
+    order), rows get ``s`` (:func:`support_index`) and are flagged when ``s < s_min`` too.
     """
 
-    def __init__(self, *, k_min: float = 0.7, f_max: float = 25.0, b_max: float = 0.5) -> None:
-        self.k_min, self.f_max, self.b_max = k_min, f_max, b_max
+    def __init__(
+        self,
+        *,
+        k_min: float = 0.7,
+        f_max: float = 25.0,
+        b_max: float = 0.5,
+        support: bool = False,
+        s_min: float = 0.1,
+    ) -> None:
+        if not 0 <= s_min <= 1:
+            raise ParameterError(f"s_min must lie in 0..1, got {s_min}")
+        self.k_min, self.f_max, self.b_max, self.s_min = k_min, f_max, b_max, s_min
         self._prev: tuple[np.ndarray, dict[int, Box]] | None = None
+        self._seg = None
+        if support:
+            from granvid.segment.granular import GranularSegmenter
+
+            self._seg = GranularSegmenter()
 
     def update(self, image: np.ndarray, boxes: dict[int, Box]) -> list[dict[str, float]]:
         rows = []
+        fg = self._seg.apply(image) if self._seg is not None else None
         if self._prev is not None:
             prev_img, prev_boxes = self._prev
             for i, box in boxes.items():
@@ -330,14 +374,11 @@ class TrustScorer:
                 if model.shape[0] == 0 or roi.shape[0] == 0:
                     continue
                 k, f, b = k_index(model, roi), f_index(model, roi), b_index(model, roi)
-                rows.append(
-                    {
-                        "id": i,
-                        "k": k,
-                        "f": f,
-                        "b": b,
-                        "flagged": k < self.k_min or f > self.f_max or b > self.b_max,
-                    }
-                )
+                row = {"id": i, "k": k, "f": f, "b": b,
+                       "flagged": k < self.k_min or f > self.f_max or b > self.b_max}  # fmt: skip
+                if fg is not None:
+                    row["s"] = support_index(fg, box)
+                    row["flagged"] = row["flagged"] or row["s"] < self.s_min
+                rows.append(row)
         self._prev = (image.copy(), dict(boxes))  # the caller may reuse its frame buffer
         return rows

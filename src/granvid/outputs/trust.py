@@ -44,6 +44,7 @@ class TrustFiles:
         )  # fmt: skip
         self.series: list[tuple[int, float, float, float, bool]] = []
         self._sums = np.zeros(3)
+        self._extra = dict.fromkeys(columns, 0.0)  # sums of the extra columns (s, ed, ...)
         self._count = 0
 
     def write(self, step: Step) -> None:
@@ -55,6 +56,8 @@ class TrustFiles:
                  "flagged": int(r["flagged"])}
             )  # fmt: skip
             self._sums += (r["k"], r["f"], r["b"])
+            for c in self.columns:
+                self._extra[c] += float(r[c])
             self._count += 1
         if not rows:
             return
@@ -70,11 +73,14 @@ class TrustFiles:
             )  # fmt: skip
 
     def means(self) -> dict[str, float]:
-        """Mean k, f, b over every scored track and frame, and the share of flagged frames."""
+        """Mean k, f, b (and each extra column) over every scored track and frame, and the
+        share of flagged frames."""
         nan = float("nan")
         m = self._sums / self._count if self._count else np.full(3, nan)
         share = sum(s[4] for s in self.series) / len(self.series) if self.series else nan
-        return {"k": float(m[0]), "f": float(m[1]), "b": float(m[2]), "flagged_share": share}
+        extra = {c: v / self._count if self._count else nan for c, v in self._extra.items()}
+        return {"k": float(m[0]), "f": float(m[1]), "b": float(m[2]), **extra,
+                "flagged_share": share}  # fmt: skip
 
     def close(self) -> dict[str, Any]:
         self.rows.close()
