@@ -94,7 +94,7 @@ def _cells(rows: list) -> tuple[str, tuple[float, ...]]:
     """The table cells of ``(IoU, trust row)`` pairs and the means (IoU, k, f, b, s). The
     book's flags are k < 0.7, f > 25 or b > 0.5; the support flags s < 0.1."""
     ious = np.array([i for i, _ in rows])
-    ks, fs, bs, ss = (np.array([r[c] for _, r in rows]) for c in ("k", "f", "b", "s"))
+    ks, fs, bs, ss, kss = (np.array([r[c] for _, r in rows]) for c in ("k", "f", "b", "s", "ks"))
     bad = ious < 0.5
 
     def pr(flags: np.ndarray) -> str:
@@ -110,7 +110,7 @@ def _cells(rows: list) -> tuple[str, tuple[float, ...]]:
     cells = (f"{len(ious)} | {ious.mean():.3f} | {ks.mean():.3f} | {fs.mean():.2f} | "
              f"{bs.mean():.3f} | {ss.mean():.3f} | {rho(ks):.2f} | {rho(fs):.2f} | "
              f"{rho(bs):.2f} | {rho(ss):.2f} | {pr(book)} | {pr(ss < 0.1)}")  # fmt: skip
-    return cells, (ious.mean(), ks.mean(), fs.mean(), bs.mean(), ss.mean())
+    return cells, (ious.mean(), ks.mean(), fs.mean(), bs.mean(), ss.mean(), kss.mean())
 
 
 def _rankings(summary: dict, prefix: str = "") -> None:
@@ -120,6 +120,7 @@ def _rankings(summary: dict, prefix: str = "") -> None:
         "f": sorted(summary, key=lambda n: summary[n][2]),
         "b": sorted(summary, key=lambda n: summary[n][3]),
         "s": sorted(summary, key=lambda n: -summary[n][4]),
+        "ks = k·[s ≥ 0.1]": sorted(summary, key=lambda n: -summary[n][5]),
     }
     for k, order in by.items():
         print(f"{prefix}ranking by {k}: {' > '.join(order)}")
@@ -143,7 +144,7 @@ def _study(name: str, frames, tracker, gt_boxes_at) -> tuple[str, tuple[float, .
             b = by_id[r["id"]].as_array()[None]
             rows.append((float(iou_matrix(b, g).max()) if len(g) else 0.0, r))
     if not rows:
-        return f"| {name} | – | no track rows |" + " |" * 10, (np.nan,) * 5
+        return f"| {name} | – | no track rows |" + " |" * 10, (np.nan,) * 6
     cells, means = _cells(rows)
     return f"| {name} | {cells} |", means
 

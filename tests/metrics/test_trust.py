@@ -170,6 +170,9 @@ def test_support_index_puts_a_box_left_on_the_background_last():
     assert on and off
     assert np.mean([v for v, _ in on[-10:]]) > 0.3  # measured 0.73 on the walker, 0 off it
     assert np.mean([v for v, _ in off[-10:]]) < 0.1 and all(f for _, f in off[-10:])
+    rows = sc.update(s.render(40)[0], {1: Box(*s.records[40][0]["visible"]), 2: stuck})
+    ks = {r["id"]: (r["k"], r["ks"]) for r in rows}
+    assert ks[1][1] == ks[1][0] > 0 and ks[2][1] == 0.0  # k gated by the support
     with pytest.raises(ParameterError):
         TrustScorer(support=True, s_min=2)
     with pytest.raises(ParameterError):

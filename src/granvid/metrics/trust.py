@@ -29,7 +29,11 @@ sits consistently on the wrong thing looks trustworthy (issue "Evidence", item 3
 * :func:`support_index` — ``s = |ROI_t ∩ FG_t| / |ROI_t|``, the share of the tracked region
   that the granular foreground (:class:`~granvid.segment.granular.GranularSegmenter`, the
   project's best measured foreground) finds moving. A box left on the road or on a wall has
-  ``s ≈ 0``. Higher is better; ``TrustScorer(support=True)`` adds it and flags ``s < s_min``.
+  ``s ≈ 0``. Higher is better; ``TrustScorer(support=True)`` adds it, flags ``s < s_min`` and
+  adds the combination ``ks = k · [s ≥ s_min]`` (the book's k where the box holds motion, 0
+  where it holds none), which ranks the trackers in their IoU order on TUD-Campus and CDnet
+  highway (``s_min`` 0.05; on the highway also at 0.1) and puts KCF, stuck on the road, last
+  on OTB Crossing, where k alone ranks it first.
 
 Depth (Pal & Chakraborty 2017):
 
@@ -339,7 +343,8 @@ class TrustScorer:
     Returns the rows ``{"id", "k", "f", "b", "flagged"}`` of the frame; a row is flagged when
     ``k < k_min``, ``f > f_max`` or ``b > b_max``. With ``support`` every frame also goes through
     a :class:`~granvid.segment.granular.GranularSegmenter` (so it must see every frame, in
-    order), rows get ``s`` (:func:`support_index`) and are flagged when ``s < s_min`` too.
+    order), rows get ``s`` (:func:`support_index`) and ``ks = k · [s ≥ s_min]``, and are flagged
+    when ``s < s_min`` too.
     """
 
     def __init__(
@@ -378,6 +383,7 @@ class TrustScorer:
                        "flagged": k < self.k_min or f > self.f_max or b > self.b_max}  # fmt: skip
                 if fg is not None:
                     row["s"] = support_index(fg, box)
+                    row["ks"] = k if row["s"] >= self.s_min else 0.0
                     row["flagged"] = row["flagged"] or row["s"] < self.s_min
                 rows.append(row)
         self._prev = (image.copy(), dict(boxes))  # the caller may reuse its frame buffer
