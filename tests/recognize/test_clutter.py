@@ -109,15 +109,6 @@ def test_grdl_is_not_recognized_twice():
     assert model.crops >= 1 and [t.diagnostics["label"] for t in out] == ["person"]
 
 
-@pytest.fixture(scope="module")
-def scene(tmp_path_factory):
-    from granvid.synth import make_scene
-
-    d = tmp_path_factory.mktemp("clutter") / "s"
-    make_scene("appear", frames=40, seed=3).write(d)
-    return d
-
-
 def test_track_grdl_drop_clutter_cli(scene, tmp_path, capsys):
     pytest.importorskip("torch", reason="the dl extra (torch) is not installed")
     out = tmp_path / "t"

@@ -49,15 +49,6 @@ def test_descriptions_per_frame_and_window(tmp_path):
         Descriptions(tmp_path / "x", window=0)
 
 
-@pytest.fixture(scope="module")
-def scene(tmp_path_factory):
-    from granvid.synth import make_scene
-
-    d = tmp_path_factory.mktemp("describe") / "s"
-    make_scene("appear", frames=40, seed=3).write(d)
-    return d
-
-
 def test_describe_cli(scene, tmp_path, capsys):
     pytest.importorskip("torch", reason="the dl extra (torch) is not installed")
     out = tmp_path / "d"
