@@ -24,7 +24,7 @@ $(STAMP): pyproject.toml | $(BIN)/python
 # Test install: torch first (a CPU wheel on local disk; a looser pin pulls CUDA), then extras.
 $(TSTAMP): $(STAMP)
 	$(BIN)/python -m pip install -q "torch==2.13.0"
-	$(BIN)/python -m pip install -q -e ".[test,dl,iot]"
+	$(BIN)/python -m pip install -q -e ".[test,dl,iot,batch]"
 	# Norfair (the mog2-norfair baseline) pins numpy<2 but runs on numpy 2: install it without
 	# its pins, its own dependencies from the test extra
 	$(BIN)/python -m pip install -q --no-deps "norfair==2.3.0"

@@ -1,0 +1,139 @@
+"""``granvid batch``: many sources on a real Dask cluster (an embedded LocalCluster, and a
+``dask scheduler`` with two ``dask worker`` processes started here)."""
+
+import csv
+import json
+import shutil
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from granvid.batch import expand_sources, output_names
+from granvid.cli import main
+from granvid.errors import SourceError
+
+pytest.importorskip("distributed", reason="the batch extra (Dask distributed) is not installed")
+
+
+@pytest.fixture(scope="module")
+def scenes(tmp_path_factory):
+    """Three generated scenes and one corrupt video in a folder."""
+    from granvid.synth import make_scene
+
+    d = tmp_path_factory.mktemp("batch") / "scenes"
+    for i, sc in enumerate(("single", "appear", "occlusion")):
+        make_scene(sc, frames=30, seed=i).write(d / sc)
+    (d / "broken.mp4").write_bytes(b"this is not a video")
+    return d
+
+
+def _rows(out):
+    return {Path(r["source"]).name: r for r in csv.DictReader((out / "batch.csv").open())}
+
+
+def test_sources_from_a_folder_a_glob_a_list_and_names(scenes, tmp_path):
+    names = ["appear", "broken.mp4", "occlusion", "single"]
+    assert [Path(s).name for s in expand_sources(str(scenes))] == names
+    assert [Path(s).name for s in expand_sources(str(scenes / "*.mp4"))] == ["broken.mp4"]
+    assert expand_sources(str(scenes / "single")) == [str(scenes / "single")]  # frames + gt
+    lst = tmp_path / "list.txt"
+    lst.write_text(f"# two of them\n{scenes / 'single'}\n\n../{tmp_path.name}/x.mp4\n")
+    assert expand_sources(str(lst)) == [str(scenes / "single"), str(tmp_path / ".." /
+                                        tmp_path.name / "x.mp4")]  # fmt: skip
+    assert output_names(["a/cam.mp4", "b/cam.mp4", "c/cam", "d.avi"]) == [
+        "cam", "cam-2", "cam-3", "d"]  # fmt: skip
+    with pytest.raises(SourceError, match="no source matches"):
+        expand_sources(str(tmp_path / "nothing-*.mp4"))
+
+
+@pytest.mark.slow
+def test_batch_on_a_local_cluster_records_a_corrupt_file_and_resumes(scenes, tmp_path, capsys):
+    out = tmp_path / "b"
+    rc = main(["batch", str(scenes), "track", "--method", "mog2-norfair", "-o", str(out),
+               "--workers", "2"])  # fmt: skip
+    err = capsys.readouterr().err
+    assert rc == 1  # one source failed, the others went on
+    rows = _rows(out)
+    assert {k: r["status"] for k, r in rows.items()} == {
+        "single": "ok", "appear": "ok", "occlusion": "ok", "broken.mp4": "failed"}  # fmt: skip
+    assert "cannot decode video" in rows["broken.mp4"]["error"] and "\n" not in rows[
+        "broken.mp4"]["error"]  # fmt: skip
+    assert "broken.mp4" in err and "Traceback" not in err
+    for name in ("single", "appear", "occlusion"):  # each source's usual files, its own folder
+        s = json.loads((out / name / "summary.json").read_text())
+        assert s["command"] == "track" and s["frames"] == 30 == int(rows[name]["frames"])
+        assert (out / name / "tracks.txt").is_file()
+    s = json.loads((out / "summary.json").read_text())
+    assert (s["sources"], s["ok"], s["failed"], s["skipped"], s["frames"]) == (4, 3, 1, 0, 90)
+    # --resume: the complete sources are skipped, the failed one is tried again
+    before = {n: (out / n / "summary.json").stat().st_mtime_ns for n in ("single", "appear")}
+    rc = main(["batch", str(scenes), "track", "--method", "mog2-norfair", "-o", str(out),
+               "--workers", "2", "--resume"])  # fmt: skip
+    assert rc == 1
+    rows = _rows(out)
+    assert [rows[n]["status"] for n in ("single", "appear", "occlusion", "broken.mp4")] == [
+        "skipped", "skipped", "skipped", "failed"]  # fmt: skip
+    assert before == {n: (out / n / "summary.json").stat().st_mtime_ns for n in before}
+    assert json.loads((out / "summary.json").read_text())["skipped"] == 3
+
+
+def _free_port():
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.mark.slow
+def test_batch_on_a_dask_scheduler_with_two_workers(scenes, tmp_path, capsys):
+    dask = shutil.which("dask", path=str(Path(sys.executable).parent))
+    assert dask, "the dask command comes with distributed"
+    port = _free_port()
+    addr = f"tcp://127.0.0.1:{port}"
+    procs = [subprocess.Popen([dask, "scheduler", "--host", "127.0.0.1", "--port", str(port),
+                               "--no-dashboard"], stdout=subprocess.DEVNULL,
+                              stderr=subprocess.DEVNULL)]  # fmt: skip
+    try:
+        from distributed import Client
+
+        for _ in range(2):
+            procs.append(subprocess.Popen(
+                [dask, "worker", addr, "--nthreads", "1", "--no-dashboard"],
+                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))  # fmt: skip
+        deadline = time.monotonic() + 60
+        while True:  # wait for the scheduler, then for both workers
+            try:
+                with Client(addr, timeout="2s") as c:
+                    c.wait_for_workers(2, timeout=max(1.0, deadline - time.monotonic()))
+                break
+            except OSError:
+                if time.monotonic() > deadline:
+                    raise
+                time.sleep(0.5)
+        out = tmp_path / "s"
+        rc = main(["batch", str(scenes / "s*"), "conceptualize", "-o", str(out),
+                   "--scheduler", addr])  # fmt: skip
+        assert rc == 0, capsys.readouterr().err
+        rows = _rows(out)
+        assert list(rows) == ["single"] and rows["single"]["status"] == "ok"
+        assert json.loads((out / "summary.json").read_text())["scheduler"] == addr
+        assert json.loads((out / "single" / "summary.json").read_text())["command"] == (
+            "conceptualize")  # fmt: skip
+    finally:
+        for p in procs[::-1]:
+            p.terminate()
+        for p in procs:
+            p.wait(timeout=30)
+
+
+def test_batch_bad_scheduler_and_options(scenes, tmp_path, capsys):
+    rc = main(["batch", str(scenes), "track", "-o", str(tmp_path / "x"), "--scheduler",
+               f"tcp://127.0.0.1:{_free_port()}"])  # fmt: skip
+    err = capsys.readouterr().err
+    assert rc == 1 and "no Dask scheduler answers" in err and len(err.strip().splitlines()) == 1
+    assert main(["batch", str(scenes), "track"]) == 2  # no -o
+    assert "needs -o" in capsys.readouterr().err
+    assert main(["batch", str(scenes), "track", "-o", str(tmp_path / "y"), "--workers", "0"]) == 2
