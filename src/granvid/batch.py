@@ -188,7 +188,7 @@ def run_batch(
     out = Path(out)
     names = output_names(sources)
     rows: dict[int, dict[str, Any]] = {}
-    todo = []
+    pending = []
     for i, (src, name) in enumerate(zip(sources, names)):
         dest = out / name
         done = complete(dest, verb) if resume else None
@@ -196,15 +196,15 @@ def run_batch(
             rows[i] = {"source": src, "output": str(dest), "status": "skipped", "error": "",
                        "seconds": 0.0, **_headline(done)}  # fmt: skip
         else:
-            todo.append((i, src, str(dest)))
+            pending.append((i, src, str(dest)))
     writer = CSVWriter(out / "batch.csv", COLUMNS)
     try:
         for i in sorted(rows):  # what was there already comes first
             writer.write({c: rows[i].get(c, "") for c in COLUMNS})
             if progress:
                 progress(len(rows), len(sources), rows[i])
-        if todo:
-            _submit(todo, verb, verb_args, resume or force, scheduler, workers, rows, writer,
+        if pending:
+            _submit(pending, verb, verb_args, resume or force, scheduler, workers, rows, writer,
                     len(sources), progress)  # fmt: skip
     finally:
         writer.close()
@@ -217,7 +217,7 @@ def run_batch(
 
 
 def _submit(
-    todo: Iterable[tuple[int, str, str]],
+    pending: Iterable[tuple[int, str, str]],
     verb: str,
     verb_args: Sequence[str],
     force: bool,
@@ -234,7 +234,7 @@ def _submit(
     try:
         index = {}
         futures = []
-        for i, src, dest in todo:
+        for i, src, dest in pending:
             f = client.submit(run_source, verb, src, dest, list(verb_args), force, pure=False,
                               key=f"granvid-{verb}-{i}-{Path(dest).name}")  # fmt: skip
             index[f.key] = (i, src, dest)
