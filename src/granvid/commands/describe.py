@@ -52,9 +52,8 @@ def run(args: argparse.Namespace) -> int:
     if args.method == "grdl" and args.weights:
         args.param = [*(args.param or []), f"weights={args.weights}"]
     src, tracker, _ = c.open_tracking(args)
-    inner = tracker.tracker
-    if not isinstance(inner, ClutterFilter) and not hasattr(inner, "labels"):
-        tracker.tracker = ClutterFilter(inner, model, drop=())  # recognize, drop nothing
+    if not isinstance(tracker.tracker, ClutterFilter):  # recognize every track, drop none
+        tracker.tracker = ClutterFilter(tracker.tracker, model, drop=())  # (GrDLODT's own labels)
     out = c.output_folder(args)
     desc = o.Descriptions(out, rules, window=args.window, scale=src.scale)
     outs: list = [o.TrackFile(out, src.scale), o.TrackerInfo(tracker, args.method), desc]

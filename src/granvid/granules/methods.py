@@ -405,7 +405,9 @@ def color_granules(values: np.ndarray, thr_c: float = 5.0) -> ColorGranules:
     seeds one holding every colour within ``thr_c`` above it; repeat. ``thr_c = 5`` is the book's
     default ("Weber's law"). ``values`` is ``N`` or ``N × C``.
     """
-    v = np.asarray(values, np.float32)
+    raw = np.asarray(values)
+    byte = raw.dtype == np.uint8  # 8-bit pixels: a 256-bin count replaces each channel's sort
+    v = raw if byte else np.asarray(values, np.float32)
     if v.ndim == 1:
         v = v[:, None]
     if v.ndim != 2:
@@ -415,15 +417,23 @@ def color_granules(values: np.ndarray, thr_c: float = 5.0) -> ColorGranules:
     bins = np.empty(v.shape, np.int32)
     seeds = []
     for c in range(v.shape[1]):
-        uniq, inv = np.unique(v[:, c], return_inverse=True)
-        b, s = K.greedy_bins_1d(uniq, np.float32(thr_c))
-        bins[:, c] = b[inv.reshape(-1)]
-        seeds.append(s)
+        if byte:
+            present = np.flatnonzero(np.bincount(v[:, c], minlength=256))
+            b, sd = K.greedy_bins_1d(present.astype(np.float32), np.float32(thr_c))
+            lut = np.zeros(256, np.int32)
+            lut[present] = b
+            bins[:, c] = lut[v[:, c]]
+        else:
+            uniq, inv = np.unique(v[:, c], return_inverse=True)
+            b, sd = K.greedy_bins_1d(uniq, np.float32(thr_c))
+            bins[:, c] = b[inv.reshape(-1)]
+        seeds.append(sd)
     if v.shape[0] == 0:
         return ColorGranules(bins, seeds, np.zeros(0, np.int32), 0)
     if v.shape[1] == 1:  # one channel: its bins are the joint granules, numbered 0..k-1
         labels = bins[:, 0].copy()
-    else:
-        _, labels = np.unique(bins, axis=0, return_inverse=True)
+    else:  # one integer per combination of channel bins, numbered in row order as before
+        code = np.ravel_multi_index(bins.T, [len(sd) for sd in seeds])
+        _, labels = np.unique(code, return_inverse=True)
         labels = labels.reshape(-1).astype(np.int32)
     return ColorGranules(bins, seeds, labels, int(labels.max()) + 1)

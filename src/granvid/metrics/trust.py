@@ -119,8 +119,11 @@ def k_index(
         raise ParameterError("granules must be 'color' or 'grid', positive 'shared' or 'model'")
     if not bin_width > 0 or not thr_c >= 0:
         raise ParameterError(f"need bin_width > 0 and thr_c >= 0, got {bin_width}, {thr_c}")
-    if granules == "color":
-        lab = color_granules(np.concatenate([m, r]), thr_c).labels
+    if granules == "color":  # 8-bit pixels stay 8-bit: color_granules counts instead of sorting
+        both = (np.concatenate([model_px, roi_px])
+                if np.asarray(model_px).dtype == np.asarray(roi_px).dtype == np.uint8
+                else np.concatenate([m, r]))  # fmt: skip
+        lab = color_granules(both.reshape(len(m) + len(r), -1), thr_c).labels
     else:
         q = np.floor(np.concatenate([m, r]) / bin_width).astype(np.int64)
         lab = np.ravel_multi_index(q.T, (int(256 // bin_width) + 2,) * m.shape[1], mode="clip")

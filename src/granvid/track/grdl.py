@@ -67,7 +67,7 @@ from scipy.optimize import linear_sum_assignment
 
 from granvid.errors import ParameterError, check_choice
 from granvid.granules import Quadtree, SpatioColor, windows
-from granvid.recognize.clutter import TrackLabels
+from granvid.recognize.clutter import TrackLabels, default_model
 from granvid.rough.entropy import optimal_threshold, roughness_curves
 from granvid.segment.granular import open_close, regions
 from granvid.types import Box, Frame, Track, TrackState, as_image, iou_matrix
@@ -161,15 +161,10 @@ class GrDLTracker:
 
             self._seg = GranularSegmenter(thr=c.thr)
         if model is None and c.weights != "none":
-            from granvid.recognize import require_torch
-
-            require_torch()
-            from granvid.recognize import network
-
-            model = (network.shipped_model() if c.weights == "shipped"
-                     else network.load_weights(c.weights))  # fmt: skip
+            model = default_model(None if c.weights == "shipped" else c.weights)
         self.labels = None if model is None else TrackLabels(model, c.recognize_every)
         self._prev: np.ndarray | None = None
+        self._windows: Any = None
         self._bg: np.ndarray | None = None
         self._bg_known: np.ndarray | None = None
         self._bg_seen = 0
@@ -186,8 +181,8 @@ class GrDLTracker:
     # -- steps 1-3 ----------------------------------------------------------------------------
     def _granulation(self, img: np.ndarray, gray: np.ndarray) -> Any:
         c = self.config
-        if c.granules == "windows":
-            if getattr(self, "_windows", None) is None or self._windows.shape != gray.shape:
+        if c.granules == "windows":  # the same 3×3 windows every frame
+            if self._windows is None or self._windows.shape != gray.shape:
                 self._windows = windows(gray.shape, 3)
             return self._windows
         if c.granules == "quadtree":
