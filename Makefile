@@ -24,7 +24,7 @@ $(STAMP): pyproject.toml | $(BIN)/python
 # Test install: torch first (a CPU wheel on local disk; a looser pin pulls CUDA), then extras.
 $(TSTAMP): $(STAMP)
 	$(BIN)/python -m pip install -q "torch==2.13.0"
-	$(BIN)/python -m pip install -q -e ".[test,dl,iot,batch]"
+	$(BIN)/python -m pip install -q -e ".[test,dl,iot,batch,serve]"
 	# Norfair (the mog2-norfair baseline) pins numpy<2 but runs on numpy 2: install it without
 	# its pins, its own dependencies from the test extra
 	$(BIN)/python -m pip install -q --no-deps "norfair==2.3.0"
@@ -38,11 +38,14 @@ demo: $(STAMP)
 	$(BIN)/granvid demo -o $(DEMO_OUT)
 
 # Services the tests start themselves (the MQTT tests run their own Mosquitto on a free
-# loopback port and stop it): only the Debian package is needed.
+# loopback port and stop it; the dashboard test its own uvicorn and headless Chromium): only
+# the Debian packages are needed.
 services:
-	@command -v mosquitto >/dev/null || [ -x /usr/sbin/mosquitto ] || { \
+	@{ command -v mosquitto >/dev/null || [ -x /usr/sbin/mosquitto ]; } && \
+	  command -v chromium >/dev/null && command -v chromedriver >/dev/null || { \
 	  $(SUDO) apt-get update -qq && \
-	  DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install -y -qq --no-install-recommends mosquitto; }
+	  DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install -y -qq --no-install-recommends \
+	    mosquitto chromium chromium-driver; }
 
 test: $(TSTAMP) services
 	$(BIN)/python -m pytest $(PYTEST_ARGS)

@@ -296,7 +296,17 @@ def test_mqtt_url_and_yaml_config(tmp_path):
         "webhook": "http://h/x",
         "height": 180,
         "source": "rtsp://cam/1",
+        "camera": "porch",
     }
+    cfg.write_text(
+        "database: {path: ev.db, max_age_days: 7, max_mb: 50}\n"
+        "mqtt: {host: b, discovery_prefix: ha}\n"
+    )
+    c = load_config(cfg)
+    assert (c["db"], c["db_max_age"], c["db_max_mb"]) == ("ev.db", 7.0, 50.0)
+    assert c["mqtt_discovery"] == "ha"
+    cfg.write_text("mqtt: {host: b, discovery_prefix: false}\n")
+    assert load_config(cfg)["mqtt_discovery"] is None
     cfg.write_text("mqtt: {host: b, password: hunter2}\n")
     with pytest.raises(ParameterError):
         load_config(cfg)

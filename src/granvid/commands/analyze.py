@@ -6,7 +6,8 @@ on frames with a new event), ``tracks.txt`` (MOTChallenge, 1-based), ``trust.csv
 track and frame), ``stages.csv`` (per-frame timing of the three stages), the files of
 ``granvid conceptualize`` (``events.jsonl``, ``frames.csv``, ``objects.csv``, ``highlights/``),
 ``report.html`` with ``--report`` and ``summary.json``; with ``--gt`` (MOT ``gt.txt``) the
-tracking measures too.
+tracking measures too; with ``--db FILE`` the events, their snapshots and the track summaries
+go into the SQLite event database that ``granvid serve`` shows (``--camera`` names the camera).
 """
 
 from __future__ import annotations
@@ -26,6 +27,8 @@ def configure(p: argparse.ArgumentParser) -> None:
     p.add_argument("--report", action="store_true", help="write report.html")
     p.add_argument("--gt", help="MOTChallenge gt.txt to evaluate the tracks against")
     p.add_argument("--no-video", action="store_true", help="skip analysis.mp4")
+    p.add_argument("--db", help="also store events, snapshots and tracks in this event database")
+    p.add_argument("--camera", help="camera name in the event database (default: the source's)")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -38,6 +41,11 @@ def run(args: argparse.Namespace) -> int:
     from granvid.pipeline import Analyzer
     from granvid.run import run as run_loop
 
+    store = None
+    if args.db:  # a bad database path fails before any work
+        from granvid.store import EventStore
+
+        store = EventStore(args.db)
     src, tracker, _ = c.open_tracking(args)
     out = c.output_folder(args)
     concept = None
@@ -61,6 +69,14 @@ def run(args: argparse.Namespace) -> int:
         outs.append(o.MOTMeasures(args.gt, src.scale, out))
     if not args.no_video:
         outs.append(o.AnnotatedVideo(out / "analysis.mp4", src.fps, draw))
+    db = None
+    if store is not None:
+        from granvid.iot.runner import default_camera_name
+
+        db = o.EventDB(store, camera=args.camera or default_camera_name(args.source),
+                       source=str(args.source), scale=src.scale, draw=draw, lives=lives,
+                       size=src.native_size, fps=src.fps)  # fmt: skip
+        outs.append(db)
     if args.report:
         title = f"granvid analyze — {Path(str(args.source)).name}"
         outs.append(o.Report(out / "report.html", title, [lives, trust, concept, stages],

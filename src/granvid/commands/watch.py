@@ -2,10 +2,13 @@
 its real frame rate, and raise alerts (book §7.5.4's LED, plus MQTT, webhook, JSON lines).
 
 Sinks combine freely: ``--gpio-pin 18 [--led-ms 500]``, ``--mqtt mqtt://user@host:1883/prefix``
-(password from ``$GRANVID_MQTT_PASSWORD``), ``--webhook URL``, ``--jsonl PATH``; or a YAML file
-with Frigate-style names (``--config``; flags win). The runner drops frames rather than fall
-behind, reconnects a camera/stream that drops, and on SIGINT/SIGTERM ends open events, flushes
-and closes every sink. With ``-o OUT`` it writes ``summary.json`` (``frames``, ``events``,
+(password from ``$GRANVID_MQTT_PASSWORD``; Home Assistant discovery on, ``--mqtt-discovery``),
+``--webhook URL``, ``--jsonl PATH``, ``--db FILE`` (the SQLite event database of
+:mod:`granvid.store`, with ``--db-max-age DAYS`` / ``--db-max-mb MB`` retention); or a YAML
+file with Frigate-style names (``--config``; flags win). ``--serve`` runs the web dashboard of
+``granvid serve`` in the same process (``--serve-host``, ``--serve-port``, ``--serve-token``).
+The runner drops frames rather than fall behind, reconnects a camera/stream that drops, and
+on SIGINT/SIGTERM ends open events, flushes and closes every sink. With ``-o OUT`` it writes ``summary.json`` (``frames``, ``events``,
 ``event_frames``, ``dropped``, ``fps``, ``cpu_share``, ``latency_ms``).
 """
 
@@ -50,6 +53,19 @@ def configure(p: argparse.ArgumentParser) -> None:
     p.add_argument("--mqtt-client-id", help="MQTT client id (default granvid-PID)")
     p.add_argument("--webhook", help="http(s):// URL to POST each event to")
     p.add_argument("--jsonl", help="append each event to this JSON-lines file")
+    p.add_argument("--camera", help="camera name in MQTT topics, Home Assistant and the database "
+                   "(default: the source's name)")  # fmt: skip
+    p.add_argument("--mqtt-discovery", metavar="PREFIX", default=None,
+                   help="Home Assistant discovery prefix (default homeassistant; 'off' sends "
+                   "none)")  # fmt: skip
+    p.add_argument("--db", help="SQLite event database: events, snapshots, live frames")
+    p.add_argument("--db-max-age", type=float, metavar="DAYS", help="delete older events")
+    p.add_argument("--db-max-mb", type=float, metavar="MB", help="keep the database this small")
+    p.add_argument("--serve", action="store_true",
+                   help="run the web dashboard (granvid serve) in this process; needs --db")
+    from granvid.commands.serve import add_bind_args
+
+    add_bind_args(p, "serve-")
     p.add_argument(
         "-o",
         "--output",
@@ -66,10 +82,12 @@ def _settings(args: argparse.Namespace) -> dict:
     if args.config:
         s.update(load_config(args.config))
     for k in ("source", "height", "fps", "gpio_pin", "led_ms", "mqtt", "mqtt_client_id",
-              "webhook", "jsonl"):  # fmt: skip
+              "webhook", "jsonl", "camera", "db", "db_max_age", "db_max_mb"):  # fmt: skip
         v = getattr(args, k, None)
         if v is not None:
             s[k] = v
+    if args.mqtt_discovery is not None:
+        s["mqtt_discovery"] = None if args.mqtt_discovery.lower() == "off" else args.mqtt_discovery
     if not s.get("source"):
         raise ParameterError("granvid watch needs a SOURCE (or cameras: in --config)")
     return s
@@ -95,10 +113,24 @@ def run(args: argparse.Namespace) -> int:
     if args.reconnect_max is not None and args.reconnect_max < 0:
         raise ParameterError(f"--reconnect-max must be >= 0, got {args.reconnect_max}")
     out = prepare_output(args.output, reuse=True) if args.output else None
+    if args.serve and not s.get("db"):
+        raise ParameterError("watch --serve needs --db FILE (the dashboard reads the database)")
+    config = WatchConfig(str(s["source"]), camera=s.get("camera"))
+    s["camera"] = config.camera
+    server = None
+    if args.serve:
+        from granvid.commands.serve import ensure_db
+        from granvid.serve import BackgroundServer
+
+        ensure_db(s["db"])
+        server = BackgroundServer(s["db"], host=args.serve_host, port=args.serve_port,
+                                  token=args.serve_token).start()  # fmt: skip
+        print(f"watch: dashboard on {server.url}", flush=True)
     sinks = make_sinks(s, password_env=args.mqtt_password_env)
     runner = LiveRunner(
         WatchConfig(
             str(s["source"]),
+            camera=config.camera,
             height=s["height"],
             fps=float(s["fps"]),
             speed=args.speed,
@@ -125,8 +157,10 @@ def run(args: argparse.Namespace) -> int:
             signal.signal(sig, h)
         if timer is not None:
             timer.cancel()
+        if server is not None:
+            server.stop()
     if out is not None:
-        files = {"jsonl": s["jsonl"]} if s.get("jsonl") else {}
+        files = {k: s[k] for k in ("jsonl", "db") if s.get(k)}
         summary = runner.summary_json(result, seconds=time.perf_counter() - t0, files=files)
         write_summary(out, summary)
     if result["error"]:

@@ -443,6 +443,8 @@ SUMMARY_KEYS: dict[str, str] = {
     "test_crops": "held-back crops, from sequences never trained on (granvid train)",
     "accuracy": "share of held-back crops recognized right (granvid train)",
     "recall": "per class, the share of its held-back crops recognized (granvid train)",
+    "camera": "the camera's name in MQTT topics, Home Assistant and the event database (watch)",
+    "db_run": "the run's id in the event database (--db)",
 }
 
 

@@ -18,6 +18,7 @@ CPU share and the capture-to-alert latency (p50 / p95).
 from __future__ import annotations
 
 import logging
+import secrets
 import threading
 import time
 from collections import deque
@@ -72,14 +73,38 @@ class WatchConfig:
     #: drop the objects (and their events) the ch. 6 recognizer classes as clutter or
     #: background (:class:`granvid.recognize.clutter.ConceptClutterFilter`; the dl extra)
     drop_clutter: bool = False
+    #: the camera's name in MQTT topics, Home Assistant and the event database (default: the
+    #: source's file stem, ``camera0`` for index 0, the stream's host)
+    camera: str | None = None
 
     def __post_init__(self) -> None:
+        from granvid.iot.sinks import camera_slug
+
+        self.camera = camera_slug(self.camera or default_camera_name(self.source))
         if not self.speed > 0 or not self.fps > 0:
             raise ParameterError("speed and fps must be > 0")
         if self.reconnect is not None and self.reconnect < 0:
             raise ParameterError("reconnect must be >= 0 (or None: forever)")
         if not 0 < self.retry_delay <= self.retry_max_delay:
             raise ParameterError("retry delays must satisfy 0 < retry_delay <= retry_max_delay")
+
+
+def default_camera_name(source: str | int) -> str:
+    """``camera0`` for a camera index, the host of a stream URL, a file's or folder's stem.
+
+    >>> default_camera_name("0"), default_camera_name("rtsp://cam.local:554/s1")
+    ('camera0', 'cam.local')
+    >>> default_camera_name("videos/porch.mp4")
+    'porch'
+    """
+    s = str(source)
+    if s.isdigit():
+        return f"camera{s}"
+    if "://" in s:
+        from urllib.parse import urlsplit
+
+        return urlsplit(s).hostname or "stream"
+    return Path(s.rstrip("/")).stem or "camera"
 
 
 def event_message(e: Event, run_id: str, captured_at: float) -> dict[str, Any]:
@@ -107,10 +132,12 @@ def load_config(path: str | Path) -> dict[str, Any]:
     """Read a YAML settings file with Frigate-style names::
 
         mqtt: {host: broker.local, port: 1883, user: granvid, topic_prefix: granvid,
-               client_id: porch}          # password from $GRANVID_MQTT_PASSWORD
+               client_id: porch,          # password from $GRANVID_MQTT_PASSWORD
+               discovery_prefix: homeassistant}   # false: no Home Assistant discovery
         gpio: {pin: 18, led_ms: 500}
         webhook: {url: "http://hass.local:8123/api/webhook/granvid"}
         jsonl: {path: events.jsonl}
+        database: {path: events.db, max_age_days: 30, max_mb: 500}   # granvid.store
         detect: {height: 240, fps: 15}
         cameras: {porch: {path: "rtsp://cam.local/stream1"}}   # one camera
 
@@ -130,10 +157,12 @@ def load_config(path: str | Path) -> dict[str, Any]:
     if not isinstance(doc, dict):
         raise ParameterError(f"{p}: expected a mapping at the top level")
     fields = {  # each section's keys (cameras: a name -> {path})
-        "mqtt": {"host", "port", "user", "topic_prefix", "client_id", "password"},
+        "mqtt": {"host", "port", "user", "topic_prefix", "client_id", "password",
+                 "discovery_prefix"},
         "gpio": {"pin", "led_ms"},
         "webhook": {"url"},
         "jsonl": {"path"},
+        "database": {"path", "max_age_days", "max_mb"},
         "detect": {"height", "fps"},
     }
     known = {*fields, "cameras"}
@@ -177,6 +206,11 @@ def load_config(path: str | Path) -> dict[str, Any]:
             raise ParameterError(f"{p}: put the MQTT password in $GRANVID_MQTT_PASSWORD")
         if m.get("client_id"):
             out["mqtt_client_id"] = str(m["client_id"])
+        if "discovery_prefix" in m:
+            d = m["discovery_prefix"]
+            if d is not False and (not isinstance(d, str) or not d):
+                raise ParameterError(f"{p}: mqtt.discovery_prefix must be a topic or false")
+            out["mqtt_discovery"] = d or None
     if doc.get("gpio"):
         out["gpio_pin"] = num("gpio", "pin", int, 18)
         out["led_ms"] = num("gpio", "led_ms", int, 500)
@@ -184,6 +218,11 @@ def load_config(path: str | Path) -> dict[str, Any]:
         out["webhook"] = text("webhook", "url")
     if doc.get("jsonl"):
         out["jsonl"] = text("jsonl", "path")
+    if doc.get("database"):
+        out["db"] = text("database", "path")
+        for key, flat in (("max_age_days", "db_max_age"), ("max_mb", "db_max_mb")):
+            if key in doc["database"]:
+                out[flat] = num("database", key, float)
     if d := doc.get("detect"):
         if "height" in d:
             out["height"] = num("detect", "height", int)
@@ -200,6 +239,7 @@ def load_config(path: str | Path) -> dict[str, Any]:
         if bad := set(cam) - {"path"}:
             raise ParameterError(f"{p}: cameras.{cam_name}: unknown key(s) {sorted(bad)}")
         out["source"] = str(cam["path"])
+        out["camera"] = str(cam_name)
     return out
 
 
@@ -214,7 +254,8 @@ class LiveRunner:
             from granvid.recognize.clutter import ConceptClutterFilter
 
             self.conceptualizer = ConceptClutterFilter(self.conceptualizer)
-        self.run_id = time.strftime("%Y%m%dT%H%M%S")
+        # unique across runs and cameras (the event database keys events by their id)
+        self.run_id = f"{time.strftime('%Y%m%dT%H%M%S')}-{secrets.token_hex(3)}"
         self._stop = threading.Event()
         self._cond = threading.Condition()
         self._latest: tuple[Frame, float] | None = None
@@ -372,6 +413,8 @@ class LiveRunner:
         self.size, self.source_fps = src.size, src.fps
         self._warm_up()
         for s in self.sinks:
+            if hasattr(s, "attach"):  # the run id, camera and size (the event database)
+                s.attach(self)
             s.open()
         cap = threading.Thread(
             target=self._capture, args=(src,), name="granvid-capture", daemon=True
@@ -385,9 +428,16 @@ class LiveRunner:
             cap.join(5.0)
         wall = time.monotonic() - wall0
         cpu = time.process_time() - cpu0
+        result = self.summary(wall, cpu)
+        for s in self.sinks:
+            if hasattr(s, "finish"):
+                try:
+                    s.finish(result)
+                except GranvidError as err:
+                    log.warning("%s sink: %s", s.name, err)
         if self._error is not None and self.processed == 0:
             raise self._error
-        return self.summary(wall, cpu)
+        return result
 
     def summary_json(self, result: dict[str, Any], *, seconds: float, files: dict) -> dict:
         """``summary.json`` of a watch run (README, "summary.json") from :meth:`run`'s result."""
@@ -396,6 +446,7 @@ class LiveRunner:
         return {
             "command": "watch",
             "source": str(self.config.source),
+            "camera": self.config.camera,
             **{k: result[k] for k in keys},
             "seconds": round(seconds, 3),
             "size": list(self.size),
@@ -448,14 +499,27 @@ class _Alerts:
                 r.stop()
         self.last = frame
         r.frame_latencies.append(time.monotonic() - r._t_cap)
-        snapshot = None
-        if any(e.type == "new" for e in fc.events):
-            shown = annotate(frame.image, fc.objects, frame_index=frame.index, color_by="class",
-                             label="EVENT")  # fmt: skip
-            ok, buf = cv2.imencode(".jpg", cv2.cvtColor(shown, cv2.COLOR_RGB2BGR))
-            snapshot = buf.tobytes() if ok else None
+        jpegs: dict[bool, bytes | None] = {}
+
+        def jpeg(event: bool = False) -> bytes | None:  # the annotated frame, made once
+            if event not in jpegs:
+                shown = annotate(frame.image, fc.objects, frame_index=frame.index,
+                                 color_by="class", label="EVENT" if event else None)  # fmt: skip
+                ok, buf = cv2.imencode(".jpg", cv2.cvtColor(shown, cv2.COLOR_RGB2BGR))
+                jpegs[event] = buf.tobytes() if ok else None
+            return jpegs[event]
+
+        snapshot = jpeg(True) if any(e.type == "new" for e in fc.events) else None
         for e in fc.events:
             r._dispatch(e, r._t_cap, snapshot if e.type == "new" else None)
+        objects = [object_record(o) for o in fc.objects]
+        for s in r.sinks:
+            if hasattr(s, "observe"):
+                try:
+                    s.observe(frame.index, objects, jpeg)
+                except (GranvidError, OSError) as err:
+                    r.sink_failures[s.name] = r.sink_failures.get(s.name, 0) + 1
+                    log.warning("%s sink: %s", s.name, err)
 
     def close(self) -> dict[str, Any]:
         r = self.r
@@ -470,6 +534,16 @@ class _Alerts:
                 except Exception as err:  # noqa: BLE001 - closing must reach every sink
                     log.warning("%s sink: %s", s.name, err)
         return {}
+
+
+def object_record(o: Any) -> dict[str, Any]:
+    """One object of a frame as the sinks and the dashboard show it: id, motion class, ME,
+    box (x, y, w, h in processing pixels)."""
+    b = o.box
+    me = o.motion_entropy
+    return {"id": int(o.id), "class": o.motion_class,
+            "ME": None if me is None else round(float(me), 4),
+            "box": [round(b.x, 1), round(b.y, 1), round(b.w, 1), round(b.h, 1)]}  # fmt: skip
 
 
 class _Broken:

@@ -3,10 +3,15 @@
 Every sink has ``open()``, ``send(message, snapshot)`` and ``close()``; ``message`` is the
 event dict of :func:`granvid.iot.runner.event_message` (``type`` new / update / end, a stable
 ``id``, ``box``, ``class``, ``ME``, frame numbers and timestamps) and ``snapshot`` the JPEG bytes
-of the annotated frame (new events only). A sink never raises into the processing loop for a
+of the annotated frame (new and update events). A sink may also have ``attach(runner)``
+(called before ``open``: the run id, camera name, source and size), ``observe(index, objects,
+jpeg)`` (every processed frame: the objects on it and a function returning the annotated frame
+as JPEG, called only by a sink that wants the picture) and ``finish(summary)`` (after the run,
+with its numbers). A sink never raises into the processing loop for a
 network problem: it logs one line and retries in the background. The book's IoT set-up is the
 LED (Raspberry Pi 3B+, §7.5.4); MQTT follows Frigate's habits (availability topic with a last
-will, an events topic, a snapshot topic) so Home Assistant and friends can use it.
+will, an events topic, a snapshot topic) and announces its sensors to Home Assistant by MQTT
+discovery; :class:`DBSink` keeps everything in the event database (:mod:`granvid.store`).
 """
 
 from __future__ import annotations
@@ -15,6 +20,7 @@ import json
 import logging
 import os
 import queue
+import re
 import threading
 import time
 import urllib.error
@@ -26,11 +32,12 @@ from pathlib import Path
 from typing import Any, Protocol
 from urllib.parse import urlsplit
 
-from granvid.errors import ParameterError, SourceError
+from granvid.errors import GranvidError, ParameterError, SourceError
 from granvid.io.writers import JSONLinesWriter
 
 __all__ = [
     "Sink",
+    "DBSink",
     "LEDSink",
     "MQTTSink",
     "MQTTTarget",
@@ -151,7 +158,19 @@ class MQTTSink:
     * ``prefix/available``: ``online`` (retained) once connected, ``offline`` as the last will
       and on a clean exit;
     * ``prefix/events``: the event messages (JSON, QoS 1);
-    * ``prefix/snapshot``: the JPEG of the latest new event (retained).
+    * ``prefix/snapshot``: the JPEG of the latest new event (retained);
+    * per camera, the states behind Home Assistant's entities (retained):
+      ``prefix/CAMERA/motion`` and ``prefix/CAMERA/sudden_change`` (``ON``/``OFF``: an object is
+      seen / a sudden-change event is open), ``prefix/CAMERA/objects`` (how many objects) with
+      ``prefix/CAMERA/objects/attributes`` (their count per motion class, JSON).
+
+    **Home Assistant MQTT discovery** (``discovery_prefix``, default ``homeassistant``; None
+    turns it off): once connected it publishes, retained, one config message per entity —
+    ``DISCOVERY/binary_sensor/granvid_CAMERA/motion/config``, ``.../sudden_change/config`` and
+    ``DISCOVERY/sensor/granvid_CAMERA/objects/config`` — each with a ``unique_id``, the
+    availability topic and one ``device`` per camera, so Home Assistant creates a "granvid
+    CAMERA" device with two binary sensors and an object-count sensor, beside the Frigate-style
+    topics above.
 
     Connection is asynchronous with paho's reconnect backoff (1 → ``max_backoff`` s); while the
     broker is unreachable messages wait in a queue of at most ``queue_max`` (oldest dropped,
@@ -168,8 +187,18 @@ class MQTTSink:
         client_id: str | None = None,
         queue_max: int = 1000,
         max_backoff: float = 30.0,
+        camera: str = "camera",
+        discovery_prefix: str | None = "homeassistant",
     ) -> None:
         self.target = parse_mqtt_url(target) if isinstance(target, str) else target
+        self.camera = camera_slug(camera)
+        if discovery_prefix is not None and (
+            not discovery_prefix or any(c in discovery_prefix for c in "#+")
+        ):
+            raise ParameterError(f"bad MQTT discovery prefix {discovery_prefix!r}")
+        self.discovery_prefix = discovery_prefix
+        self._states: dict[str, str] = {}  # state topic -> last payload (publish on change)
+        self._open_events: set[str] = set()
         self.password_env = password_env
         self.client_id = client_id or f"granvid-{os.getpid()}"
         self.queue: deque[tuple[str, bytes | str, int, bool]] = deque(maxlen=queue_max)
@@ -185,8 +214,39 @@ class MQTTSink:
 
     @property
     def topics(self) -> dict[str, str]:
-        p = self.target.prefix
-        return {"available": f"{p}/available", "events": f"{p}/events", "snapshot": f"{p}/snapshot"}
+        p, cam = self.target.prefix, f"{self.target.prefix}/{self.camera}"
+        return {"available": f"{p}/available", "events": f"{p}/events", "snapshot": f"{p}/snapshot",
+                "motion": f"{cam}/motion", "sudden_change": f"{cam}/sudden_change",
+                "objects": f"{cam}/objects", "attributes": f"{cam}/objects/attributes"}  # fmt: skip
+
+    def discovery(self) -> dict[str, dict[str, Any]]:
+        """Home Assistant discovery topic -> config payload, one per entity of this camera."""
+        if self.discovery_prefix is None:
+            return {}
+        from granvid import __version__
+
+        t, cam, node = self.topics, self.camera, f"granvid_{self.camera}"
+        device = {"identifiers": [node], "name": f"granvid {cam}", "manufacturer": "granvid",
+                  "model": "granvid watch", "sw_version": __version__}  # fmt: skip
+        common = {"availability_topic": t["available"], "payload_available": "online",
+                  "payload_not_available": "offline", "device": device}  # fmt: skip
+        d = self.discovery_prefix
+        return {
+            f"{d}/binary_sensor/{node}/motion/config": {
+                "name": "motion", "unique_id": f"{node}_motion", "device_class": "motion",
+                "state_topic": t["motion"], "payload_on": "ON", "payload_off": "OFF", **common,
+            },
+            f"{d}/binary_sensor/{node}/sudden_change/config": {
+                "name": "sudden change", "unique_id": f"{node}_sudden_change",
+                "state_topic": t["sudden_change"], "payload_on": "ON", "payload_off": "OFF",
+                "icon": "mdi:alert-decagram", **common,
+            },
+            f"{d}/sensor/{node}/objects/config": {
+                "name": "objects", "unique_id": f"{node}_objects", "state_topic": t["objects"],
+                "json_attributes_topic": t["attributes"], "state_class": "measurement",
+                "icon": "mdi:motion-sensor", **common,
+            },
+        }  # fmt: skip
 
     def open(self) -> None:
         try:
@@ -221,6 +281,8 @@ class MQTTSink:
         self._last_error = None
         log.info("MQTT connected to %s", self.target)
         client.publish(self.topics["available"], "online", qos=1, retain=True)
+        for topic, config in self.discovery().items():  # again on every (re)connect, as HA
+            client.publish(topic, _dumps(config), qos=1, retain=True)  # integrations do
         self.connected.set()
         self._flush()
 
@@ -248,10 +310,30 @@ class MQTTSink:
             self.queue.append((topic, payload, qos, retain))
         self._flush()
 
+    def _state(self, key: str, payload: str) -> None:
+        topic = self.topics[key]
+        if self._states.get(topic) != payload:
+            self._states[topic] = payload
+            self._put(topic, payload, 1, True)
+
     def send(self, message: dict[str, Any], snapshot: bytes | None) -> None:
         self._put(self.topics["events"], _dumps(message), 1, False)
-        if snapshot is not None:
+        if snapshot is not None and message["type"] == "new":
             self._put(self.topics["snapshot"], snapshot, 0, True)
+        if message["type"] == "end":
+            self._open_events.discard(message["id"])
+        else:
+            self._open_events.add(message["id"])
+        self._state("sudden_change", "ON" if self._open_events else "OFF")
+
+    def observe(self, index: int, objects: list[dict[str, Any]], jpeg: Any) -> None:
+        """The entities' states from this frame's objects (published when they change)."""
+        counts: dict[str, int] = {}
+        for o in objects:
+            counts[str(o.get("class"))] = counts.get(str(o.get("class")), 0) + 1
+        self._state("motion", "ON" if objects else "OFF")
+        self._state("attributes", _dumps(dict(sorted(counts.items()))))
+        self._state("objects", str(len(objects)))
 
     def close(self, *, timeout: float = 2.0) -> None:
         if self._client is None:
@@ -261,6 +343,8 @@ class MQTTSink:
             self._flush()
             time.sleep(0.02)
         if self.connected.is_set():
+            for key in ("motion", "sudden_change"):  # nothing is seen once we are gone
+                self._client.publish(self.topics[key], "OFF", qos=1, retain=True)
             self._client.publish(
                 self.topics["available"], "offline", qos=1, retain=True
             ).wait_for_publish(1.0)
@@ -403,18 +487,120 @@ class JSONLSink:
             self._writer = None
 
 
+# -- event database ------------------------------------------------------------------------------
+def camera_slug(name: str) -> str:
+    """A camera name usable in MQTT topics, ids and URLs: ``[A-Za-z0-9_-]``, the rest ``_``.
+
+    >>> camera_slug("Front door (2)")
+    'Front_door__2_'
+    """
+    slug = re.sub(r"[^A-Za-z0-9_-]", "_", str(name).strip())
+    if not slug:
+        raise ParameterError(f"camera name {name!r} has no usable character")
+    return slug
+
+
+class DBSink:
+    """Keep the run in the event database (:class:`granvid.store.EventStore`): the run and its
+    camera at :meth:`attach`, every event message with its snapshot / update frames, and every
+    ``live_interval`` seconds the camera's latest annotated frame and objects (what ``granvid
+    serve`` shows live); the open events ended at :meth:`close`, the run's summary at
+    :meth:`finish`. ``store``: an open store or a path (opened by :meth:`attach`, so a bad path
+    fails before the camera is read). An open event gets one more frame every ``clip_every``
+    processed frames, up to :data:`granvid.store.FRAMES_PER_EVENT` (its clip)."""
+
+    name = "db"
+
+    def __init__(self, store: Any, *, camera: str = "camera", live_interval: float = 0.2,
+                 clip_every: int = 2) -> None:  # fmt: skip
+        from granvid.store import EventStore
+
+        if not live_interval >= 0:
+            raise ParameterError(f"live_interval must be >= 0 s, got {live_interval}")
+        if clip_every < 1:
+            raise ParameterError(f"clip_every must be >= 1 frame, got {clip_every}")
+        self.store = store if isinstance(store, EventStore) else EventStore(store)
+        self.camera = camera_slug(camera)
+        self.live_interval, self.clip_every = live_interval, clip_every
+        self._clips: dict[str, list[int]] = {}  # open event -> [frames kept, last frame index]
+        self.run_id = ""
+        self.written = 0
+        self._last_live = -1e9
+        self._last_index: int | None = None
+        self._started = False
+
+    def attach(self, runner: Any) -> None:
+        self.run_id = runner.run_id
+        self.store.start_run(self.run_id, camera=self.camera, command="watch",
+                             source=str(runner.config.source), size=runner.size,
+                             fps=runner.source_fps)  # fmt: skip
+        self._started = True
+
+    def open(self) -> None:
+        if not self._started:
+            raise GranvidError("DBSink.attach(runner) before open()")
+
+    def send(self, message: dict[str, Any], snapshot: bytes | None) -> None:
+        from granvid.store import FRAMES_PER_EVENT
+
+        if message["type"] == "end":
+            self._clips.pop(message["id"], None)
+        elif message["type"] == "new":
+            self._clips[message["id"]] = [int(snapshot is not None), int(message["frame"])]
+        self.store.event(message, camera=self.camera, run_id=self.run_id, jpeg=snapshot)
+        self.written += 1
+        self._clips = {k: v for k, v in self._clips.items() if v[0] < FRAMES_PER_EVENT}
+
+    def observe(self, index: int, objects: list[dict[str, Any]], jpeg: Any) -> None:
+        from granvid.store import FRAMES_PER_EVENT
+
+        self._last_index = index
+        for event_id, clip in self._clips.items():
+            if index - clip[1] >= self.clip_every:
+                self.store.add_frame(event_id, index, jpeg())
+                clip[0] += 1
+                clip[1] = index
+        self._clips = {k: v for k, v in self._clips.items() if v[0] < FRAMES_PER_EVENT}
+        now = time.monotonic()
+        if now - self._last_live >= self.live_interval:
+            self._last_live = now
+            self.store.live(self.camera, frame=index, jpeg=jpeg(), objects=objects)
+
+    def close(self) -> None:
+        if self._started:
+            self.store.end_run(self.run_id, camera=self.camera, at_frame=self._last_index)
+
+    def finish(self, summary: dict[str, Any]) -> None:
+        try:
+            if self._started:
+                self.store.end_run(self.run_id, camera=self.camera, summary=summary,
+                                   at_frame=self._last_index)  # fmt: skip
+        finally:
+            self.store.close()
+
+
 def make_sinks(settings: dict[str, Any], *, password_env: str = "GRANVID_MQTT_PASSWORD") -> list:
     """The sinks ``granvid watch``'s settings ask for (flags and YAML merged, the flat names of
     :func:`~granvid.iot.load_config`): ``gpio_pin`` (+ ``led_ms``), ``mqtt`` (+
-    ``mqtt_client_id``; the password from ``password_env``), ``webhook``, ``jsonl``."""
+    ``mqtt_client_id``, ``mqtt_discovery``; the password from ``password_env``), ``webhook``,
+    ``jsonl``, ``db`` (+ ``db_max_age`` days, ``db_max_mb``); ``camera`` names the camera."""
     s = settings
     sinks: list = []
+    camera = s.get("camera") or "camera"
+    if s.get("db"):
+        from granvid.store import EventStore
+
+        age, mb = s.get("db_max_age"), s.get("db_max_mb")
+        store = EventStore(s["db"], max_age=None if age is None else float(age) * 86400.0,
+                           max_bytes=None if mb is None else int(float(mb) * 2**20))  # fmt: skip
+        sinks.append(DBSink(store, camera=camera))
     if s.get("gpio_pin") is not None:
         sinks.append(LEDSink(int(s["gpio_pin"]), int(s.get("led_ms") or 500)))
     if s.get("mqtt"):
         sinks.append(
-            MQTTSink(s["mqtt"], password_env=password_env, client_id=s.get("mqtt_client_id"))
-        )
+            MQTTSink(s["mqtt"], password_env=password_env, client_id=s.get("mqtt_client_id"),
+                     camera=camera, discovery_prefix=s.get("mqtt_discovery", "homeassistant"))
+        )  # fmt: skip
     if s.get("webhook"):
         sinks.append(WebhookSink(s["webhook"]))
     if s.get("jsonl"):

@@ -11,7 +11,8 @@ each is tested alone (``tests/test_outputs.py``).
 * :class:`ConceptFiles` — ``events.jsonl``, ``frames.csv``, ``objects.csv``, highlights;
 * :class:`TrustFiles` — ``trust.csv`` (and ``frames.csv``, ``trust.png``), flagged frames;
 * :class:`Descriptions` — ``descriptions.jsonl``/``.csv``, ``windows.csv`` (Z-numbers, ch. 6);
-* :class:`TrackLives`, :class:`Report` — ``report.html`` from the other outputs' sections.
+* :class:`TrackLives`, :class:`Report` — ``report.html`` from the other outputs' sections;
+* :class:`EventDB` — events, snapshots and track summaries into the SQLite event database.
 
 Compute packages never write files; everything that does lives here, in :mod:`granvid.io`
 (the low-level writers) or in :mod:`granvid.iot` (alert sinks).
@@ -20,6 +21,7 @@ Compute packages never write files; everything that does lives here, in :mod:`gr
 from granvid.outputs.common import AnnotatedVideo, PictureFiles, Table, tracks_of
 from granvid.outputs.concept import ConceptFiles
 from granvid.outputs.describe import Descriptions
+from granvid.outputs.events_db import EventDB
 from granvid.outputs.report import Report, StageTimes, TrackLives
 from granvid.outputs.segment import CDnetMeasures, MaskFiles
 from granvid.outputs.tracks import MOTMeasures, OTBMeasures, TrackerInfo, TrackFile
@@ -30,6 +32,7 @@ __all__ = [
     "CDnetMeasures",
     "ConceptFiles",
     "Descriptions",
+    "EventDB",
     "MOTMeasures",
     "MaskFiles",
     "OTBMeasures",
