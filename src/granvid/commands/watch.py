@@ -8,8 +8,9 @@ Sinks combine freely: ``--gpio-pin 18 [--led-ms 500]``, ``--mqtt mqtt://user@hos
 file with Frigate-style names (``--config``; flags win). ``--serve`` runs the web dashboard of
 ``granvid serve`` in the same process (``--serve-host``, ``--serve-port``, ``--serve-token``).
 The runner drops frames rather than fall behind, reconnects a camera/stream that drops, and
-on SIGINT/SIGTERM ends open events, flushes and closes every sink. With ``-o OUT`` it writes ``summary.json`` (``frames``, ``events``,
-``event_frames``, ``dropped``, ``fps``, ``cpu_share``, ``latency_ms``).
+on SIGINT/SIGTERM ends open events, flushes and closes every sink. With ``-o OUT`` it writes
+``summary.json`` (``frames``, ``events``, ``event_frames``, ``dropped``, ``fps``,
+``cpu_share``, ``latency_ms``, ``camera``).
 """
 
 from __future__ import annotations
