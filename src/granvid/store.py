@@ -357,7 +357,8 @@ class EventStore:
         if gone:
             with self._lock:
                 try:
-                    self.con.execute("PRAGMA incremental_vacuum")
+                    # executescript steps the pragma to its end (execute frees one page)
+                    self.con.executescript("PRAGMA incremental_vacuum;")
                     self.con.execute("PRAGMA wal_checkpoint(TRUNCATE)")
                 except sqlite3.Error as e:
                     raise StoreError(f"{self.path}: {_why(e)}") from None

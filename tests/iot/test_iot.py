@@ -544,3 +544,95 @@ def test_webhook_posts_concurrently_and_counts_what_it_drops_at_exit(caplog):
     _Gate.gate.set()
     assert _wait_for(lambda: hook.sent == 4, timeout=30) and _Gate.peak == 4
     srv.shutdown()
+
+
+def test_home_assistant_discovery_and_entity_states(video, broker):
+    """MQTT discovery against the real broker: Home Assistant's retained config messages (two
+    binary sensors and an object-count sensor for the camera, one device), and the states
+    behind them follow the replay: motion ON while objects are seen, sudden_change ON while an
+    event is open and OFF once the run ends."""
+    sink = MQTTSink(f"mqtt://127.0.0.1:{broker.port}/granvid", camera="porch")
+    res = _run(video, [sink], camera="porch")
+    # a late subscriber gets the retained configs and the last states (as Home Assistant does
+    # when it starts after granvid)
+    sub, got = _subscribe(broker.port, "#")
+    assert _wait_for(lambda: sum(t.endswith("/config") for t, _, _ in got) >= 3, 10)
+    sub.loop_stop()
+    retained = {t: p for t, p, r in got if r}
+    configs = {t: json.loads(p) for t, p in retained.items() if t.startswith("homeassistant/")}
+    assert set(configs) == {
+        "homeassistant/binary_sensor/granvid_porch/motion/config",
+        "homeassistant/binary_sensor/granvid_porch/sudden_change/config",
+        "homeassistant/sensor/granvid_porch/objects/config",
+    }
+    for c in configs.values():
+        assert c["availability_topic"] == "granvid/available"
+        assert c["device"]["identifiers"] == ["granvid_porch"]
+        assert c["unique_id"].startswith("granvid_porch_") and c["state_topic"] in retained
+    assert configs["homeassistant/binary_sensor/granvid_porch/motion/config"]["device_class"] == (
+        "motion"
+    )
+    assert retained["granvid/porch/sudden_change"] == b"OFF"  # ended with the run
+    assert retained["granvid/available"] == b"offline"
+    assert retained["granvid/porch/objects"].isdigit()
+    assert set(json.loads(retained["granvid/porch/objects/attributes"])) <= {
+        "ContMov", "RndMov", "SuddChng"}  # fmt: skip
+    assert res["events"] >= 1
+
+
+def test_home_assistant_states_while_running(video, broker):
+    """While the replay runs, sudden_change goes ON with the first new event (before its end)
+    and motion ON when objects are seen; discovery off sends no config."""
+    sub, got = _subscribe(broker.port, "#")
+    sink = MQTTSink(f"mqtt://127.0.0.1:{broker.port}/granvid", camera="yard",
+                    discovery_prefix=None)  # fmt: skip
+    _run(video, [sink], camera="yard")
+    _wait_for(lambda: [p for t, p, _ in got if t == "granvid/available"][-1:] == [b"offline"], 10)
+    sub.loop_stop()
+    seq = [(t, p) for t, p, _ in got if t in ("granvid/events", "granvid/yard/sudden_change")]
+    first_on = seq.index(("granvid/yard/sudden_change", b"ON"))
+    first_new = next(i for i, (t, p) in enumerate(seq)
+                     if t == "granvid/events" and json.loads(p)["type"] == "new")  # fmt: skip
+    assert first_new < first_on  # the state follows the event message
+    assert b"ON" in [p for t, p, _ in got if t == "granvid/yard/motion"]
+    assert not any(t.startswith("homeassistant/") for t, _, _ in got)
+
+
+def test_the_event_database_gets_what_the_other_sinks_get(video, tmp_path):
+    """watch --db: one row per event with the same ids as the JSON lines, each with its
+    snapshot, the camera's live frame and objects while it ran, the run's summary at the end."""
+    from granvid.iot import DBSink
+    from granvid.store import EventStore
+
+    jl = JSONLSink(tmp_path / "events.jsonl")
+    db = DBSink(tmp_path / "events.db", camera="porch", live_interval=0.0)
+    res = _run(video, [jl, db], camera="porch")
+    msgs = [json.loads(x) for x in (tmp_path / "events.jsonl").read_text().splitlines()]
+    s = EventStore(tmp_path / "events.db", readonly=True)
+    rows = {e["id"]: e for e in s.events()}
+    assert set(rows) == {m["id"] for m in msgs if m["type"] == "new"} and len(rows) == res["events"]
+    for m in msgs:
+        e = rows[m["id"]]
+        if m["type"] == "new":
+            assert (e["start_frame"], e["change_frame"], e["box"]) == (
+                m["start_frame"], m["change_frame"], m["box"])  # fmt: skip
+            assert s.snapshot(m["id"])[:2] == b"\xff\xd8"
+        if m["type"] == "end":
+            assert e["end_frame"] == m["frame"] and e["state"] == "ended"
+    (cam,) = s.cameras()
+    assert (cam["name"], cam["status"], cam["has_frame"]) == ("porch", "offline", True)
+    assert cam["frame"] == 119  # the live frame was refreshed to the last processed frame
+    (run,) = s.runs()
+    assert run["summary"]["events"] == res["events"] and run["ended_at"] is not None
+    s.close()
+
+
+def test_watch_cli_with_a_bad_database_path_fails_before_reading(video, tmp_path):
+    bad = str(tmp_path / "no" / "ev.db")
+    r = subprocess.run([sys.executable, "-m", "granvid", "watch", str(video), "--db", bad],
+                       capture_output=True, text=True)  # fmt: skip
+    assert r.returncode == 1 and "folder" in r.stderr and "does not exist" in r.stderr
+    assert "Traceback" not in r.stderr
+    r = subprocess.run([sys.executable, "-m", "granvid", "watch", str(video), "--serve"],
+                       capture_output=True, text=True)  # fmt: skip
+    assert r.returncode == 2 and "--serve needs --db" in r.stderr

@@ -62,8 +62,11 @@ def configure(p: argparse.ArgumentParser) -> None:
     p.add_argument("--db", help="SQLite event database: events, snapshots, live frames")
     p.add_argument("--db-max-age", type=float, metavar="DAYS", help="delete older events")
     p.add_argument("--db-max-mb", type=float, metavar="MB", help="keep the database this small")
-    p.add_argument("--serve", action="store_true",
-                   help="run the web dashboard (granvid serve) in this process; needs --db")
+    p.add_argument(
+        "--serve",
+        action="store_true",
+        help="run the web dashboard (granvid serve) in this process; needs --db",
+    )
     from granvid.commands.serve import add_bind_args
 
     add_bind_args(p, "serve-")

@@ -1,7 +1,9 @@
-"""Live runner and alert sinks (book ch. 7 IoT): GPIO LED, MQTT, webhook, JSON lines."""
+"""Live runner and alert sinks (book ch. 7 IoT): GPIO LED, MQTT (with Home Assistant
+discovery), webhook, JSON lines, the event database."""
 
 from granvid.iot.runner import LiveRunner, WatchConfig, event_message, is_live, load_config
 from granvid.iot.sinks import (
+    DBSink,
     JSONLSink,
     LEDSink,
     MQTTSink,
@@ -20,6 +22,7 @@ __all__ = [
     "MQTTSink",
     "WebhookSink",
     "JSONLSink",
+    "DBSink",
     "make_sinks",
     "parse_mqtt_url",
 ]

@@ -157,8 +157,15 @@ def load_config(path: str | Path) -> dict[str, Any]:
     if not isinstance(doc, dict):
         raise ParameterError(f"{p}: expected a mapping at the top level")
     fields = {  # each section's keys (cameras: a name -> {path})
-        "mqtt": {"host", "port", "user", "topic_prefix", "client_id", "password",
-                 "discovery_prefix"},
+        "mqtt": {
+            "host",
+            "port",
+            "user",
+            "topic_prefix",
+            "client_id",
+            "password",
+            "discovery_prefix",
+        },
         "gpio": {"pin", "led_ms"},
         "webhook": {"url"},
         "jsonl": {"path"},

@@ -77,15 +77,24 @@ def serve(
     port: int = 8000,
     token: str | None = None,
 ) -> None:
-    """Serve the dashboard until interrupted (SIGINT/SIGTERM: uvicorn's clean shutdown)."""
-    from granvid.serve.app import create_app
+    """Serve the dashboard until SIGINT or SIGTERM, then shut uvicorn down cleanly (open
+    requests finished, the MJPEG streams closed) and return."""
+    import signal
 
-    token = check_bind(host, port, token)
-    app = create_app(db, results, token=token)
-    _check_free(host, port)
-    import uvicorn
-
-    uvicorn.Server(_config(app, host, port)).run()
+    stop = threading.Event()
+    old = {
+        sig: signal.signal(sig, lambda *_: stop.set()) for sig in (signal.SIGINT, signal.SIGTERM)
+    }
+    server = BackgroundServer(db, results, host=host, port=port, token=token)
+    try:
+        server.start()
+        while not stop.wait(0.5):
+            if not server.thread.is_alive():
+                raise GranvidError(f"the dashboard on {server.url} stopped")
+    finally:
+        server.stop()
+        for sig, h in old.items():
+            signal.signal(sig, h)
 
 
 class BackgroundServer:
