@@ -89,30 +89,8 @@ def _free_port():
 
 @pytest.mark.slow
 def test_batch_on_a_dask_scheduler_with_two_workers(scenes, tmp_path, capsys):
-    dask = shutil.which("dask", path=str(Path(sys.executable).parent))
-    assert dask, "the dask command comes with distributed"
-    port = _free_port()
-    addr = f"tcp://127.0.0.1:{port}"
-    procs = [subprocess.Popen([dask, "scheduler", "--host", "127.0.0.1", "--port", str(port),
-                               "--no-dashboard"], stdout=subprocess.DEVNULL,
-                              stderr=subprocess.DEVNULL)]  # fmt: skip
+    addr, procs = _cluster(_free_port(), [[], []])
     try:
-        from distributed import Client
-
-        for _ in range(2):
-            procs.append(subprocess.Popen(
-                [dask, "worker", addr, "--nthreads", "1", "--no-dashboard"],
-                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))  # fmt: skip
-        deadline = time.monotonic() + 60
-        while True:  # wait for the scheduler, then for both workers
-            try:
-                with Client(addr, timeout="2s") as c:
-                    c.wait_for_workers(2, timeout=max(1.0, deadline - time.monotonic()))
-                break
-            except OSError:
-                if time.monotonic() > deadline:
-                    raise
-                time.sleep(0.5)
         out = tmp_path / "s"
         rc = main(["batch", str(scenes / "s*"), "conceptualize", "-o", str(out),
                    "--scheduler", addr])  # fmt: skip
@@ -127,6 +105,88 @@ def test_batch_on_a_dask_scheduler_with_two_workers(scenes, tmp_path, capsys):
             p.terminate()
         for p in procs:
             p.wait(timeout=30)
+
+
+def _cluster(port, workers):
+    """A ``dask scheduler`` and ``dask worker`` processes (``workers``: extra flags each) on
+    loopback, started with Dask's own commands; returns them once every worker has joined."""
+    from distributed import Client
+
+    dask = shutil.which("dask", path=str(Path(sys.executable).parent))
+    assert dask, "the dask command comes with distributed"
+    addr = f"tcp://127.0.0.1:{port}"
+    procs = [subprocess.Popen([dask, "scheduler", "--host", "127.0.0.1", "--port", str(port),
+                               "--no-dashboard"], stdout=subprocess.DEVNULL,
+                              stderr=subprocess.DEVNULL)]  # fmt: skip
+    for flags in workers:
+        procs.append(subprocess.Popen(
+            [dask, "worker", addr, "--nthreads", "1", "--no-dashboard", *flags],
+            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))  # fmt: skip
+    deadline = time.monotonic() + 60
+    while True:
+        try:
+            with Client(addr, timeout="2s") as c:
+                c.wait_for_workers(len(workers), timeout=max(1.0, deadline - time.monotonic()))
+            return addr, procs
+        except OSError:
+            if time.monotonic() > deadline:
+                raise
+            time.sleep(0.5)
+
+
+@pytest.mark.slow
+def test_a_worker_killed_mid_run_loses_no_source(tmp_path, capsys):
+    """Two workers each busy with a source; one is killed (SIGKILL, no nanny to bring it
+    back): the scheduler runs its task again on the other worker, every source ends ``ok``
+    once in batch.csv, with complete results."""
+    import threading
+
+    from granvid.synth import make_scene
+
+    src = tmp_path / "videos"
+    for i in range(4):
+        make_scene("multi", frames=90, seed=i).write(src / f"cam{i}")
+    addr, procs = _cluster(_free_port(), [["--no-nanny"], ["--no-nanny"]])
+    out = tmp_path / "out"
+    result = {}
+    try:
+        th = threading.Thread(
+            target=lambda: result.update(
+                rc=main(
+                    [
+                        "batch",
+                        str(src),
+                        "analyze",
+                        "--no-video",
+                        "-o",
+                        str(out),
+                        "--scheduler",
+                        addr,
+                    ]
+                )
+            )
+        )
+        th.start()
+        started = lambda: [d for d in out.glob("cam*") if d.is_dir()]  # noqa: E731
+        deadline = time.monotonic() + 120
+        while len(started()) < 2 and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert len(started()) >= 2, "both workers should have started a source"
+        assert not any((d / "summary.json").exists() for d in started())  # mid-task
+        procs[1].kill()
+        th.join(600)
+        assert result.get("rc") == 0, capsys.readouterr().err
+    finally:
+        for p in procs[::-1]:
+            p.terminate()
+        for p in procs:
+            p.wait(timeout=30)
+    lines = list(csv.DictReader((out / "batch.csv").open()))
+    assert sorted(Path(r["source"]).name for r in lines) == [f"cam{i}" for i in range(4)]
+    assert {r["status"] for r in lines} == {"ok"}
+    for i in range(4):
+        s = json.loads((out / f"cam{i}" / "summary.json").read_text())
+        assert s["command"] == "analyze" and s["frames"] == 90 and "error" not in s
 
 
 def test_batch_bad_scheduler_and_options(scenes, tmp_path, capsys):

@@ -254,3 +254,48 @@ def test_serve_cli_starts_stops_and_refuses_bad_input(tmp_path):
         p.send_signal(signal.SIGTERM)
         out, err = p.communicate(timeout=30)
     assert p.returncode == 0 and "Traceback" not in err
+
+
+def test_watch_serve_and_analyze_db_share_one_database(served, tmp_path):
+    """``granvid watch --db F --serve`` shows its camera live on its own dashboard while it
+    runs; ``granvid analyze --db F`` adds an archive run (events, snapshots, tracks) to the
+    same file."""
+    video = Path(served["db"]).parent / "scene" / "video.mp4"
+    db = tmp_path / "ev.db"
+    port = _free_port()
+    p = subprocess.Popen(
+        [sys.executable, "-m", "granvid", "watch", str(video), "--db", str(db), "--camera",
+         "porch", "--serve", "--serve-port", str(port), "--speed", "1", "--every-frame"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)  # fmt: skip
+    try:
+
+        def live():
+            code, _, body, _ = _get(f"http://127.0.0.1:{port}/api/cameras/porch")
+            return code == 200 and json.loads(body)["status"] == "online" and json.loads(
+                body)["has_frame"]  # fmt: skip
+
+        _until(live, 120)
+        code, kind, body, _ = _get(f"http://127.0.0.1:{port}/api/cameras/porch/latest.jpg")
+        assert code == 200 and body[:2] == b"\xff\xd8"
+        out, err = p.communicate(timeout=300)
+    finally:
+        if p.poll() is None:
+            p.kill()
+    assert p.returncode == 0, err
+    assert f"dashboard on http://127.0.0.1:{port}/" in out
+    r = subprocess.run([sys.executable, "-m", "granvid", "analyze", str(video), "--db", str(db),
+                        "--camera", "archive", "--no-video", "-o", str(tmp_path / "a")],
+                       capture_output=True, text=True)  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    s = EventStore(db, readonly=True)
+    runs = {x["camera"]: x for x in s.runs()}
+    assert set(runs) == {"porch", "archive"}
+    assert runs["archive"]["command"] == "analyze" and runs["archive"]["summary"]["frames"] == 120
+    summary = json.loads((tmp_path / "a" / "summary.json").read_text())
+    assert summary["files"]["db"] == str(db) and summary["db_run"] == runs["archive"]["id"]
+    archive = s.events(camera="archive")
+    assert len(archive) == summary["events"] >= 1
+    assert all(s.snapshot(e["id"])[:2] == b"\xff\xd8" for e in archive)
+    tracks = s.track_rows(runs["archive"]["id"])
+    assert len(tracks) == summary["tracks"] and all(t["frames"] > 0 for t in tracks)
+    s.close()
