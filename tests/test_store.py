@@ -187,3 +187,32 @@ def test_a_read_only_connection_cannot_write(tmp_path, store):
     with pytest.raises(StoreError, match="read-only"):
         r.event(_msg(1), camera="porch", run_id="r")
     r.close()
+
+
+def test_two_writers_take_turns(tmp_path):
+    """Two watch processes on one file (two cameras): every write lands, none fails busy."""
+    path = tmp_path / "events.db"
+    stores = [EventStore(path) for _ in range(2)]
+    for k, s in enumerate(stores):
+        s.start_run(f"r{k}", camera=f"cam{k}", command="watch", source=str(k))
+    errors = []
+
+    def write(k):
+        try:
+            for i in range(200):
+                m = _msg(i)
+                m["id"] = f"r{k}-{i}"
+                stores[k].event(m, camera=f"cam{k}", run_id=f"r{k}", jpeg=b"j")
+        except Exception as e:  # noqa: BLE001 - recorded for the assertion
+            errors.append(e)
+
+    threads = [threading.Thread(target=write, args=(k,)) for k in range(2)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join(60)
+    assert errors == []
+    assert stores[0].count() == 400
+    assert {c["name"]: c["events"] for c in stores[0].cameras()} == {"cam0": 200, "cam1": 200}
+    for s in stores:
+        s.close()
