@@ -216,3 +216,18 @@ def test_two_writers_take_turns(tmp_path):
     assert {c["name"]: c["events"] for c in stores[0].cameras()} == {"cam0": 200, "cam1": 200}
     for s in stores:
         s.close()
+
+
+def test_the_writer_applies_its_retention_by_itself(tmp_path, monkeypatch):
+    import granvid.store as st
+
+    s = EventStore(tmp_path / "events.db", max_age=3600.0)
+    s.start_run("r", camera="porch", command="watch", source="0")
+    for i in range(3):
+        s.event(_msg(i, t=time.time() - 7200), camera="porch", run_id="r")
+        s.event(_msg(i, "end"), camera="porch", run_id="r")
+    assert s.count() == 3  # not yet: a pass runs at most once a minute
+    monkeypatch.setattr(st, "PRUNE_EVERY", 0.0)
+    s.event(_msg(9), camera="porch", run_id="r")
+    assert [e["id"] for e in s.events()] == ["r-9"] and s.pruned == 3
+    s.close()

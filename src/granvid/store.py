@@ -132,6 +132,7 @@ class EventStore:
         self._lock = threading.Lock()
         self._local = threading.local()
         self._last_prune = time.monotonic()
+        self._pruning = False
         self.pruned = 0
         if readonly:
             if not self.path.is_file():
@@ -216,7 +217,8 @@ class EventStore:
                     raise
             except sqlite3.Error as e:
                 raise StoreError(f"{self.path}: write failed: {_why(e)}") from None
-        if (self.max_age or self.max_bytes) and time.monotonic() - self._last_prune > PRUNE_EVERY:
+        due = time.monotonic() - self._last_prune > PRUNE_EVERY
+        if (self.max_age or self.max_bytes) and due and not self._pruning:
             self.prune()
 
     # -- writing -------------------------------------------------------------------------------
@@ -337,7 +339,16 @@ class EventStore:
         of no camera left) until the live pages fit ``max_bytes``. Returns the events deleted."""
         max_age = self.max_age if max_age is None else max_age
         max_bytes = self.max_bytes if max_bytes is None else max_bytes
-        self._last_prune = time.monotonic()
+        self._pruning = True
+        try:
+            gone = self._prune(max_age, max_bytes)
+        finally:
+            self._pruning = False
+            self._last_prune = time.monotonic()
+        self.pruned += gone
+        return gone
+
+    def _prune(self, max_age: float | None, max_bytes: int | None) -> int:
         gone = 0
         if max_age:
             before = self.count()
@@ -362,7 +373,6 @@ class EventStore:
                     self.con.execute("PRAGMA wal_checkpoint(TRUNCATE)")
                 except sqlite3.Error as e:
                     raise StoreError(f"{self.path}: {_why(e)}") from None
-        self.pruned += gone
         return gone
 
     # -- reading -------------------------------------------------------------------------------

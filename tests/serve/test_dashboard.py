@@ -299,3 +299,23 @@ def test_watch_serve_and_analyze_db_share_one_database(served, tmp_path):
     tracks = s.track_rows(runs["archive"]["id"])
     assert len(tracks) == summary["tracks"] and all(t["frames"] > 0 for t in tracks)
     s.close()
+
+
+def test_a_database_that_breaks_while_served_is_a_503_not_a_traceback(tmp_path):
+    import sqlite3
+
+    EventStore(tmp_path / "e.db").close()
+    server = BackgroundServer(tmp_path / "e.db", port=0).start()
+    try:
+        assert _get(server.url + "api/events")[0] == 200
+        con = sqlite3.connect(tmp_path / "e.db")
+        con.execute("DROP TABLE frames")
+        con.execute("DROP TABLE events")
+        con.commit()
+        con.close()
+        code, kind, body, _ = _get(server.url + "api/events")
+        assert code == 503 and kind == "application/json"
+        detail = json.loads(body)["detail"]
+        assert "e.db: cannot be read" in detail and "\n" not in detail
+    finally:
+        server.stop()

@@ -29,6 +29,7 @@ from __future__ import annotations
 import csv
 import json
 import secrets
+import sqlite3
 import time
 from importlib import resources
 from pathlib import Path
@@ -121,6 +122,11 @@ def create_app(
     @app.exception_handler(StoreError)
     async def store_error(request: Request, exc: StoreError) -> JSONResponse:
         return JSONResponse({"detail": str(exc)}, status_code=503)
+
+    @app.exception_handler(sqlite3.Error)
+    async def sqlite_error(request: Request, exc: sqlite3.Error) -> JSONResponse:
+        where = store.path if store is not None else "the event database"
+        return JSONResponse({"detail": f"{where}: cannot be read: {exc}"}, status_code=503)
 
     @app.middleware("http")
     async def guard(request: Request, call_next: Any) -> Any:
