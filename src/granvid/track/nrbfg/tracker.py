@@ -104,6 +104,26 @@ def _contains(values, tables, member, out):  # pragma: no cover - compiled
 
 
 @njit(cache=True)
+def _spread_boxes(stats, small, s, out):  # pragma: no cover - compiled
+    """Set the pixels of every region's box (``stats`` rows x, y, w, h, area; row 0 the
+    background) of at least ``small`` px, scaled by ``s`` about its centre; the pixels whose
+    centres lie in the clipped box, as :meth:`granvid.types.Box.pixel_slices` (the same float
+    operations)."""
+    H, W = out.shape
+    for k in range(1, stats.shape[0]):
+        if stats[k, 4] < small:
+            continue
+        x, y, w, h = float(stats[k, 0]), float(stats[k, 1]), float(stats[k, 2]), float(stats[k, 3])
+        bx, by, bw, bh = x + w / 2 - s * w / 2, y + h / 2 - s * h / 2, s * w, s * h
+        x0, y0 = min(max(bx, 0.0), W), min(max(by, 0.0), H)
+        x1, y1 = min(max(bx + bw, 0.0), W), min(max(by + bh, 0.0), H)
+        cy1, cx1 = y0 + (y1 - y0), x0 + (x1 - x0)  # Box.from_xyxy, then its y1 / x1
+        r0, r1 = int(np.floor(y0 + 0.5)), int(np.floor(cy1 + 0.5))
+        c0, c1 = int(np.floor(x0 + 0.5)), int(np.floor(cx1 + 0.5))
+        out[r0 : max(r1, r0), c0 : max(c1, c0)] = True
+
+
+@njit(cache=True)
 def _regions_holding(lab, low, big, out):  # pragma: no cover - compiled
     """``out[i]``: pixel ``i``'s region (``lab``) is ``big`` and holds some ``low`` pixel."""
     has = np.zeros(big.size, np.bool_)
@@ -183,17 +203,10 @@ class RuleBaseTracker:
         are not added, or a region decided object would widen the location it is decided in,
         frame after frame."""
         k = self.config.join
-        grouped = cv2.dilate(diff.astype(np.uint8), np.ones((k, k), np.uint8)) if k > 1 else diff
+        grouped = cv2.dilate(diff.view(np.uint8), np.ones((k, k), np.uint8)) if k > 1 else diff
         n, _, stats = regions(grouped)
-        small = max(4, self.config.min_area // 4)
         out = np.zeros((H, W), bool)
-        s = self.config.spread
-        for x, y, w, h, a in stats[1:]:
-            if a < small:
-                continue
-            g = Box(x + w / 2 - s * w / 2, y + h / 2 - s * h / 2, s * w, s * h)
-            rs, cs = g.pixel_slices(W, H)
-            out[rs, cs] = True
+        _spread_boxes(stats, max(4, self.config.min_area // 4), float(self.config.spread), out)
         return out
 
     def _pixel_codes(self, img, depth, tau, d_change, spl) -> np.ndarray:
