@@ -26,6 +26,7 @@ once (the answer sets a cookie, so the page, its images and links work after tha
 
 from __future__ import annotations
 
+import asyncio
 import csv
 import json
 import secrets
@@ -186,10 +187,13 @@ def create_app(
         if s.camera_jpeg(name) is None:
             raise HTTPException(404, f"no camera {name!r}")
 
-        def parts():  # noqa: ANN202 - a generator of multipart chunks
+        async def parts():  # noqa: ANN202 - an async generator of multipart chunks
+            # async: a viewer holds no worker thread while it waits for the next frame
+            from starlette.concurrency import run_in_threadpool
+
             last = None
             while True:
-                got = s.camera_jpeg(name)
+                got = await run_in_threadpool(s.camera_jpeg, name)
                 if got is None:
                     return
                 data, when = got
@@ -197,7 +201,7 @@ def create_app(
                     last = when
                     yield (b"--frame\r\nContent-Type: image/jpeg\r\nContent-Length: "
                            + str(len(data)).encode() + b"\r\n\r\n" + data + b"\r\n")  # fmt: skip
-                time.sleep(1.0 / MJPEG_FPS)
+                await asyncio.sleep(1.0 / MJPEG_FPS)
 
         return StreamingResponse(parts(), media_type="multipart/x-mixed-replace; boundary=frame")
 
