@@ -112,3 +112,37 @@ def test_streaming_memory_is_bounded_and_bad_config():
         Conceptualizer(cont_max=0.95)
     with pytest.raises(ParameterError):
         Conceptualizer(reference="corner")
+
+
+def test_eq_7_5_sets_per_motion_granule_are_a_switch():
+    """``sets="granules"`` (SPEC §7.2 literal): the sets list motion granules, each placed by
+    its own slice centroids; on the sudden-change scene the per-object default finds the car's
+    stop, the literal reading (jittering fragment centroids) does not."""
+    from granvid.concept.conceptualizer import _minor_axis_quiet
+    from granvid.concept.entropy import membership
+    from granvid.granules.motion import displacements
+
+    _, objects = _run("sudden-change", 0, frames=80)
+    cz = Conceptualizer(sets="granules")
+    seen = []
+    grow = cz.granulator.update
+    cz.granulator.update = lambda img: seen.append(grow(img)) or seen[-1]
+    s = make_scene("sudden-change", frames=80, seed=0)
+    literal, checked = [], 0
+    for t in range(80):
+        fc = cz.update(Frame(t, t / 15, s.render(t)[0]))
+        literal.append(fc)
+        g = seen[-1]
+        for j in range(0 if g is None else len(g)):
+            m = membership(_minor_axis_quiet(displacements(g.centroid[j]), 1.0))
+            assert (j in fc.sets["lower_object"]) == m.lower_object
+            assert (j in fc.sets["upper_background"]) == m.upper_background
+            checked += 1
+    assert checked > 100
+    ids = [(set(fc.sets.get("upper_object", [])), {o.id for o in fc.objects}) for fc in objects]
+    assert all(a <= b for a, b in ids) and any(a for a, _ in ids)  # the default: object ids
+    n_granules = max(max(fc.sets.get("upper_object", []), default=-1) for fc in literal)
+    assert n_granules >= 10  # granule indices, more than there are objects
+    assert len(_events(objects)) >= 1 and len(_events(literal)) == 0
+    with pytest.raises(ParameterError, match="sets must be"):
+        Conceptualizer(sets="frames")

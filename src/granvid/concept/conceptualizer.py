@@ -83,6 +83,16 @@ class ConceptConfig:
     book's P rule instead of ``P_max`` (see :mod:`granvid.granules.motion` for why it is off).
     ``masks``: attach each object's lower (current pair) / upper (all pairs) pixels to its
     Track (costs a pass per object).
+    ``sets``: what the rough sets of Eq. 7.5 are formed over. **[decision]** ``"objects"``
+    (default): each moving object's displacements (from ``reference``) place the object in
+    ``low(O_t)``, ``upp(O_t)``, ``low(B_t)``, ``upp(B_t)``; ``FrameConcept.sets`` lists object
+    ids. ``"granules"`` (SPEC §7.2 read literally: "for each motion granule M"): every motion
+    granule is placed by the displacements of its own slice centroids (Eq. 7.4), ``sets`` lists
+    granule indices (``0..len(granules)−1``, the frame's :class:`MotionGranules` order), and an
+    object — Algorithm 5's group, formed around its largest granule — takes that granule's
+    membership in Algorithm 6 (ME stays the object's). The granule centroids of a textured
+    object jitter (``reference``), so the literal reading places fewer granules in
+    ``low(O_t)``; ``docs/results/ch7.md`` measures both.
     """
 
     P_max: int = 6
@@ -110,6 +120,7 @@ class ConceptConfig:
     event_hold: int = 3
     match_iou: float = 0.1
     masks: bool = False
+    sets: str = "objects"
 
 
 @dataclass
@@ -159,6 +170,8 @@ class Conceptualizer:
             raise ParameterError(f"reference must be 'bbox' or 'centroid', got {c.reference!r}")
         if not 0 <= c.cont_max < c.sudden_min <= 1:
             raise ParameterError("need 0 <= cont_max < sudden_min <= 1")
+        if c.sets not in ("objects", "granules"):
+            raise ParameterError(f"sets must be 'objects' or 'granules', got {c.sets!r}")
         self.config = c
         self.granulator = MotionGranulator(
             P_max=c.P_max,
@@ -288,12 +301,25 @@ class Conceptualizer:
         sets: dict[str, list[int]] = {
             k: [] for k in ("lower_object", "upper_object", "lower_background", "upper_background")
         }
+        granule_mem = None
+        if c.sets == "granules":  # Eq. 7.5 per motion granule, from its own slice centroids
+            granule_mem = [
+                membership(_minor_axis_quiet(displacements(g.centroid[j]), c.sign_tol))
+                for j in range(len(g))
+            ]
+            for j, m in enumerate(granule_mem):
+                for k in sets:
+                    if getattr(m, k):
+                        sets[k].append(j)
         for gr, i, ab, nb, (cen, ext) in zip(groups, ids, all_boxes, now_boxes, parts):
             d = _minor_axis_quiet(displacements(cen), c.sign_tol)
             me, info = motion_entropy(
                 d, mode=c.me_mode, rel_tol=c.rel_tol, sc_deadzone=c.sc_deadzone
             )
-            mem = membership(d)
+            if granule_mem is None:
+                mem = membership(d)
+            else:  # the group's largest granule (Algorithm 5 places it first)
+                mem = granule_mem[int(gr[np.argmax(g.size[gr])])]
             if mem.lower_object:
                 self._continuous[i] = index
             was_continuous = index - self._continuous.get(i, -(10**9)) <= c.P_max
@@ -318,7 +344,7 @@ class Conceptualizer:
             info["at_border"] = bool(at_border)
             info["reversal"] = turned
             info["change_frame"] = index - change_offset(d) + 1
-            for k in sets:
+            for k in sets if granule_mem is None else ():
                 if getattr(mem, k):
                     sets[k].append(i)
             box = Box(float(nb[0]), float(nb[1]), float(nb[2] - nb[0]), float(nb[3] - nb[1]))
