@@ -149,6 +149,75 @@ def test_concept_files_and_report_from_a_real_conceptualizer(tmp_path):
     assert "Motion entropy over time" in (tmp_path / "report.html").read_text()
 
 
+def test_concept_report_scores_labelled_events_and_shows_its_thresholds(tmp_path):
+    """``--gt-events``: the summary and the report say how many labelled changes an event found
+    (±2 frames); the ME plot's lines are the thresholds the conceptualizer decides by; every
+    highlight JPEG carries its frame and timecode."""
+    import re
+
+    import cv2
+
+    from granvid.concept import Conceptualizer
+    from granvid.synth import make_scene
+
+    scene = make_scene("sudden-change", frames=80, seed=0)
+    labelled = sorted(e["frame"] for e in scene.sudden_events)
+    cz = Conceptualizer(sudden_min=0.85)
+    concept = o.ConceptFiles(tmp_path, end=cz.close, thresholds=(0.2, 0.85),
+                             labelled=[*labelled, 79])  # fmt: skip
+    report = o.Report(tmp_path / "report.html", "t", [concept])
+    frames = [Frame(t, t / 15, scene.render(t)[0]) for t in range(80)]
+    stats = run_frames(frames, cz.update, [concept, report], show_progress=False)
+    found = sum(any(abs(g - f) <= 2 for g in stats.keys["event_frames"]) for f in labelled)
+    assert found >= 1 and stats.keys["labelled_found"] == found  # frame 79: nothing there
+    assert stats.keys["labelled_events"] == [*labelled, 79]
+    report.finish({"frames": 80, **stats.keys})
+    html = (tmp_path / "report.html").read_text()
+    assert f"Found {found} of {len(labelled) + 1} labelled events" in html
+    assert re.search(r"labelled events found \(±2\)\s*<b>" + f"{found} of", html)
+    assert "highlight frames (ME &gt; 0.85)" in html or "highlight frames (ME > 0.85)" in html
+    jpgs = sorted((tmp_path / "highlights").glob("*.jpg"))
+    assert jpgs
+    # the stamp: a dark box with light text in the bottom-left corner of every highlight
+    corner = cv2.imread(str(jpgs[0]))[-12:, :60].astype(int)
+    assert corner.min() < 40 and corner.max() > 200
+
+
+@pytest.mark.parametrize("background", [0, 255, 128])
+def test_frame_labels_are_legible_on_light_and_dark_frames(background):
+    from granvid.io.writers import annotate, stamp
+
+    img = np.full((120, 160, 3), background, np.uint8)
+    tracks = [Track(k, Box(10 + 45 * k, 50, 30, 30), motion_class=c)
+              for k, c in enumerate(("ContMov", "RndMov", "SuddChng"))]  # fmt: skip
+    out = stamp(annotate(img, tracks, frame_index=7, color_by="class", label="EVENT"), "00:00:01")
+    luma = out @ np.array([0.299, 0.587, 0.114])
+    for x, y in [(2, 2), *[(12 + 45 * k, 42) for k in range(3)], (2, 112)]:
+        patch = luma[max(y - 4, 0) : y + 6, x : x + 40]  # each label: text against its box
+        assert patch.max() - patch.min() > 120, (x, y)
+
+
+def test_event_frames_from_a_scene_a_list_or_lines(tmp_path):
+    from granvid.errors import FormatError
+    from granvid.io.groundtruth import read_event_frames
+    from granvid.synth import make_scene
+
+    scene = make_scene("sudden-change", frames=80, seed=0)
+    scene.write(tmp_path / "s")
+    assert read_event_frames(tmp_path / "s" / "gt.json") == sorted(
+        {e["frame"] for e in scene.sudden_events})  # fmt: skip
+    (tmp_path / "l.json").write_text('[30, 12, {"frame": 5}]')
+    assert read_event_frames(tmp_path / "l.json") == [5, 12, 30]
+    (tmp_path / "e.txt").write_text("# labelled\n40\n\n7  # a stop\n")
+    assert read_event_frames(tmp_path / "e.txt") == [7, 40]
+    (tmp_path / "bad.txt").write_text("7\nten\n")
+    with pytest.raises(FormatError, match="bad.txt:2: expected one frame number"):
+        read_event_frames(tmp_path / "bad.txt")
+    (tmp_path / "bad.json").write_text('{"events": 3}')
+    with pytest.raises(FormatError, match="bad.json"):
+        read_event_frames(tmp_path / "bad.json")
+
+
 class _Source:
     """A VideoSource stand-in: frames, then maybe an error."""
 

@@ -306,3 +306,25 @@ def headline(prefix: str, summary: Mapping, keys: Iterable[str]) -> str:
         if v is not None:
             line += f"  {k}={v:.3f}" if isinstance(v, float) else f"  {k}={v}"
     return line
+
+
+def add_events_gt_arg(p: argparse.ArgumentParser) -> None:
+    """``--gt-events FILE``: labelled sudden-change frames to score the events against."""
+    p.add_argument(
+        "--gt-events", metavar="FILE",
+        help="labelled sudden-change frames (a granvid scene's gt.json, a JSON list or one "
+        "frame per line): the report and summary.json say how many events found them (±2)",
+    )  # fmt: skip
+
+
+def concept_files(args: argparse.Namespace, out: Path, src, conceptualizer, **kw):  # noqa: ANN001, ANN201
+    """The verb's :class:`~granvid.outputs.ConceptFiles` with the thresholds its
+    conceptualizer decides by (``cont_max``, ``sudden_min``) and the ``--gt-events``."""
+    from granvid import outputs as o
+    from granvid.io.groundtruth import read_event_frames
+
+    inner = getattr(conceptualizer, "inner", conceptualizer)  # a clutter filter wraps one
+    c = inner.config
+    labelled = read_event_frames(args.gt_events) if getattr(args, "gt_events", None) else None
+    return o.ConceptFiles(out, scale=src.scale, thresholds=(c.cont_max, c.sudden_min),
+                          labelled=labelled, **kw)  # fmt: skip

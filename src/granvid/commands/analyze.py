@@ -26,6 +26,7 @@ def configure(p: argparse.ArgumentParser) -> None:
     c.add_tracker_args(p)
     p.add_argument("--report", action="store_true", help="write report.html")
     p.add_argument("--gt", help="MOTChallenge gt.txt to evaluate the tracks against")
+    c.add_events_gt_arg(p)
     p.add_argument("--no-video", action="store_true", help="skip analysis.mp4")
     p.add_argument("--db", help="also store events, snapshots and tracks in this event database")
     p.add_argument("--camera", help="camera name in the event database (default: the source's)")
@@ -61,7 +62,8 @@ def run(args: argparse.Namespace) -> int:
         return annotate(s.frame.image, s.result.tracks, frame_index=s.frame.index,
                         color_by="id", label="EVENT" if event else None)  # fmt: skip
 
-    concept = o.ConceptFiles(out, scale=src.scale, end=analyzer.concept.close, draw=draw)
+    concept = c.concept_files(args, out, src, analyzer.concept, end=analyzer.concept.close,
+                              draw=draw)  # fmt: skip
     trust, lives, stages = o.TrustFiles(out), o.TrackLives(), StageTimes(out)
     outs = [o.TrackFile(out, src.scale), o.TrackerInfo(tracker, args.method), trust, stages,
             concept, lives]  # fmt: skip

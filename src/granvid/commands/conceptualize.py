@@ -25,6 +25,7 @@ def configure(p: argparse.ArgumentParser) -> None:
     c.add_output_args(p)
     p.add_argument("--save-video", action="store_true", help="write concept.mp4")
     p.add_argument("--report", action="store_true", help="write report.html")
+    c.add_events_gt_arg(p)
     p.add_argument("--P", type=int, default=6, dest="P_max",
                    help="frames of history P_max (book §7.2.1)")  # fmt: skip
 
@@ -50,7 +51,7 @@ def run(args: argparse.Namespace) -> int:
         return annotate(s.frame.image, s.result.objects, frame_index=s.frame.index,
                         color_by="class", label="EVENT" if event else None)  # fmt: skip
 
-    concept = o.ConceptFiles(out, scale=src.scale, end=cz.close, draw=draw)
+    concept = c.concept_files(args, out, src, cz, end=cz.close, draw=draw)
     outs: list = [concept]
     if args.save_video:
         outs.append(o.AnnotatedVideo(out / "concept.mp4", src.fps, draw))

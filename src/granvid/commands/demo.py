@@ -53,11 +53,12 @@ def run(args: argparse.Namespace) -> int:
     gt = str(scene_dir / "gt" / "gt.txt")
     analyze.run(
         build_parser().parse_args(
-            ["analyze", str(scene_dir), "-o", str(out), "--report", "--gt", gt]
+            ["analyze", str(scene_dir), "-o", str(out), "--report", "--gt", gt,
+             "--gt-events", str(scene_dir / "gt.json")]
         )
-    )
+    )  # fmt: skip
     summary = json.loads((out / "summary.json").read_text())
-    labelled = sorted({e["frame"] for e in scene.sudden_events})
+    labelled = summary["labelled_events"]  # the report says how many were found, too
     found = summary["event_frames"]
     hit = [f for f in labelled if any(abs(g - f) <= 2 for g in found)]
     summary.pop("version", None)

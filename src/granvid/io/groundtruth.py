@@ -44,6 +44,7 @@ __all__ = [
     "SynthGroundTruth",
     "read_synth",
     "scale_boxes",
+    "read_event_frames",
 ]
 
 CDNET_STATIC, CDNET_SHADOW, CDNET_OUTSIDE_ROI, CDNET_UNKNOWN, CDNET_MOTION = 0, 50, 85, 170, 255
@@ -426,3 +427,45 @@ def read_synth(root: str | os.PathLike[str]) -> SynthGroundTruth:
         )
     except KeyError as exc:
         raise FormatError(f"{p}: missing key {exc.args[0]!r}") from None
+
+
+def read_event_frames(path: str | os.PathLike[str]) -> list[int]:
+    """The labelled sudden-change frames (0-based) of ``path``, sorted and unique: a granvid
+    scene's ``gt.json`` (its ``events`` with ``"sudden": true``), a JSON list of frame numbers
+    or of objects with a ``frame``, or a text file with one frame number per line (``#``
+    comments). A malformed file is a :class:`FormatError` naming it."""
+    import json
+
+    p = _require_file(path)
+    text = _read_text(p)
+    if p.suffix.lower() == ".json":
+        try:
+            doc = json.loads(text)
+        except ValueError as e:
+            raise FormatError(f"{p}: not valid JSON ({e})") from None
+        items = doc.get("events") if isinstance(doc, dict) else doc
+        if not isinstance(items, list):
+            raise FormatError(f"{p}: expected a list of frames or a scene's 'events' list")
+        frames = []
+        for k, it in enumerate(items):
+            if isinstance(it, dict):
+                if isinstance(doc, dict) and not it.get("sudden", False):
+                    continue  # a scene's appear / leave events are not sudden changes
+                it = it.get("frame")
+            if isinstance(it, bool) or not isinstance(it, int | float) or it < 0:
+                raise FormatError(f"{p}: item {k} is not a frame number ({it!r})")
+            frames.append(int(it))
+        return sorted(set(frames))
+    frames = []
+    for i, line in enumerate(text.splitlines(), 1):
+        line = line.split("#", 1)[0].strip()
+        if not line:
+            continue
+        try:
+            v = int(line)
+        except ValueError:
+            raise FormatError(f"{p}:{i}: expected one frame number, got {line!r}") from None
+        if v < 0:
+            raise FormatError(f"{p}:{i}: frame numbers are 0-based and >= 0, got {v}")
+        frames.append(v)
+    return sorted(set(frames))

@@ -34,6 +34,7 @@ __all__ = [
     "JSONLinesWriter",
     "CSVWriter",
     "annotate",
+    "stamp",
     "color_for",
     "write_summary",
     "SUMMARY_KEYS",
@@ -117,24 +118,45 @@ def annotate(
         text = f"#{t.id}" + (f" {t.motion_class}" if t.motion_class else "")
         if t.diagnostics.get("label"):  # the ch. 6 recognizer's
             text += f" {t.diagnostics['label']}"
-        cv2.putText(
-            out,
-            text,
-            (p0[0], max(p0[1] - 3, 9)),
-            cv2.FONT_HERSHEY_SIMPLEX,
-            0.35,
-            col,
-            1,
-            cv2.LINE_AA,
-        )
+        _tag(out, text, (p0[0], p0[1]), col, above=True)
     caption = " ".join(
         s for s in ((f"frame {frame_index}" if frame_index is not None else None), label) if s
     )
     if caption:
-        cv2.putText(out, caption, (4, 12), cv2.FONT_HERSHEY_SIMPLEX, 0.4, (0, 0, 0), 2, cv2.LINE_AA)
-        cv2.putText(
-            out, caption, (4, 12), cv2.FONT_HERSHEY_SIMPLEX, 0.4, (255, 255, 255), 1, cv2.LINE_AA
-        )
+        _tag(out, caption, (0, 0), (0, 0, 0), scale=0.4)
+    return out
+
+
+def _tag(
+    img: np.ndarray,
+    text: str,
+    at: tuple[int, int],
+    bg: tuple[int, int, int],
+    *,
+    scale: float = 0.35,
+    above: bool = False,
+) -> None:
+    """Draw ``text`` on a filled ``bg`` box whose top-left corner is ``at`` (``above``: whose
+    bottom-left corner is ``at``, moved inside the image), in black or white, whichever
+    contrasts with ``bg`` (ITU-R BT.601 luma): legible on any background."""
+    h, w = img.shape[:2]
+    (tw, th), base = cv2.getTextSize(text, cv2.FONT_HERSHEY_SIMPLEX, scale, 1)
+    bw, bh = tw + 4, th + base + 3
+    x = min(max(int(at[0]), 0), max(w - bw, 0))
+    y = int(at[1]) - bh if above else int(at[1])
+    y = min(max(y, 0), max(h - bh, 0))
+    cv2.rectangle(img, (x, y), (x + bw - 1, y + bh - 1), bg, -1)
+    luma = 0.299 * bg[0] + 0.587 * bg[1] + 0.114 * bg[2]
+    fg = (0, 0, 0) if luma > 128 else (255, 255, 255)
+    cv2.putText(img, text, (x + 2, y + th + 1), cv2.FONT_HERSHEY_SIMPLEX, scale, fg, 1,
+                cv2.LINE_AA)  # fmt: skip
+
+
+def stamp(image: np.ndarray, text: str) -> np.ndarray:
+    """A copy of ``image`` with ``text`` (a timecode, say) on a dark box in its bottom-left
+    corner, legible on light and dark frames."""
+    out = np.ascontiguousarray(image).copy()
+    _tag(out, text, (0, out.shape[0]), (0, 0, 0), scale=0.4, above=True)
     return out
 
 
@@ -445,6 +467,8 @@ SUMMARY_KEYS: dict[str, str] = {
     "recall": "per class, the share of its held-back crops recognized (granvid train)",
     "camera": "the camera's name in MQTT topics, Home Assistant and the event database (watch)",
     "db_run": "the run's id in the event database (--db)",
+    "labelled_events": "the labelled sudden-change frames of --gt-events (0-based)",
+    "labelled_found": "labelled changes with an event within ±2 frames (--gt-events)",
 }
 
 

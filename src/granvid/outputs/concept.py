@@ -33,7 +33,7 @@ from granvid.concept.conceptualizer import FrameConcept
 from granvid.concept.entropy import CONT_MOV, RND_MOV, SUDD_CHNG
 from granvid.io.report import figure_img, jpeg_img, table_html, timecode
 from granvid.io.sources import to_source
-from granvid.io.writers import CSVWriter, JSONLinesWriter
+from granvid.io.writers import CSVWriter, JSONLinesWriter, stamp
 from granvid.run import Step
 from granvid.types import Event, Frame
 
@@ -53,9 +53,14 @@ class ConceptFiles:
         draw: Callable[[Step], np.ndarray] | None = None,
         thumbs: int = 24,
         highlight_jpegs: bool = True,
+        thresholds: tuple[float, float] = (0.2, 0.9),
+        labelled: list[int] | None = None,
+        tol: int = 2,
     ) -> None:
         self.out = Path(out)
         self.scale, self.end, self.draw = scale, end, draw
+        self.cont_max, self.sudden_min = thresholds
+        self.labelled, self.tol = (None if labelled is None else sorted(labelled)), tol
         self.last: Frame | None = None
         self.out.mkdir(parents=True, exist_ok=True)
         self.events = JSONLinesWriter(self.out / "events.jsonl")
@@ -155,9 +160,10 @@ class ConceptFiles:
                         self.out / "highlights.csv", ["frame", "timecode", "max_me", "file"]
                     )
                 name = f"highlights/{fc.index:06d}.jpg"
+                shown = stamp(image, f"frame {fc.index}  {tc}  ME {fc.max_me:.2f}")
                 cv2.imwrite(
                     str(self.out / name),
-                    cv2.cvtColor(image, cv2.COLOR_RGB2BGR),
+                    cv2.cvtColor(shown, cv2.COLOR_RGB2BGR),
                     [cv2.IMWRITE_JPEG_QUALITY, 88],
                 )
                 self._hl.write(
@@ -172,14 +178,27 @@ class ConceptFiles:
         for e in self.end(i, ts):
             self.events.write(_record(e, i, timecode(ts), ts, self.scale))
 
+    def _found(self) -> list[int | None]:
+        """Per labelled frame, the nearest event frame within ``tol`` (None: missed)."""
+        out: list[int | None] = []
+        for f in self.labelled or ():
+            near = [g for g in self.event_frames if abs(g - f) <= self.tol]
+            out.append(min(near, key=lambda g: abs(g - f)) if near else None)
+        return out
+
     def summary(self) -> dict[str, Any]:
-        """``events``, ``event_frames``, ``highlights``, ``reduction`` (README keys)."""
-        return {
+        """``events``, ``event_frames``, ``highlights``, ``reduction`` (README keys); with
+        labelled frames ``labelled_events`` and ``labelled_found`` (within ``tol`` frames)."""
+        s = {
             "events": self.event_count,
             "event_frames": sorted(self.event_frames),
             "highlights": self.highlights,
             "reduction": round(1.0 - self.highlights / self.n, 4) if self.n else None,
         }
+        if self.labelled is not None:
+            s["labelled_events"] = list(self.labelled)
+            s["labelled_found"] = sum(f is not None for f in self._found())
+        return s
 
     def close(self) -> dict[str, Any]:
         """End the open events, close the files; the summary keys and files."""
@@ -208,10 +227,16 @@ class ConceptFiles:
                 2, 1, figsize=(10, 4.2), sharex=True, gridspec_kw={"height_ratios": [2, 1]}
             )
             a1.plot(fr, me, lw=1, color="#444")
-            a1.axhline(0.9, color="#2a6", ls="--", lw=0.8, label="ME 0.9 (sudden change)")
-            a1.axhline(0.2, color="#c33", ls=":", lw=0.8, label="ME 0.2 (continuous)")
-            for f in self.event_frames:
-                a1.axvline(f, color="#2a6", alpha=0.35, lw=2)
+            # the thresholds the decision used (the conceptualizer's cont_max / sudden_min)
+            a1.axhline(self.sudden_min, color="#2a6", ls="--", lw=0.8,
+                       label=f"ME {self.sudden_min:g} (sudden change above)")  # fmt: skip
+            a1.axhline(self.cont_max, color="#c33", ls=":", lw=0.8,
+                       label=f"ME {self.cont_max:g} (continuous at or below)")  # fmt: skip
+            for k, f in enumerate(sorted(self.event_frames)):
+                a1.axvline(f, color="#2a6", alpha=0.35, lw=2, label="event" if k == 0 else None)
+            for k, f in enumerate(self.labelled or ()):
+                a1.axvline(f, color="#15c", ls="--", lw=0.9,
+                           label="labelled change" if k == 0 else None)  # fmt: skip
             a1.set_ylabel("max ME")
             a1.set_ylim(-0.02, 1.05)
             a1.legend(fontsize=7, loc="upper right")
@@ -237,9 +262,21 @@ class ConceptFiles:
             )
         else:
             out.append(("Probable events (sudden changes)", "<p>No sudden change detected.</p>"))
+        if self.labelled is not None:
+            found = self._found()
+            rows = [[f, "–" if g is None else g, "missed" if g is None else "found"]
+                    for f, g in zip(self.labelled, found)]  # fmt: skip
+            n_found = sum(g is not None for g in found)
+            head = (
+                f"<p><b>Found {n_found} of {len(found)} labelled events</b> (an event within "
+                f"±{self.tol} frames of the labelled change).</p>"
+            )
+            body = table_html(["labelled frame", "event frame", ""], rows) if rows else ""
+            out.append(("Labelled events", head + body))
         s = self.summary()
         red = table_html(
-            ["frames", "highlight frames (ME > 0.9)", "frames needing no further processing",
+            ["frames", f"highlight frames (ME > {self.sudden_min:g})",
+             "frames needing no further processing",
              "share"],
             [[self.n, self.highlights, self.n - self.highlights,
               f"{100 * s['reduction']:.1f} %" if s["reduction"] is not None else "–"]],

@@ -43,6 +43,9 @@ def kpis(summary: dict[str, Any]) -> dict[str, Any]:
     for key, (label, show) in _KPIS.items():
         if summary.get(key) is not None:
             out[label] = show(summary[key]) if show else summary[key]
+        if key == "events" and summary.get("labelled_events") is not None:  # --gt-events
+            n = len(summary["labelled_events"])
+            out["labelled events found (±2)"] = f"{summary['labelled_found']} of {n}"
     return out
 
 
