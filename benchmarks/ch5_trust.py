@@ -192,27 +192,55 @@ def multi_object() -> None:
         _rankings(summary, prefix)
 
 
+def _longest_track(seq) -> tuple[int, dict[int, np.ndarray]]:  # noqa: ANN001
+    """The ground-truth id seen in most frames of a ``realdata`` sequence, its box per frame."""
+    import collections
+
+    seen: dict[int, dict[int, np.ndarray]] = collections.defaultdict(dict)
+    for i in range(len(seq.frames)):
+        g = seq.gt_at(i)
+        for tid, box in zip(*(g or ((), ()))):
+            seen[int(tid)][i] = np.asarray(box, float)
+    tid = max(seen, key=lambda k: len(seen[k]))
+    return tid, seen[tid]
+
+
 def self_correction() -> None:
-    """RE-SpTmp on Crossing with the Fig. 5.3 wrapper at several b_max."""
+    """RE-SpTmp with the Fig. 5.3 wrapper, by the book's b-index and by the support index s, on
+    the three real dev sequences at 240 px: Crossing's walker from its first box, and on
+    TUD-Campus and CDnet highway the ground-truth track seen in most frames, from its first
+    box. Mean IoU and the share of frames at IoU ≥ 0.5 against that track."""
+    import realdata
+
     from granvid.track import SelfCorrecting
 
-    seq = DATA / "otb" / "data" / "Crossing"
-    gt = read_otb(seq / "groundtruth_rect.txt", zero_based=True)
-    frames = list(open_source(seq))
-    print("\n| b_max | frames re-tracked | alternative kept | mean IoU | min IoU |")
-    print("|---:|---:|---:|---:|---:|")
-    for b_max in (None, 0.5, 0.2, 0.02, 0.01, 0.0):
-        tr = RESpTmpTracker() if b_max is None else SelfCorrecting(RESpTmpTracker(), b_max=b_max)
-        out = []
-        for f in frames:
-            t = tr.init(f, Box(*gt[0])) if f.index == 0 else tr.update(f)
-            out.append(t.box.as_array())
-        ov = otb_overlap(np.array(out), gt)
-        n, k = getattr(tr, "corrections", 0), getattr(tr, "improved", 0)
-        print(
-            f"| {b_max if b_max is not None else 'off'} | {n} | {k} | {ov.mean():.3f} | "
-            f"{ov.min():.3f} |"
-        )
+    configs = [("off", lambda: RESpTmpTracker())]
+    configs += [(f"b > {b}", lambda b=b: SelfCorrecting(RESpTmpTracker(), b_max=b))
+                for b in (0.5, 0.02)]  # fmt: skip
+    configs += [(f"s < {v}", lambda v=v: SelfCorrecting(RESpTmpTracker(), index="s", s_min=v))
+                for v in (0.1, 0.3, 0.5)]  # fmt: skip
+    print("\n| sequence (track, frames) | self-correction | frames re-tracked | alternative kept "
+          "| mean IoU | IoU ≥ 0.5 |")  # fmt: skip
+    print("|---|---|---:|---:|---:|---:|")
+    for load in (realdata.crossing, realdata.tud, realdata.cdnet):
+        seq = load(240)
+        if seq is None:
+            continue
+        tid, gt = _longest_track(seq)
+        first = min(gt)
+        for name, make in configs:
+            tr, ious = make(), []
+            for f in seq.frames[first:]:
+                if f.index == first:
+                    tr.init(f, Box(*gt[first]))
+                    continue
+                t = tr.update(f)
+                if f.index in gt:
+                    ious.append(t.box.iou(Box(*gt[f.index])))
+            iou = np.array(ious)
+            n, k = getattr(tr, "corrections", 0), getattr(tr, "improved", 0)
+            print(f"| {seq.name} ({tid}, {len(gt)}) | {name} | {n} | {k} | {iou.mean():.3f} | "
+                  f"{(iou >= 0.5).mean():.3f} |")  # fmt: skip
 
 
 if __name__ == "__main__":

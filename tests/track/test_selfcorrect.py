@@ -51,3 +51,26 @@ def test_bad_parameters():
         SelfCorrecting(RESpTmpTracker(), alternatives=[{"no_such_field": 1}])
     with pytest.raises(ParameterError):
         SelfCorrecting(object())
+
+
+def test_support_index_flags_low_support_and_keeps_the_highest_s():
+    """index="s": frames whose box has less than s_min of its pixels on the granular
+    foreground are re-tracked and the alternative of highest s is kept."""
+    frames, box = _frames(20)
+    wrapped = SelfCorrecting(RESpTmpTracker(), index="s", s_min=1.0)  # every frame below 1
+    tracks = _run(wrapped, frames, box)[1:]
+    assert wrapped.corrections == sum(t.diagnostics["s_first"] < 1.0 for t in tracks) > 0
+    for t in tracks:
+        d = t.diagnostics
+        assert 0.0 <= d["s_first"] <= d["s"] <= 1.0 and "b" in d
+        assert d["corrected"] == (d["s"] > d["s_first"])
+    assert wrapped.tracker.config == RESpTmpTracker().config
+    never = SelfCorrecting(RESpTmpTracker(), index="s", s_min=0.0)  # s < 0 never holds
+    plain = _run(RESpTmpTracker(), frames, box)
+    for a, b in zip(plain, _run(never, frames, box)):
+        np.testing.assert_array_equal(a.box.as_array(), b.box.as_array())
+    assert never.corrections == 0
+    with pytest.raises(ParameterError):
+        SelfCorrecting(RESpTmpTracker(), index="k")
+    with pytest.raises(ParameterError):
+        SelfCorrecting(RESpTmpTracker(), index="s", s_min=1.5)

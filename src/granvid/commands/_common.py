@@ -140,8 +140,14 @@ def add_tracker_args(p: argparse.ArgumentParser, *, from_box: bool = False) -> N
         "is only reported (camera_motion_frames in summary.json)",
     )
     p.add_argument(
-        "--self-correct", type=float, metavar="B_MAX",
-        help="re-sptmp: re-track frames whose b-index exceeds B_MAX (book Fig. 5.3)",
+        "--self-correct", type=float, metavar="T",
+        help="re-sptmp: re-track frames whose b-index exceeds T (book Fig. 5.3); off by default: "
+        "it helps on no real dev sequence (docs/results/ch5.md)",
+    )  # fmt: skip
+    p.add_argument(
+        "--self-correct-index", choices=("b", "s"), default="b",
+        help="what --self-correct flags and minimises: the book's b-index, or s (the box's "
+        "support on the granular foreground; T is then the s below which a frame is re-tracked)",
     )  # fmt: skip
 
 
@@ -177,8 +183,11 @@ def open_tracking(args: argparse.Namespace):  # noqa: ANN201 - (VideoSource, tra
                       depth=depth)  # fmt: skip
     try:
         init = init_box(args, src.scale, start) if box else None
-        tracker = make_tracker(args.method, args.preset, params, init,
-                               self_correct=getattr(args, "self_correct", None))  # fmt: skip
+        tracker = make_tracker(
+            args.method, args.preset, params, init,
+            self_correct=getattr(args, "self_correct", None),
+            self_correct_index=getattr(args, "self_correct_index", "b"),
+        )  # fmt: skip
         if getattr(args, "drop_clutter", False):
             from granvid.recognize.clutter import ClutterFilter
 

@@ -134,10 +134,12 @@ def make_tracker(
     init: Box | None = None,
     *,
     self_correct: float | None = None,
+    self_correct_index: str = "b",
 ) -> Any:
     """Build the tracker ``name`` (module docstring). ``init`` is required by (and only taken
     by) the from-box methods; ``self_correct`` (re-sptmp) re-tracks the frames whose b-index
-    exceeds it (book Fig. 5.3)."""
+    exceeds it (book Fig. 5.3), or with ``self_correct_index="s"`` whose support index is below
+    it (:class:`~granvid.track.SelfCorrecting`)."""
     check_choice("method", name, METHODS)
     presets = PRESETS.get(name, ("book",))
     if preset not in presets:
@@ -172,7 +174,11 @@ def make_tracker(
             target.literal(**params) if preset == "literal" else target(**params)
         )
         if self_correct is not None:
-            tracker = SelfCorrecting(tracker, b_max=self_correct)
+            tracker = (
+                SelfCorrecting(tracker, b_max=self_correct)
+                if self_correct_index == "b"
+                else SelfCorrecting(tracker, index=self_correct_index, s_min=self_correct)
+            )
         return FromBox(tracker, init)
     if name in RULE_BASES:
         from granvid.track.nrbfg import RuleBaseTracker
