@@ -211,7 +211,6 @@ def self_correction() -> None:
     TUD-Campus and CDnet highway the ground-truth track seen in most frames, from its first
     box. Mean IoU and the share of frames at IoU ≥ 0.5 against that track."""
     import realdata
-
     from granvid.track import SelfCorrecting
 
     configs = [("off", lambda: RESpTmpTracker())]
