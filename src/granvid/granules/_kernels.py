@@ -69,58 +69,76 @@ _DX = np.array([0, 0, -1, 1, -1, 1, -1, 1], np.int64)
 
 
 @njit(cache=True)
-def grow_color_crisp(img, H, W, thr, conn8, labels, qy_, qx_, seeds):  # pragma: no cover
+def grow_color_crisp(img, H, W, thr, conn8, labels, qp, qi, seeds, plab):  # pragma: no cover
     """Non-overlapping spatio-color granules (Eq. 3.1, ``overlap=False``).
 
-    ``img`` is ``(H·W) × C`` uint8 or float32; ``labels`` (H·W int32) must be filled with −1.
-    Seeds are taken in raster order among pixels in no granule; a granule grows through
-    4/8-connected pixels in no granule whose L∞ colour distance to the seed is < ``thr``.
+    ``img`` is ``(H·W) × C`` uint8 or float32; ``labels`` (H·W int32) receives the granule of
+    every pixel. Seeds are taken in raster order among pixels in no granule; a granule grows
+    through 4/8-connected pixels in no granule whose L∞ colour distance to the seed is < ``thr``.
+    ``plab`` ((H+2)·(W+2) int32) is scratch: the labels with a one-pixel border marked taken, so
+    the growth needs no bounds test; ``qp`` / ``qi`` (H·W int32) queue each pixel's index in it
+    and in ``img``.
     """
     C = img.shape[1]
     nk = 8 if conn8 else 4
+    Wp = W + 2
+    taken = np.int32(2147483647)
+    for i in range(plab.size):
+        plab[i] = taken
+    for y in range(H):
+        row = (y + 1) * Wp + 1
+        for x in range(W):
+            plab[row + x] = -1
+    offp = np.array([-Wp, Wp, -1, 1, -Wp - 1, -Wp + 1, Wp - 1, Wp + 1], np.int64)
+    offi = np.array([-W, W, -1, 1, -W - 1, -W + 1, W - 1, W + 1], np.int64)
     sv = np.empty(C, np.float32)
     n = 0
-    for s in range(H * W):
-        if labels[s] >= 0:
-            continue
-        labels[s] = n
-        seeds[n] = s
-        for c in range(C):
-            sv[c] = img[s, c]
-        head = 0
-        tail = 1
-        qy_[0] = s // W
-        qx_[0] = s - (s // W) * W
-        while head < tail:
-            qy = qy_[head]
-            qx = qx_[head]
-            head += 1
-            for k in range(nk):
-                y = qy + _DY[k]
-                x = qx + _DX[k]
-                if y < 0 or y >= H or x < 0 or x >= W:
-                    continue
-                r = y * W + x
-                if labels[r] >= 0:
-                    continue
-                ok = True
-                if C == 3:
-                    ok = (
-                        abs(img[r, 0] - sv[0]) < thr
-                        and abs(img[r, 1] - sv[1]) < thr
-                        and abs(img[r, 2] - sv[2]) < thr
-                    )
-                else:
-                    for c in range(C):
-                        if abs(img[r, c] - sv[c]) >= thr:
-                            ok = False
-                            break
-                if ok:
-                    labels[r] = n
-                    qy_[tail] = y
-                    qx_[tail] = x
-                    tail += 1
-        n += 1
+    for y in range(H):
+        row = (y + 1) * Wp + 1
+        for x in range(W):
+            ps = row + x
+            if plab[ps] >= 0:
+                continue
+            s = y * W + x
+            plab[ps] = n
+            seeds[n] = s
+            for c in range(C):
+                sv[c] = img[s, c]
+            head = 0
+            tail = 1
+            qp[0] = ps
+            qi[0] = s
+            while head < tail:
+                p = qp[head]
+                i = qi[head]
+                head += 1
+                for k in range(nk):
+                    r = p + offp[k]
+                    if plab[r] >= 0:  # taken, or the border
+                        continue
+                    ri = i + offi[k]
+                    ok = True
+                    if C == 3:
+                        ok = (
+                            abs(img[ri, 0] - sv[0]) < thr
+                            and abs(img[ri, 1] - sv[1]) < thr
+                            and abs(img[ri, 2] - sv[2]) < thr
+                        )
+                    else:
+                        for c in range(C):
+                            if abs(img[ri, c] - sv[c]) >= thr:
+                                ok = False
+                                break
+                    if ok:
+                        plab[r] = n
+                        qp[tail] = r
+                        qi[tail] = ri
+                        tail += 1
+            n += 1
+    for y in range(H):
+        row = (y + 1) * Wp + 1
+        for x in range(W):
+            labels[y * W + x] = plab[row + x]
     return n
 
 

@@ -181,6 +181,7 @@ class SpatioColor:
             self._qx = np.empty(H * W, np.int32)
             self._seeds = np.empty(H * W, np.int64)
             self._stamp = np.empty(H * W, np.int32)
+            self._plab = np.empty((H + 2) * (W + 2), np.int32)
             self._capacity = 4 * H * W
             self._indptr = np.empty(H * W + 1, np.int64)
 
@@ -196,9 +197,8 @@ class SpatioColor:
         conn8 = self.connectivity == 8
         params = {"thr": self.thr, "connectivity": self.connectivity, "overlap": self.overlap}
         if not self.overlap:
-            n = K.grow_color_crisp(
-                vals, H, W, np.float32(self.thr), conn8, labels, self._qy, self._qx, self._seeds
-            )
+            n = K.grow_color_crisp(vals, H, W, np.float32(self.thr), conn8, labels, self._qy,
+                                   self._qx, self._seeds, self._plab)  # fmt: skip
             return Granulation(
                 labels.reshape(H, W),
                 int(n),
