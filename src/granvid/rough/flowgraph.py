@@ -80,12 +80,25 @@ class FlowGraph:
             if v > 0:
                 self.flows[(m, n)] = float(v)
         self.normalized = normalized
-        # each node's outflow and inflow, summed once (the graph is not changed after this)
+        self._sum_nodes()
+
+    def _sum_nodes(self) -> None:
+        """Each node's outflow and inflow, summed once (the graph is not changed after this)."""
         self._out: dict[Node, float] = {}
         self._in: dict[Node, float] = {}
         for (m, n), v in self.flows.items():
             self._out[m] = self._out.get(m, 0.0) + v
             self._in[n] = self._in.get(n, 0.0) + v
+
+    def _derived(self, flows: Mapping[Branch, float], *, normalized: bool) -> FlowGraph:
+        """A graph on this one's layers with ``flows`` (branches of this graph, so nothing to
+        check): what :meth:`__init__` would build from them, without its validation pass."""
+        g = object.__new__(FlowGraph)
+        g.layers, g._layer_of = self.layers, self._layer_of
+        g.flows = {b: float(v) for b, v in flows.items() if v > 0}
+        g.normalized = normalized
+        g._sum_nodes()
+        return g
 
     # -- construction -----------------------------------------------------------------------------
     @classmethod
@@ -112,11 +125,13 @@ class FlowGraph:
             return (layer_names[j], v) if layer_names is not None else v
 
         layers: list[list[Node]] = [[] for _ in range(k)]
+        known: list[set[Node]] = [set() for _ in range(k)]
         flows: dict[Branch, float] = {}
         for r, c in zip(arr, w):
             for j in range(k):
                 nm = name(j, r[j])
-                if nm not in layers[j]:
+                if nm not in known[j]:
+                    known[j].add(nm)
                     layers[j].append(nm)
                 if j + 1 < k:
                     b = (nm, name(j + 1, r[j + 1]))
@@ -155,7 +170,7 @@ class FlowGraph:
         tot = self.total()
         if tot <= 0:
             raise ParameterError("cannot normalize a graph with no flow")
-        return FlowGraph(self.layers, {b: v / tot for b, v in self.flows.items()}, normalized=True)
+        return self._derived({b: v / tot for b, v in self.flows.items()}, normalized=True)
 
     def strength(self, item: Node | Branch) -> float:
         """σ of a node or a branch (0 for a branch with no flow)."""
@@ -205,7 +220,7 @@ class FlowGraph:
                 inflow[n] = inflow.get(n, 0.0) + v
             for n in self.layers[k + 1]:
                 node_val[n] = inflow.get(n, 0.0)
-        return FlowGraph(self.layers, flows, normalized=True)
+        return self._derived(flows, normalized=True)
 
     def values(self) -> dict[Node | Branch, float]:
         """σ of every node and branch."""

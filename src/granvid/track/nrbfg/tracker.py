@@ -104,6 +104,15 @@ def _contains(values, tables, member, out):  # pragma: no cover - compiled
 
 
 @njit(cache=True)
+def _count_in(lab, mask, out):  # pragma: no cover - compiled
+    """``out[g]`` += the pixels of label ``g`` in ``mask`` (a bincount of ``lab[mask]``
+    without the copy)."""
+    for i in range(lab.size):
+        if mask[i]:
+            out[lab[i]] += 1
+
+
+@njit(cache=True)
 def _spread_boxes(stats, small, s, out):  # pragma: no cover - compiled
     """Set the pixels of every region's box (``stats`` rows x, y, w, h, area; row 0 the
     background) of at least ``small`` px, scaled by ``s`` about its centre; the pixels whose
@@ -454,7 +463,8 @@ class RuleBaseTracker:
         labels, n, sptmp = granules if granules else (*self._granulate(img), self._sptmp(tau, spl))
         cache = cache or {}
         sizes = cache["size"] if "size" in cache else np.bincount(labels.ravel(), minlength=n)
-        hit = np.bincount(labels.ravel()[evidence.ravel()], minlength=n)
+        hit = np.zeros(n, np.int64)
+        _count_in(labels.ravel(), np.ascontiguousarray(evidence).ravel(), hit)
         with np.errstate(invalid="ignore", divide="ignore"):
             lab = np.where(sizes > 0, hit / sizes, 0.0) >= self.config.label_share
         core = core if core.any() else evidence
