@@ -132,17 +132,6 @@ def _spread_boxes(stats, small, s, out):  # pragma: no cover - compiled
         out[r0 : max(r1, r0), c0 : max(c1, c0)] = True
 
 
-@njit(cache=True)
-def _regions_holding(lab, low, big, out):  # pragma: no cover - compiled
-    """``out[i]``: pixel ``i``'s region (``lab``) is ``big`` and holds some ``low`` pixel."""
-    has = np.zeros(big.size, np.bool_)
-    for i in range(lab.size):
-        if low[i]:
-            has[lab[i]] = True
-    for i in range(lab.size):
-        out[i] = big[lab[i]] and has[lab[i]]
-
-
 @dataclass
 class _Models:
     """What the rule bases compare against (SPEC §3.1): the colour granules (Eq. 3.5) of the
@@ -468,9 +457,10 @@ class RuleBaseTracker:
         with np.errstate(invalid="ignore", divide="ignore"):
             lab = np.where(sizes > 0, hit / sizes, 0.0) >= self.config.label_share
         core = core if core.any() else evidence
+        at = np.flatnonzero(core)  # the few core pixels, in raster order (as img[core])
         return {**cache, "img": img, "depth": depth, "labels": labels, "n": n, "sptmp": sptmp,
-                "lab": lab, "core_rgb": img[core],
-                "core_d": None if depth is None else depth[core]}  # fmt: skip
+                "lab": lab, "core_rgb": img.reshape(-1, img.shape[-1])[at],
+                "core_d": None if depth is None else depth.ravel()[at]}  # fmt: skip
 
     def _relearn(self, which: set[str], *, first: bool = False) -> None:
         """Relearn the named models from the cores of the last ``P`` frames (SPEC §3.4: "update
@@ -507,10 +497,14 @@ class RuleBaseTracker:
         """The objects of a labelling: the connected regions of ``upp(O)`` of at least
         ``min_area`` pixels that hold ``low(O)`` pixels."""
         n, lab, stats = regions(upp)
-        big = stats[:, cv2.CC_STAT_AREA] >= self.config.min_area
-        big[0] = False
-        out = np.empty(upp.shape, bool)
-        _regions_holding(lab.ravel(), np.ascontiguousarray(low).ravel(), big, out.ravel())
+        keep = stats[:, cv2.CC_STAT_AREA] >= self.config.min_area
+        keep[0] = False
+        has = np.zeros(n, bool)  # the regions holding a low(O) pixel (few: look only at those)
+        has[lab.ravel()[np.flatnonzero(low)]] = True
+        out = np.zeros(upp.shape, bool)
+        for k in np.flatnonzero(keep & has):  # each region within its own box
+            x, y, w, h = stats[k, :4]
+            out[y : y + h, x : x + w] |= lab[y : y + h, x : x + w] == k
         return out
 
     def _track(self, obj: np.ndarray, certain: np.ndarray, info: dict) -> list[Track]:
