@@ -228,7 +228,8 @@ def granule_relations(
     lab = np.ascontiguousarray(labels).ravel()
     r = np.ascontiguousarray(region, bool)
     size = np.bincount(lab, minlength=n) if size is None else size
-    k, comp = cv2.connectedComponents(r.view(np.uint8), connectivity=8)
+    # BBDT: faster than OpenCV's default choice here; only which pixels share a piece matters
+    k, comp = cv2.connectedComponentsWithAlgorithm(r.view(np.uint8), 8, cv2.CV_32S, cv2.CCL_BBDT)
     out = np.empty(n, np.int64)
     _relations(lab, r.ravel(), comp.ravel(), k, size, float(be), float(nb), out)
     return out

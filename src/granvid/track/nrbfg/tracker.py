@@ -67,6 +67,8 @@ class ColourModel:
             i = np.searchsorted(s, v, side="right") - 1
             inside = (i >= 0) & (v <= s[np.maximum(i, 0)] + thr_c) if s.size else i < -1
             self.tables[c] = np.where(inside, i * stride[c], size)
+        if size * len(seeds) < 2**31:  # codes fit 32 bits: smaller tables, faster lookups
+            self.tables = self.tables.astype(np.int32)
         # the joint granules of the model's own colours (every value lies in its channel's)
         self.member = np.zeros(size + 1, bool)  # the last entry: some channel in no granule
         _mark(px, self.tables, self.member)
@@ -77,7 +79,12 @@ class ColourModel:
         """Whether each pixel of ``values`` (``... × C``, 0..255) is in a granule of the model."""
         v = np.ascontiguousarray(values)
         out = np.empty(v.shape[:-1], bool)
-        _contains(v.reshape(-1, v.shape[-1]), self.tables, self.member, out.reshape(-1))
+        flat = v.reshape(-1, v.shape[-1])
+        if flat.shape[1] == 3:  # RGB: the three lookups unrolled
+            t = self.tables
+            _contains3(flat, t[0], t[1], t[2], self.member, out.reshape(-1))
+        else:
+            _contains(flat, self.tables, self.member, out.reshape(-1))
         return out
 
 
@@ -101,6 +108,26 @@ def _contains(values, tables, member, out):  # pragma: no cover - compiled
         for c in range(values.shape[1]):
             code += tables[c, values[i, c]]
         out[i] = member[min(code, size)]
+
+
+@njit(cache=True)
+def _changed3(cur, prev, th, out):  # pragma: no cover - compiled
+    """``out[i]``: some channel of pixel ``i`` differs by more than ``th`` (uint8 RGB)."""
+    for i in range(cur.shape[0]):
+        d = 0
+        for c in range(3):
+            a, b = np.int32(cur[i, c]), np.int32(prev[i, c])
+            d = max(d, a - b if a > b else b - a)
+        out[i] = d > th
+
+
+@njit(cache=True)
+def _contains3(values, t0, t1, t2, member, out):  # pragma: no cover - compiled
+    """:func:`_contains` for three channels, its lookups unrolled."""
+    size = member.size - 1
+    for i in range(values.shape[0]):
+        code = t0[values[i, 0]] + t1[values[i, 1]] + t2[values[i, 2]]
+        out[i] = member[code if code < size else size]
 
 
 @njit(cache=True)
@@ -377,8 +404,12 @@ class RuleBaseTracker:
             return []
         prev = list(self._frames)[-2::-1]  # f_{t-1}, ..., f_{t-P}
         # ``diff="rgb"``: some colour channel moves by more than ``th`` (L∞)
-        absdiff = [cv2.absdiff(cur, p) for p in prev]
-        tau = np.stack([(d if d.ndim == 2 else d.max(axis=2)) > c.th for d in absdiff])
+        tau = np.empty((len(prev), H, W), bool)
+        for k, p in enumerate(prev):
+            if cur.ndim == 2:
+                np.greater(cv2.absdiff(cur, p), c.th, out=tau[k])
+            else:  # one compiled pass: the largest channel difference against th
+                _changed3(cur.reshape(-1, 3), p.reshape(-1, 3), float(c.th), tau[k].reshape(-1))
         low, upp = label_objects(tau)
         d_change = None
         if depth is not None:
