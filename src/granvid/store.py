@@ -35,7 +35,7 @@ from typing import Any
 
 from granvid.errors import GranvidError, ParameterError
 
-__all__ = ["EventStore", "StoreError", "SCHEMA_VERSION", "open_store"]
+__all__ = ["EventStore", "StoreError", "SCHEMA_VERSION"]
 
 #: the schema this granvid writes (``PRAGMA user_version``)
 SCHEMA_VERSION = 1
@@ -498,7 +498,3 @@ def _event_row(r: sqlite3.Row) -> dict[str, Any]:
     d["state"] = "ended" if d["end_time"] is not None else "open"
     return d
 
-
-def open_store(path: str | Path | None, **kw: Any) -> EventStore | None:
-    """An :class:`EventStore` writer for ``--db PATH`` (None when no path is given)."""
-    return None if path is None else EventStore(path, **kw)
