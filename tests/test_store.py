@@ -231,3 +231,30 @@ def test_the_writer_applies_its_retention_by_itself(tmp_path, monkeypatch):
     s.event(_msg(9), camera="porch", run_id="r")
     assert [e["id"] for e in s.events()] == ["r-9"] and s.pruned == 3
     s.close()
+
+
+def test_writers_opening_a_new_file_together_migrate_it_once(tmp_path):
+    """``watch --db`` and ``serve --db`` started together on a file that does not exist yet:
+    the second writer finds the schema made by the first inside its write lock."""
+    path = tmp_path / "events.db"
+    errors, stores = [], []
+    barrier = threading.Barrier(4)
+
+    def open_one():
+        try:
+            barrier.wait(10)
+            stores.append(EventStore(path))
+        except Exception as e:  # noqa: BLE001 - recorded for the assertion
+            errors.append(e)
+
+    threads = [threading.Thread(target=open_one) for _ in range(4)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join(30)
+    assert errors == [] and len(stores) == 4
+    con = sqlite3.connect(path)
+    assert con.execute("PRAGMA user_version").fetchone()[0] == SCHEMA_VERSION
+    con.close()
+    for s in stores:
+        s.close()

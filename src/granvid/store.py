@@ -175,18 +175,20 @@ class EventStore:
                     f"{self.path}: event database schema {v} is newer than this granvid's "
                     f"({SCHEMA_VERSION}); upgrade granvid"
                 )
+            if v < SCHEMA_VERSION and not upgrade:
+                raise StoreError(
+                    f"{self.path}: event database schema {v} is older than "
+                    f"{SCHEMA_VERSION}; open it once with a writer (watch/analyze --db)"
+                )
             if v == SCHEMA_VERSION or not upgrade:
-                if v < SCHEMA_VERSION and not upgrade:
-                    raise StoreError(
-                        f"{self.path}: event database schema {v} is older than "
-                        f"{SCHEMA_VERSION}; open it once with a writer (watch/analyze --db)"
-                    )
                 return
             with self._lock:
                 if v == 0 and not con.execute("SELECT 1 FROM sqlite_master").fetchone():
                     con.execute("PRAGMA auto_vacuum = INCREMENTAL")  # only before any table
                 con.execute("BEGIN IMMEDIATE")
                 try:
+                    # again inside the write lock: another writer may have migrated meanwhile
+                    v = con.execute("PRAGMA user_version").fetchone()[0]
                     for version in range(v + 1, SCHEMA_VERSION + 1):
                         for stmt in _MIGRATIONS[version].split(";"):  # one transaction
                             if stmt.strip():
@@ -376,9 +378,6 @@ class EventStore:
         return gone
 
     # -- reading -------------------------------------------------------------------------------
-    def _con(self) -> sqlite3.Connection:
-        return self.reader()  # one read-only connection per thread (the server's pool)
-
     def live_bytes(self) -> int:
         """Bytes of the pages in use (the file less its free pages)."""
         c = self.con
@@ -390,7 +389,7 @@ class EventStore:
         return int(page * used)
 
     def count(self) -> int:
-        return int(self._con().execute("SELECT COUNT(*) FROM events").fetchone()[0])
+        return int(self.reader().execute("SELECT COUNT(*) FROM events").fetchone()[0])
 
     def events(
         self,
@@ -415,34 +414,34 @@ class EventStore:
                 where.append(f"{col} {op} ?")
                 args.append(float(v))
         sql = "SELECT * FROM events" + (" WHERE " + " AND ".join(where) if where else "")
-        rows = self._con().execute(sql + " ORDER BY start_time DESC, id DESC LIMIT ?",
+        rows = self.reader().execute(sql + " ORDER BY start_time DESC, id DESC LIMIT ?",
                                    (*args, int(limit))).fetchall()  # fmt: skip
         return [_event_row(r) for r in rows]
 
     def event_by_id(self, event_id: str) -> dict[str, Any] | None:
-        r = self._con().execute("SELECT * FROM events WHERE id=?", (event_id,)).fetchone()
+        r = self.reader().execute("SELECT * FROM events WHERE id=?", (event_id,)).fetchone()
         if r is None:
             return None
         e = _event_row(r)
         e["frame_ids"] = [
-            dict(x) for x in self._con().execute(
+            dict(x) for x in self.reader().execute(
                 "SELECT id, frame, kind, created_at FROM frames WHERE event_id=? ORDER BY id",
                 (event_id,))
         ]  # fmt: skip
         return e
 
     def frame_jpeg(self, frame_id: int) -> bytes | None:
-        r = self._con().execute("SELECT jpeg FROM frames WHERE id=?", (frame_id,)).fetchone()
+        r = self.reader().execute("SELECT jpeg FROM frames WHERE id=?", (frame_id,)).fetchone()
         return None if r is None else bytes(r[0])
 
     def snapshot(self, event_id: str) -> bytes | None:
-        r = self._con().execute("SELECT jpeg FROM frames WHERE event_id=? ORDER BY id LIMIT 1",
+        r = self.reader().execute("SELECT jpeg FROM frames WHERE event_id=? ORDER BY id LIMIT 1",
                                 (event_id,)).fetchone()  # fmt: skip
         return None if r is None else bytes(r[0])
 
     def cameras(self) -> list[dict[str, Any]]:
         rows = (
-            self._con()
+            self.reader()
             .execute(
                 "SELECT name, source, run_id, status, width, height, fps, updated_at, frame, "
                 "objects, jpeg IS NOT NULL AS has_frame, "
@@ -461,14 +460,14 @@ class EventStore:
 
     def camera_jpeg(self, camera: str) -> tuple[bytes | None, float | None] | None:
         """(latest annotated JPEG, when) of ``camera``; None for an unknown camera."""
-        r = self._con().execute("SELECT jpeg, updated_at FROM cameras WHERE name=?",
+        r = self.reader().execute("SELECT jpeg, updated_at FROM cameras WHERE name=?",
                                 (camera,)).fetchone()  # fmt: skip
         if r is None:
             return None
         return (None if r[0] is None else bytes(r[0])), r[1]
 
     def runs(self, limit: int = 100) -> list[dict[str, Any]]:
-        rows = self._con().execute("SELECT * FROM runs ORDER BY started_at DESC LIMIT ?",
+        rows = self.reader().execute("SELECT * FROM runs ORDER BY started_at DESC LIMIT ?",
                                    (int(limit),)).fetchall()  # fmt: skip
         out = []
         for r in rows:
@@ -478,7 +477,7 @@ class EventStore:
         return out
 
     def track_rows(self, run_id: str) -> list[dict[str, Any]]:
-        return [dict(r) for r in self._con().execute(
+        return [dict(r) for r in self.reader().execute(
             "SELECT * FROM tracks WHERE run_id=? ORDER BY track_id", (run_id,))]  # fmt: skip
 
     def close(self) -> None:
@@ -497,4 +496,3 @@ def _event_row(r: sqlite3.Row) -> dict[str, Any]:
     d["box"] = json.loads(d["box"]) if d["box"] else None
     d["state"] = "ended" if d["end_time"] is not None else "open"
     return d
-

@@ -541,15 +541,12 @@ class DBSink:
             raise GranvidError("DBSink.attach(runner) before open()")
 
     def send(self, message: dict[str, Any], snapshot: bytes | None) -> None:
-        from granvid.store import FRAMES_PER_EVENT
-
         if message["type"] == "end":
             self._clips.pop(message["id"], None)
         elif message["type"] == "new":
             self._clips[message["id"]] = [int(snapshot is not None), int(message["frame"])]
         self.store.event(message, camera=self.camera, run_id=self.run_id, jpeg=snapshot)
         self.written += 1
-        self._clips = {k: v for k, v in self._clips.items() if v[0] < FRAMES_PER_EVENT}
 
     def observe(self, index: int, objects: list[dict[str, Any]], jpeg: Any) -> None:
         from granvid.store import FRAMES_PER_EVENT
