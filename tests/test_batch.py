@@ -101,10 +101,22 @@ def test_batch_on_a_dask_scheduler_with_two_workers(scenes, tmp_path, capsys):
         assert json.loads((out / "single" / "summary.json").read_text())["command"] == (
             "conceptualize")  # fmt: skip
     finally:
-        for p in procs[::-1]:
-            p.terminate()
-        for p in procs:
-            p.wait(timeout=30)
+        _stop(procs)
+
+
+def _stop(procs, grace=30.0):
+    """Stop the cluster's processes, workers first: SIGTERM, then SIGKILL for any still alive
+    after ``grace`` s (a worker's graceful close can outlast that on a loaded machine; the
+    tests assert what the batch produced, not how fast Dask shuts down)."""
+    for p in procs[::-1]:
+        p.terminate()
+    deadline = time.monotonic() + grace
+    for p in procs[::-1]:
+        try:
+            p.wait(timeout=max(0.1, deadline - time.monotonic()))
+        except subprocess.TimeoutExpired:
+            p.kill()
+            p.wait()
 
 
 def _cluster(port, workers):
@@ -177,10 +189,7 @@ def test_a_worker_killed_mid_run_loses_no_source(tmp_path, capsys):
         th.join(600)
         assert result.get("rc") == 0, capsys.readouterr().err
     finally:
-        for p in procs[::-1]:
-            p.terminate()
-        for p in procs:
-            p.wait(timeout=30)
+        _stop(procs)
     lines = list(csv.DictReader((out / "batch.csv").open()))
     assert sorted(Path(r["source"]).name for r in lines) == [f"cam{i}" for i in range(4)]
     assert {r["status"] for r in lines} == {"ok"}

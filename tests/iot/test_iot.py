@@ -168,7 +168,11 @@ class Broker:
     def stop(self):
         if self.proc is not None:
             self.proc.terminate()
-            self.proc.wait(5)
+            try:
+                self.proc.wait(30)
+            except subprocess.TimeoutExpired:  # a loaded machine; the tests are done with it
+                self.proc.kill()
+                self.proc.wait()
             self.proc = None
 
 
