@@ -1,5 +1,6 @@
 """Flow graphs of book Figs. 3.4–3.8, exact values worked by hand."""
 
+import numpy as np
 import pytest
 
 from granvid.errors import ParameterError
@@ -148,6 +149,28 @@ def test_from_table():
     assert g.flows[(("in", "O"), ("sp", "Be"))] == 2
     assert g.total() == 4
     assert g.certainty(("in", "O"), ("sp", "Be")) == pytest.approx(2 / 3)
+
+
+def test_from_counts_is_from_table_on_the_same_rows():
+    """The count tensor of a table builds the graph :meth:`from_table` builds from its rows:
+    the same nodes (those some row passes through), flows and therefore measures."""
+    rng = np.random.default_rng(0)
+    values = [("B", "O"), ("Be", "NB", "PB", "CC"), ("Be", "NB", "PB", "CC"), ("w", "c")]
+    names = ["in", "sp", "rgb", "dec"]
+    rows = rng.integers(0, [2, 4, 3, 2], size=(200, 4))  # ``rgb`` never takes CC
+    cnt = np.zeros([len(v) for v in values])
+    np.add.at(cnt, tuple(rows.T), 1)
+    a = FlowGraph.from_counts(cnt, values=values, layer_names=names)
+    b = FlowGraph.from_table([[values[j][v] for j, v in enumerate(r)] for r in rows],
+                             layer_names=names)  # fmt: skip
+    assert [set(lay) for lay in a.layers] == [set(lay) for lay in b.layers]
+    assert ("rgb", "CC") not in a.layers[2]
+    assert a.flows == b.flows
+    assert a.values() == pytest.approx(b.values())
+    with pytest.raises(ParameterError, match="values do not match"):
+        FlowGraph.from_counts(cnt, values=values[:3] + [("w",)])
+    with pytest.raises(ParameterError, match="some row"):
+        FlowGraph.from_counts(np.zeros((2, 2)), values=[("a", "b"), ("c", "d")])
 
 
 def test_mutual_dependency_needs_equal_ratios(fg1, fg2):

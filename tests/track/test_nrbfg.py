@@ -41,6 +41,35 @@ def test_initial_labelling_eq_3_6_3_7():
     assert np.flatnonzero(upp[0]).tolist() == [0, 1, 2, 3, 4, 5, 8, 9]  # low ∪ τ_P
 
 
+@pytest.mark.parametrize("channels", [1, 3])
+def test_the_trackers_differences_are_eq_3_6_3_7(channels):
+    """The tracker's differences taken together (grey, or RGB with a fourth constant channel)
+    give :func:`label_objects`'s ``low`` / ``upp`` of the thresholded differences (L∞ over the
+    channels, a non-integer threshold included), ``τ_1`` and their union."""
+    import cv2
+
+    from granvid.track.nrbfg import differences
+
+    rng = np.random.default_rng(3)
+    P, th = 4, 30.5
+    cur = rng.integers(0, 256, (20, 25, channels), dtype=np.uint8)
+    prev = np.where(rng.random((P, 20, 25, 1)) < 0.5, cur, rng.integers(0, 256, (P, 20, 25, 1)))
+    prev = np.clip(prev.astype(int) + rng.integers(-31, 32, prev.shape) * (prev == cur), 0, 255)
+    prev = prev.astype(np.uint8)
+    tau = np.abs(cur.astype(int) - prev.astype(int)).max(axis=3) > th
+    low, upp = label_objects(tau)
+    if channels == 1:
+        got = differences(cur[..., 0], list(prev[..., 0]), th)
+    else:
+        rgba = [cv2.cvtColor(f, cv2.COLOR_RGB2RGBA) for f in (cur, *prev)]
+        got = differences(rgba[0], rgba[1:], th)
+    assert 0 < low.sum() < upp.sum() < low.size
+    for a, b in zip(got, (low, upp, tau[0], tau.any(axis=0))):
+        np.testing.assert_array_equal(a, b)
+    with pytest.raises(ParameterError, match="previous frame"):
+        differences(cur[..., 0], [], th)
+
+
 def test_granule_relations_be_pb_nb_cc():
     lab = np.repeat(np.array([[0, 0, 0, 0, 1, 1, 2, 2, 3, 3]]), 2, axis=0)
     region = np.zeros_like(lab, bool)

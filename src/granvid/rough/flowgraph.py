@@ -138,6 +138,56 @@ class FlowGraph:
                     flows[b] = flows.get(b, 0.0) + float(c)
         return cls(layers, flows)
 
+    @classmethod
+    def from_counts(
+        cls,
+        counts: np.ndarray,
+        *,
+        values: Sequence[Sequence[Any]],
+        layer_names: Sequence[str] | None = None,
+    ) -> FlowGraph:
+        """Build from a layered decision table given as its count tensor: ``counts[i0, …, ik]``
+        rows pass through value ``values[0][i0]`` of the first layer, …, ``values[k][ik]`` of
+        the last. The same graph as :meth:`from_table` on those rows (the nodes of each layer
+        that some row passes through, in value order; ``φ(m, n)`` the 2-D margins of
+        consecutive layers), with no loop over rows."""
+        cnt = np.asarray(counts, np.float64)
+        if cnt.ndim < 2 or len(values) != cnt.ndim:
+            raise ParameterError(
+                "counts needs one axis per layer (two or more) and values per axis"
+            )
+        if any(len(v) != n for v, n in zip(values, cnt.shape)):
+            raise ParameterError(f"values do not match the counts' shape {cnt.shape}")
+        if (cnt < 0).any() or cnt.sum() <= 0:
+            raise ParameterError("counts must be non-negative with some row")
+
+        def name(j: int, i: int) -> Node:
+            v = values[j][i]
+            return (layer_names[j], v) if layer_names is not None else v
+
+        k = cnt.ndim
+        axes = tuple(range(k))
+        layers = []
+        for j in range(k):
+            seen = cnt.sum(axis=tuple(a for a in axes if a != j))
+            layers.append(tuple(name(j, i) for i in np.flatnonzero(seen)))
+        flows: dict[Branch, float] = {}
+        for j in range(k - 1):
+            pair = cnt.sum(axis=tuple(a for a in axes if a not in (j, j + 1)))
+            a, b = np.nonzero(pair)
+            for x, y, v in zip(a.tolist(), b.tolist(), pair[a, b].tolist()):
+                flows[(name(j, x), name(j + 1, y))] = v
+        if layer_names is None or len(set(layer_names)) != k:
+            return cls(layers, flows)  # the nodes' names must be checked for uniqueness
+        # (name, value) nodes of distinct layers are unique, and every branch joins consecutive
+        # layers with a positive flow by construction: what __init__ would build, unvalidated
+        g = object.__new__(cls)
+        g.layers = tuple(layers)
+        g._layer_of = {n: j for j, lay in enumerate(g.layers) for n in lay}
+        g.flows, g.normalized = flows, False
+        g._sum_nodes()
+        return g
+
     # -- measures ---------------------------------------------------------------------------------
     @property
     def inputs(self) -> tuple[Node, ...]:

@@ -51,7 +51,7 @@ fires on JPEG colour noise, measured in ``docs/results/ch3.md``):
 
 from granvid.track.nrbfg.config import VARIANTS, RuleBaseConfig
 from granvid.track.nrbfg.rulebase import RuleBase, granule_relations
-from granvid.track.nrbfg.tracker import RuleBaseTracker, label_objects
+from granvid.track.nrbfg.tracker import RuleBaseTracker, differences, label_objects
 
 __all__ = [
     "RuleBaseConfig",
@@ -60,4 +60,5 @@ __all__ = [
     "VARIANTS",
     "granule_relations",
     "label_objects",
+    "differences",
 ]

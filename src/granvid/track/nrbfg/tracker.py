@@ -25,7 +25,13 @@ from granvid.track.nrbfg.rulebase import (
 )
 from granvid.types import Approximation, Box, Frame, Track, TrackState, as_image, iou_matrix
 
-__all__ = ["RuleBaseTracker", "PRB_ATTRIBUTES", "GRANULE_ATTRIBUTES", "label_objects"]
+__all__ = [
+    "RuleBaseTracker",
+    "PRB_ATTRIBUTES",
+    "GRANULE_ATTRIBUTES",
+    "label_objects",
+    "differences",
+]
 
 #: PRB's condition attributes (SPEC §3.2), RGB-D and RGB-only
 PRB_ATTRIBUTES = {True: ("T_RGB", "T_D", "RGB_V", "D_V", "Sp_L"), False: ("T_RGB", "RGB_V", "Sp_L")}
@@ -110,15 +116,27 @@ def _contains(values, tables, member, out):  # pragma: no cover - compiled
         out[i] = member[min(code, size)]
 
 
-@njit(cache=True)
-def _changed3(cur, prev, th, out):  # pragma: no cover - compiled
-    """``out[i]``: some channel of pixel ``i`` differs by more than ``th`` (uint8 RGB)."""
-    for i in range(cur.shape[0]):
-        d = 0
-        for c in range(3):
-            a, b = np.int32(cur[i, c]), np.int32(prev[i, c])
-            d = max(d, a - b if a > b else b - a)
-        out[i] = d > th
+def differences(cur: np.ndarray, prev: list[np.ndarray], th: float):
+    """The binarized differences of Eq. 3.6 taken together, without their ``P × H × W`` stack:
+    ``cur`` and every frame of ``prev`` (``f_{t−1}`` … ``f_{t−P}``) are uint8, grey (``H × W``)
+    or four-channel (``H × W × 4``, RGB and a constant fourth channel, so that a pixel's four
+    bytes read as one 32-bit word); ``τ_p`` of a pixel holds when some channel differs by more
+    than ``th``. Returns :func:`label_objects`'s ``low(O)`` and ``upp(O)``, ``τ_1`` and
+    ``∪_p τ_p`` (bool ``H × W``). OpenCV's vectorized absdiff / threshold / bitwise passes:
+    a third of the time of one compiled pass per frame pair at 320×240."""
+    thr = float(np.floor(th))  # an integer difference d > th exactly when d > ⌊th⌋
+    low = some = first = last = None
+    for k, p in enumerate(prev):
+        _, m = cv2.threshold(cv2.absdiff(cur, p), thr, 255, cv2.THRESH_BINARY)
+        last = (m.view(np.uint32)[..., 0] if m.ndim == 3 else m) != 0  # some channel moved
+        if k == 0:
+            first, low, some = last, last.copy(), last.copy()
+        else:
+            np.logical_and(low, last, out=low)
+            np.logical_or(some, last, out=some)
+    if first is None:
+        raise ParameterError("the differences need at least one previous frame")
+    return low, low | last, first, some
 
 
 @njit(cache=True)
@@ -137,6 +155,39 @@ def _count_in(lab, mask, out):  # pragma: no cover - compiled
     for i in range(lab.size):
         if mask[i]:
             out[lab[i]] += 1
+
+
+@njit(cache=True)
+def _seeded_regions(mask, seeds, min_area, seen, queue, out):  # pragma: no cover - compiled
+    """Set ``out`` on the 8-connected regions of ``mask`` (``H × W``) that hold a pixel of
+    ``seeds`` (flat indices into ``mask``) and have at least ``min_area`` pixels: the regions
+    of :func:`granvid.segment.granular.regions` kept by that test, grown from the seeds only
+    (each region once; ``seen`` is all False on entry, ``queue`` holds ``H · W`` indices)."""
+    H, W = mask.shape
+    for s in seeds:
+        if seen.flat[s] or not mask.flat[s]:
+            continue
+        seen.flat[s] = True
+        queue[0] = s
+        head, tail = 0, 1
+        while head < tail:
+            p = queue[head]
+            head += 1
+            y, x = p // W, p % W
+            for dy in range(-1, 2):
+                yy = y + dy
+                if yy < 0 or yy >= H:
+                    continue
+                for dx in range(-1, 2):
+                    xx = x + dx
+                    if xx < 0 or xx >= W or not mask[yy, xx] or seen[yy, xx]:
+                        continue
+                    seen[yy, xx] = True
+                    queue[tail] = yy * W + xx
+                    tail += 1
+        if tail >= min_area:  # the queue holds the whole region
+            for i in range(tail):
+                out.flat[queue[i]] = True
 
 
 @njit(cache=True)
@@ -182,7 +233,7 @@ class RuleBaseTracker:
 
     def __init__(self, config: RuleBaseConfig | None = None) -> None:
         self.config = c = config or RuleBaseConfig()
-        self._frames: deque[np.ndarray] = deque(maxlen=c.P + 1)  # uint8 gray or RGB
+        self._frames: deque[np.ndarray] = deque(maxlen=c.P + 1)  # uint8 gray or RGBA
         self._depths: deque[np.ndarray] = deque(maxlen=2)
         self._history: deque[dict] = deque(maxlen=c.P)  # the last P frames, for relearning
         self._gran = SpatioColor(c.thr)
@@ -250,7 +301,7 @@ class RuleBaseTracker:
         the pixels changed against some of the last ``P`` frames, or those of the moving 3-D
         spatio-temporal granules (Eq. 3.2-3.4) in any of the ``P`` planes."""
         if self._moving is None:
-            return np.logical_or.reduce(tau, axis=0) & spl
+            return tau[1] & spl
         g = self._moving
         moving = g.mean[:, 0] >= g.params["thr_t"]
         return np.logical_or.reduce(moving[g.labels], axis=0) & spl
@@ -302,14 +353,12 @@ class RuleBaseTracker:
             dec, _, _ = self.rules.apply(codes)
         ok = dec == labels
         rows = np.column_stack([labels, codes, ok]).astype(np.int64)
-        shape = (2, *self.rules.shape, 2)
+        shape = (2, *self.rules.shape, 2)  # the table's rows counted (not a loop over granules)
         cnt = np.bincount(np.ravel_multi_index(tuple(rows.T), shape), minlength=np.prod(shape))
-        nz = np.flatnonzero(cnt)  # the distinct rows, counted (not a sort of every granule)
-        uniq, cnt = np.array(np.unravel_index(nz, shape)).T, cnt[nz]
         names = ("input", *self.rules.attributes, "decision")
         vals = (("B", "O"), *[GRANULE_VALUES] * len(self.rules.attributes), ("wrong", "correct"))
-        table = [[vals[j][v] for j, v in enumerate(r)] for r in uniq]
-        return FlowGraph.from_table(table, counts=cnt, layer_names=names)
+        vals = tuple(v[:n] for v, n in zip(vals, shape))
+        return FlowGraph.from_counts(cnt.reshape(shape), values=vals, layer_names=names)
 
     def _adapt(self, codes: np.ndarray, labels: np.ndarray, dec: np.ndarray) -> list[str]:
         """Algorithm 1: compare the expected flow graph (the training graph with this frame's
@@ -391,8 +440,8 @@ class RuleBaseTracker:
         img8 = np.ascontiguousarray(img, np.uint8)
         if c.diff == "gray":  # the book's weights, as granvid.granules.temporal_differences
             cur = cv2.cvtColor(img8, cv2.COLOR_RGB2GRAY)
-        else:
-            cur = img8
+        else:  # a fourth, constant channel: a pixel is one 32-bit word (:func:`differences`)
+            cur = cv2.cvtColor(img8, cv2.COLOR_RGB2RGBA)
         self._frames.append(cur)
         if self._volume is not None:
             gray = cur if cur.ndim == 2 else cv2.cvtColor(img8, cv2.COLOR_RGB2GRAY)
@@ -402,20 +451,14 @@ class RuleBaseTracker:
         if len(self._frames) <= c.P:
             info["note"] = f"{len(self._frames)} of the {c.P + 1} frames the labelling needs"
             return []
-        prev = list(self._frames)[-2::-1]  # f_{t-1}, ..., f_{t-P}
-        # ``diff="rgb"``: some colour channel moves by more than ``th`` (L∞)
-        tau = np.empty((len(prev), H, W), bool)
-        for k, p in enumerate(prev):
-            if cur.ndim == 2:
-                np.greater(cv2.absdiff(cur, p), c.th, out=tau[k])
-            else:  # one compiled pass: the largest channel difference against th
-                _changed3(cur.reshape(-1, 3), p.reshape(-1, 3), float(c.th), tau[k].reshape(-1))
-        low, upp = label_objects(tau)
+        # against f_{t-1}, ..., f_{t-P}; ``diff="rgb"``: some colour channel moves by > ``th``
+        low, upp, tau1, some = differences(cur, list(self._frames)[-2::-1], c.th)
+        tau = (tau1, some)  # what the attributes use of the P differences: τ_1 and ∪_p τ_p
         d_change = None
         if depth is not None:
             d_change = (np.abs(self._depths[-1] - self._depths[0]) > c.th_depth) if len(
                 self._depths) > 1 else np.zeros((H, W), bool)  # fmt: skip
-        spl = self._location(tau[0], H, W)
+        spl = self._location(tau1, H, W)
         if self.models is None:  # step 1: the initial labelling, then the first rule base
             objects = self._label_regions(low, upp)
             if not objects.any():
@@ -527,15 +570,13 @@ class RuleBaseTracker:
     def _label_regions(self, low: np.ndarray, upp: np.ndarray) -> np.ndarray:
         """The objects of a labelling: the connected regions of ``upp(O)`` of at least
         ``min_area`` pixels that hold ``low(O)`` pixels."""
-        n, lab, stats = regions(upp)
-        keep = stats[:, cv2.CC_STAT_AREA] >= self.config.min_area
-        keep[0] = False
-        has = np.zeros(n, bool)  # the regions holding a low(O) pixel (few: look only at those)
-        has[lab.ravel()[np.flatnonzero(low)]] = True
         out = np.zeros(upp.shape, bool)
-        for k in np.flatnonzero(keep & has):  # each region within its own box
-            x, y, w, h = stats[k, :4]
-            out[y : y + h, x : x + w] |= lab[y : y + h, x : x + w] == k
+        seeds = np.flatnonzero(low)  # few: grow only the regions that hold them
+        if seeds.size:
+            seen = np.zeros(upp.shape, bool)
+            queue = np.empty(upp.size, np.int64)
+            _seeded_regions(np.ascontiguousarray(upp), seeds, self.config.min_area, seen, queue,
+                            out)  # fmt: skip
         return out
 
     def _track(self, obj: np.ndarray, certain: np.ndarray, info: dict) -> list[Track]:
