@@ -7,7 +7,7 @@ TSTAMP   := $(VENV)/.granvid-test-installed
 DEMO_OUT ?= out/demo
 PYTEST_ARGS ?=
 
-.PHONY: demo test test-fast bench lint clean venv services weights
+.PHONY: demo test test-fast bench lint clean venv services weights tables
 
 # Root installs directly; anyone else through sudo (when there is one).
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
@@ -61,6 +61,11 @@ bench: $(STAMP)
 weights: $(TSTAMP)
 	$(BIN)/granvid train --data ../shared/data -o build/weights
 	cp build/weights/weights.pt src/granvid/recognize/grnet.pt
+
+# every results page's "book's tables beside ours" section, from scratch (slow: minutes;
+# needs ../shared/data for the real-sequence rows; not part of `make test`)
+tables: $(TSTAMP)
+	$(BIN)/python benchmarks/book_tables.py
 
 lint: $(TSTAMP)
 	$(BIN)/ruff check src tests benchmarks
