@@ -161,6 +161,11 @@ def _seq(name: str) -> str:
     return name if name in REAL else f"`{name}`"
 
 
+def _split(s: str) -> list[str]:
+    """A book table transcribed as ``row|row|…`` (whitespace-separated cells)."""
+    return [r.strip() for r in s.replace("\n", "").split("|")]
+
+
 def _available(names) -> list[str]:
     return [n for n in names if sequence(n) is not None]
 
@@ -476,6 +481,24 @@ def table_4_1():
 
 MOT_METHODS = ("nrft", "nrbfg", "mog2-norfair", "granular-norfair")
 MOT_NAMES = ("occlusion", "overlap", "appear", "stop-go", "multi", "TUD-Campus", "CDnet highway")
+BOOK_TRACKERS = ("MTJSR", "MCIO", "OM", "ALIEN", "JORS", "DeepTrack", "CNT", "NRFT")
+BOOK_SEQS = ("2-b", "M10", "14-LD", "P-15", "NewOcc4", "S2-L1", "P-01", "A-07", "much-132")
+T42 = """3.2 2.3 0.8 0.56 3.26 1.23 0.97 3.11|2.4 3.7 3.25 3.45 4.15 2.41 2.58 3.35
+|11.2 10.7 8.3 5.2 12.3 8.3 8.1 3.98|2.6 2.3 1.8 1.7 4.1 0.8 1.6 0.83
+|5.8 8.2 8.9 6.1 9.7 5.1 6.21 2.67
+|4.1 3.9 3.65 3.76 3.33 2.88 3.08 3.13|1.8 1.2 2.4 2.2 1.72 1.47 1.13 1.22
+|8.2 7.8 7.9 8.1 12.1 3.9 7.8 3.1|2.6 2.4 3.01 3.2 2.22 1.68 1.91 2.13"""
+T43 = """98 99 100 100 94 92 93 98|97 96 98 97 95 96 95 97|80 82 83 81 79 88 92 98
+|82 85 84 84 83 90 93 96|90 95 93 96 92 96 95 97|93 98 97 98 93 95 91 98|96 99 97 99 97 97 94 98
+|86 85 87 90 82 91 96 98|99 97 99 98 98 99 98 97"""
+
+
+def _book_grid(rows: str) -> str:
+    """Tables 4.2-4.3: one row per book sequence, one column per tracker."""
+    return _md(["sequence (book)", *BOOK_TRACKERS],
+               [[q, *r.split()] for q, r in zip(BOOK_SEQS, _split(rows))])  # fmt: skip
+
+
 TRACK_STAND_IN = """
 The book's nine sequences (2-b, M10, 14-LD, P-15, NewOcc4, S2-L1, P-01, A-07, much-132) are
 not available, nor MTJSR, MCIO, OM, ALIEN, JORS, DeepTrack or CNT. The synthetic scenes stand
@@ -489,19 +512,7 @@ trackers granvid has stand in for the book's."""
     "4.2",
     4,
     "Average RMSE (px) of the tracked boxes",
-    """
-| sequence (book) | MTJSR | MCIO | OM | ALIEN | JORS | DeepTrack | CNT | NRFT |
-|---|---:|---:|---:|---:|---:|---:|---:|---:|
-| 2-b | 3.2 | 2.3 | 0.8 | 0.56 | 3.26 | 1.23 | 0.97 | 3.11 |
-| M10 | 2.4 | 3.7 | 3.25 | 3.45 | 4.15 | 2.41 | 2.58 | 3.35 |
-| 14-LD | 11.2 | 10.7 | 8.3 | 5.2 | 12.3 | 8.3 | 8.1 | 3.98 |
-| P-15 | 2.6 | 2.3 | 1.8 | 1.7 | 4.1 | 0.8 | 1.6 | 0.83 |
-| NewOcc4 | 5.8 | 8.2 | 8.9 | 6.1 | 9.7 | 5.1 | 6.21 | 2.67 |
-| S2-L1 | 4.1 | 3.9 | 3.65 | 3.76 | 3.33 | 2.88 | 3.08 | 3.13 |
-| P-01 | 1.8 | 1.2 | 2.4 | 2.2 | 1.72 | 1.47 | 1.13 | 1.22 |
-| A-07 | 8.2 | 7.8 | 7.9 | 8.1 | 12.1 | 3.9 | 7.8 | 3.1 |
-| much-132 | 2.6 | 2.4 | 3.01 | 3.2 | 2.22 | 1.68 | 1.91 | 2.13 |
-""",
+    _book_grid(T42),
     TRACK_STAND_IN,
 )
 def table_4_2():
@@ -514,19 +525,7 @@ def table_4_2():
     "4.3",
     4,
     "Share of correctly classified frames (%)",
-    """
-| sequence (book) | MTJSR | MCIO | OM | ALIEN | JORS | DeepTrack | CNT | NRFT |
-|---|---:|---:|---:|---:|---:|---:|---:|---:|
-| 2-b | 98 | 99 | 100 | 100 | 94 | 92 | 93 | 98 |
-| M10 | 97 | 96 | 98 | 97 | 95 | 96 | 95 | 97 |
-| 14-LD | 80 | 82 | 83 | 81 | 79 | 88 | 92 | 98 |
-| P-15 | 82 | 85 | 84 | 84 | 83 | 90 | 93 | 96 |
-| NewOcc4 | 90 | 95 | 93 | 96 | 92 | 96 | 95 | 97 |
-| S2-L1 | 93 | 98 | 97 | 98 | 93 | 95 | 91 | 98 |
-| P-01 | 96 | 99 | 97 | 99 | 97 | 97 | 94 | 98 |
-| A-07 | 86 | 85 | 87 | 90 | 82 | 91 | 96 | 98 |
-| much-132 | 99 | 97 | 99 | 98 | 98 | 99 | 98 | 97 |
-""",
+    _book_grid(T43),
     TRACK_STAND_IN
     + """ A frame is correctly classified here when every ground-truth object
 has a track at IoU ≥ 0.5 and every track covers one (the book does not define it further).""",
@@ -646,22 +645,7 @@ def table_5_1():
     return _md(header, rows), verdict + "."
 
 
-BOOK_14 = (
-    "RE-SpTmp",
-    "MS",
-    "MoG",
-    "NRBFG",
-    "OM",
-    "PLS",
-    "CEMT",
-    "LLAS",
-    "GMOT",
-    "MCIO",
-    "ALIEN",
-    "NRFT",
-    "DeepTrack",
-    "CNT",
-)
+BOOK_14 = tuple("RE-SpTmp MS MoG NRBFG OM PLS CEMT LLAS GMOT MCIO ALIEN NRFT DeepTrack CNT".split())
 
 
 def _book_rows(cols: list[str], rows: list[str], methods=BOOK_14) -> str:
@@ -681,10 +665,6 @@ T54 = """8 94% 0.91 0.14 0.14 0.21 0.28|45 39% 0.71 0.31 0.42 0.66 0.66
 |9 91% 0.94 0.11 0.15 0.32 0.36|6 92% 0.95 0.15 0.19 0.10 0.27|7 90% 0.91 0.19 0.18 0.08 0.29
 |8 89% 0.92 0.15 0.21 0.12 0.39|7 92% 0.87 0.12 0.20 0.20 0.28|12 93% 0.90 0.16 0.17 0.17 0.26
 |9 94% 0.94 0.18 0.14 0.09 0.29|5 97% 0.96 0.09 0.10 0.06 0.24|6 95% 0.92 0.11 0.15 0.08 0.25"""
-
-
-def _split(s: str) -> list[str]:
-    return [r.strip() for r in s.replace("\n", "").split("|")]
 
 
 def _rho(a, b) -> float:
@@ -763,19 +743,7 @@ def table_5_4():
     )
 
 
-MOT_BOOK_11 = (
-    "NRBFG",
-    "OM",
-    "PLS",
-    "CEMT",
-    "LLAS",
-    "GMOT",
-    "MCIO",
-    "ALIEN",
-    "NRFT",
-    "DeepTrack",
-    "CNT",
-)
+MOT_BOOK_11 = tuple("NRBFG OM PLS CEMT LLAS GMOT MCIO ALIEN NRFT DeepTrack CNT".split())
 T55 = """0.79 0.21 0.08 0.25 0.22|0.84 0.16 0.04 0.28 0.19|0.78 0.22 0.1 0.30 0.20
 |0.81 0.19 0.08 0.26 0.23|0.75 0.25 0.04 0.19 0.21|0.78 0.22 0.04 0.26 0.20
 |0.84 0.16 0.02 0.29 0.19|0.91 0.09 0.00 0.21 0.20|0.88 0.12 0.00 0.22 0.18

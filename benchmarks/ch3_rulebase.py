@@ -33,25 +33,6 @@ from granvid.types import Frame, iou_matrix
 SCENES = ("single", "appear", "stop-go", "occlusion", "overlap", "multi", "sudden-change")
 BASELINES = ("nrft", "mog2-norfair", "granular-norfair")
 
-BOOK = """Book Table 3.3 (CD in px, lower is better; s/frame, MATLAB):
-| sequence | method | s/frame | CD |
-|---|---|---:|---:|
-| M2 (hand) | NGrRB | 0.381 | 3.24 |
-| M2 | PRB | 0.331 | 6.11 |
-| 5b (surveillance, IR) | NGrRB | 0.228 | 3.52 |
-| 5b | PRB | 0.186 | 7.16 |
-
-Book Table 3.4 (coverage in %):
-| sequence | method | s/frame | coverage |
-|---|---|---:|---:|
-| M9 (hand) | NGrRB | 0.222 | 72 |
-| M9 | RU | 0.836 | 97 |
-| M9 | NRBFG | 0.335 | 95 |
-| M4 (hand) | NGrRB | 0.308 | 69 |
-| M4 | RU | 0.798 | 96 |
-| M4 | NRBFG | 0.369 | 94 |
-"""
-
 
 def _make(spec: str):
     """A tracker from ``NAME`` or ``NAME:KEY=VALUE,...`` (``nrbfg:update=ranges``): the
@@ -154,7 +135,11 @@ def main() -> None:
                     "(default: the four variants, and the baselines on real video)")  # fmt: skip
     ap.add_argument("--scenes", default=",".join(SCENES), help="synthetic scenes, comma separated")
     args = ap.parse_args()
-    print(BOOK)
+    from book_tables import TABLES
+
+    for t in TABLES:
+        if t.id in ("3.3", "3.4"):
+            print(f"Book Table {t.id} ({t.title}):\n{t.book}\n")
     methods = tuple(args.methods.split()) if args.methods else None
     if not args.real_only:
         synthetic([int(v) for v in args.seeds.split(",")], methods or RULE_BASES,

@@ -666,6 +666,26 @@ def test_conceptualize_writes_events_highlights_and_report(tmp_path, capsys):
     assert "Reduction (book Table 7.4)" in (out / "report.html").read_text()
 
 
+def test_conceptualize_objects_from_tracks(tmp_path, capsys):
+    """``--objects tracks``: the conceptualizer classes NRFT's tracks; the stop-go walker's stop
+    and start are the two events, and a tracker that needs a box is refused in one line."""
+    from granvid.synth import make_scene
+
+    scene = make_scene("stop-go", frames=110, seed=0)
+    scene.write(tmp_path / "s")
+    labelled = [e["frame"] for e in scene.sudden_events]
+    out = tmp_path / "c"
+    rc, text, err = run(capsys, "conceptualize", str(tmp_path / "s"), "-o", str(out),
+                        "--objects", "tracks")  # fmt: skip
+    assert rc == 0, err
+    s = json.loads((out / "summary.json").read_text())
+    assert s["events"] == 2, s["event_frames"]
+    assert [abs(a - b) <= 2 for a, b in zip(s["event_frames"], labelled)] == [True, True]
+    rc, _, err = run(capsys, "conceptualize", str(tmp_path / "s"), "-o", str(tmp_path / "d"),
+                     "--objects", "tracks", "--tracker", "kcf")  # fmt: skip
+    assert rc != 0 and "needs a first box" in err and len(err.strip().splitlines()) == 1
+
+
 def test_conceptualize_single_frame_and_still_video(tmp_path, capsys):
     import cv2
 

@@ -146,3 +146,59 @@ def test_eq_7_5_sets_per_motion_granule_are_a_switch():
     assert len(_events(objects)) >= 1 and len(_events(literal)) == 0
     with pytest.raises(ParameterError, match="sets must be"):
         Conceptualizer(sets="frames")
+
+
+def _run_tracks(scenario, seed, frames=150, **cfg):
+    from granvid.concept import ConceptConfig
+
+    s = make_scene(scenario, frames=frames, seed=seed)
+    cz = Conceptualizer(ConceptConfig.tracks(**cfg))
+    return s, [cz.update(Frame(t, t / 15, s.render(t)[0])) for t in range(frames)]
+
+
+def test_objects_from_tracks_find_the_stop_and_the_start_and_nothing_else():
+    """``objects="tracks"``: the walker of ``stop-go`` (seed 0: stops at frame 51, walks on
+    at 88) is one NRFT track; its box shifts give one event at each change (change frames
+    within ±2), and the steady walker of ``single`` is ContMov with no event."""
+    s, out = _run_tracks("stop-go", 0)
+    changes = sorted(e.info["change_frame"] for e in _events(out))
+    labelled = [e["frame"] for e in s.sudden_events]
+    assert labelled == [51, 88]
+    assert len(changes) == 2 and all(abs(c - f) <= 2 for c, f in zip(changes, labelled))
+    assert {o.id for fc in out for o in fc.objects} == {1}
+    assert all("spacing" in o.diagnostics for fc in out for o in fc.objects)
+    _, out = _run_tracks("single", 1)
+    classes = [o.motion_class for fc in out for o in fc.objects]
+    assert not _events(out) and len(classes) > 80
+    assert classes.count(CONT_MOV) / len(classes) >= 0.9
+
+
+def test_a_slow_track_is_sampled_at_a_spacing_that_spans_the_jitter():
+    """A box moving 0.5 px/frame (a far car) is sampled every 4 frames (0.5 · 4 ≥ 2 px), so its
+    displacements are the 2-px steps of a continuous mover; with merges (a box whose area jumps)
+    the shift between the two boxes is replaced by the window's median."""
+    from granvid.concept.tracks import TrackMotion
+    from granvid.types import Track
+
+    tm = TrackMotion(P=6, jitter=2.0, stable=0.75)
+    for t in range(40):
+        w = 30 if t != 36 else 60  # frame 36: the blob merged with a neighbour
+        tm.add(t, [Track(7, Box(10 + 0.5 * t, 20, w, 12))])
+    d, spacing = tm.shifts(7)
+    assert spacing == 4
+    np.testing.assert_allclose(d[:, 1], 2.0)  # x shifts, the merged frame's replaced
+    np.testing.assert_allclose(d[:, 0], 0.0)
+    assert tm.shifts(99) == (None, 1)
+
+
+def test_objects_from_tracks_bad_config():
+    from granvid.concept import ConceptConfig
+
+    with pytest.raises(ParameterError, match="objects must be"):
+        Conceptualizer(objects="pixels")
+    with pytest.raises(ParameterError, match="needs a first box"):
+        Conceptualizer(ConceptConfig.tracks(tracker="csrt"))
+    with pytest.raises(ParameterError):
+        Conceptualizer(ConceptConfig.tracks(stable=1.0))
+    with pytest.raises(ParameterError):
+        Conceptualizer(ConceptConfig.tracks(tracker="no-such-tracker"))

@@ -3,11 +3,12 @@ this video, and where does something happen? (book ch. 7)
 
 Every moving thing is classed continuous (ContMov, red), random / noise (RndMov, purple) or
 suddenly changed (SuddChng, green: a probable event), by motion entropy over two-layer motion
-granules (:mod:`granvid.concept`). Writes ``events.jsonl``, ``frames.csv``, ``objects.csv``,
-``highlights/*.jpg`` + ``highlights.csv`` (timecodes HH:MM:SS.mmm), ``concept.mp4`` with
-``--save-video`` (book Fig. 7.7 colours), ``report.html`` with ``--report`` and
-``summary.json`` (``frames``, ``events``, ``event_frames``, ``highlights``, ``reduction``,
-``fps``).
+granules (:mod:`granvid.concept`), or with ``--objects tracks`` over the boxes of the tracks
+of ``--tracker`` (default NRFT; :mod:`granvid.concept.tracks`). Writes ``events.jsonl``,
+``frames.csv``, ``objects.csv``, ``highlights/*.jpg`` + ``highlights.csv`` (timecodes
+HH:MM:SS.mmm), ``concept.mp4`` with ``--save-video`` (book Fig. 7.7 colours), ``report.html``
+with ``--report`` and ``summary.json`` (``frames``, ``events``, ``event_frames``,
+``highlights``, ``reduction``, ``fps``).
 """
 
 from __future__ import annotations
@@ -28,6 +29,12 @@ def configure(p: argparse.ArgumentParser) -> None:
     c.add_events_gt_arg(p)
     p.add_argument("--P", type=int, default=6, dest="P_max",
                    help="frames of history P_max (book §7.2.1)")  # fmt: skip
+    p.add_argument("--objects", choices=("motion", "tracks"), default="motion",
+                   help="the moving objects: motion granules (Algorithm 5, default) or the "
+                   "tracks of --tracker (ConceptConfig.tracks)")  # fmt: skip
+    p.add_argument("--tracker", default="nrft", metavar="METHOD",
+                   help="with --objects tracks: a granvid track method that needs no box "
+                   "(default nrft)")  # fmt: skip
 
 
 def run(args: argparse.Namespace) -> int:
@@ -42,7 +49,12 @@ def run(args: argparse.Namespace) -> int:
     from granvid.run import run as run_loop
 
     out = c.output_folder(args)
-    cz = Conceptualizer(P_max=args.P_max)
+    from granvid.concept import ConceptConfig
+
+    if args.objects == "tracks":
+        cz = Conceptualizer(ConceptConfig.tracks(P_max=args.P_max, tracker=args.tracker))
+    else:
+        cz = Conceptualizer(P_max=args.P_max)
     start, stop = c.parse_frames(args.frames)
     src = open_source(args.source, start=start, stop=stop, step=args.step, height=args.height)
 

@@ -93,6 +93,14 @@ class ConceptConfig:
     membership in Algorithm 6 (ME stays the object's). The granule centroids of a textured
     object jitter (``reference``), so the literal reading places fewer granules in
     ``low(O_t)``; ``docs/results/ch7.md`` measures both.
+    ``reversal_run``: shifts each side of a reversal (:func:`~granvid.concept.entropy.reversal`).
+    ``objects``: what the moving objects are. ``"motion"`` (default): Algorithm 5's groups of
+    motion granules. ``"tracks"`` (**[decision]**, :meth:`tracks` is the preset): the tracks of
+    ``tracker`` (any ``granvid track --method`` that needs no box), their displacements taken
+    between the track's boxes, sampled at a spacing at which the track's speed spans ``jitter``
+    px, a shift between boxes whose areas differ by more than ``1 / stable`` replaced by the
+    window's median (:mod:`granvid.concept.tracks`); ``masks`` is ignored there, and the
+    shrink rule is the tracker's own occlusion handling.
     """
 
     P_max: int = 6
@@ -121,6 +129,18 @@ class ConceptConfig:
     match_iou: float = 0.1
     masks: bool = False
     sets: str = "objects"
+    reversal_run: int = 2
+    objects: str = "motion"
+    tracker: str = "nrft"
+    jitter: float = 2.0
+    stable: float = 0.75
+
+    @classmethod
+    def tracks(cls, **overrides: Any) -> ConceptConfig:
+        """The objects of a tracker instead of motion granules (``objects="tracks"``,
+        :mod:`granvid.concept.tracks`), with a reversal needing three shifts each way
+        (``reversal_run=3``: a track's box jitters more than a granule tube's extent)."""
+        return cls(**{"objects": "tracks", "reversal_run": 3, **overrides})
 
 
 @dataclass
@@ -172,6 +192,20 @@ class Conceptualizer:
             raise ParameterError("need 0 <= cont_max < sudden_min <= 1")
         if c.sets not in ("objects", "granules"):
             raise ParameterError(f"sets must be 'objects' or 'granules', got {c.sets!r}")
+        if c.objects not in ("motion", "tracks"):
+            raise ParameterError(f"objects must be 'motion' or 'tracks', got {c.objects!r}")
+        if c.reversal_run < 1 or c.jitter <= 0 or not 0 <= c.stable < 1:
+            raise ParameterError("need reversal_run >= 1, jitter > 0 and 0 <= stable < 1")
+        self._tracker = self._motion = None
+        if c.objects == "tracks":
+            from granvid.concept.tracks import TrackMotion
+            from granvid.track.registry import FROM_BOX, make_tracker
+
+            if c.tracker in FROM_BOX:
+                raise ParameterError(f"tracker {c.tracker!r} needs a first box; pick one of "
+                                     "the unsupervised trackers")  # fmt: skip
+            self._tracker = make_tracker(c.tracker)
+            self._motion = TrackMotion(c.P_max, c.jitter, c.stable)
         self.config = c
         self.granulator = MotionGranulator(
             P_max=c.P_max,
@@ -269,6 +303,8 @@ class Conceptualizer:
             index, ts, image = self._index + 1, float("nan"), frame
         self._index = index
         c = self.config
+        if self._tracker is not None:
+            return self._update_tracks(frame, index, ts, image, t0)
         g = self.granulator.update(image)
         fc = FrameConcept(index, ts)
         if g is None:
@@ -311,39 +347,13 @@ class Conceptualizer:
                 for k in sets:
                     if getattr(m, k):
                         sets[k].append(j)
+        H, W = g.labels.shape[1:]
         for gr, i, ab, nb, (cen, ext) in zip(groups, ids, all_boxes, now_boxes, parts):
             d = _minor_axis_quiet(displacements(cen), c.sign_tol)
-            me, info = motion_entropy(
-                d, mode=c.me_mode, rel_tol=c.rel_tol, sc_deadzone=c.sc_deadzone
-            )
-            if granule_mem is None:
-                mem = membership(d)
-            else:  # the group's largest granule (Algorithm 5 places it first)
+            mem = None  # the group's largest granule's (Algorithm 5 places it first)
+            if granule_mem is not None:
                 mem = granule_mem[int(gr[np.argmax(g.size[gr])])]
-            if mem.lower_object:
-                self._continuous[i] = index
-            was_continuous = index - self._continuous.get(i, -(10**9)) <= c.P_max
-            kind = static_transition(d)
-            if kind is not None and _hidden_or_emerging(kind, ext, d, c.shrink):
-                kind = None
-            turned = c.reversals and was_continuous and reversal(d)
-            consistent = kind == "start" or (kind == "stop" and was_continuous)
-            cls = decide(
-                mem, me, cont_max=c.cont_max, sudden_min=c.sudden_min, strict=c.strict,
-                consistent=consistent or not c.consistent, turned=turned,
-            )  # fmt: skip
-            H, W = g.labels.shape[1:]
-            at_border = (
-                ab[0] <= c.border
-                or ab[1] <= c.border
-                or ab[2] >= W - c.border
-                or (ab[3] >= H - c.border)
-            )
-            if at_border and cls == SUDD_CHNG:
-                cls = RND_MOV  # entering or leaving the view: "newly appeared" (Algorithm 6)
-            info["at_border"] = bool(at_border)
-            info["reversal"] = turned
-            info["change_frame"] = index - change_offset(d) + 1
+            cls, me, mem, info = self._classify(i, d, index, ab, (H, W), ext=ext, mem=mem)
             for k in sets if granule_mem is None else ():
                 if getattr(mem, k):
                     sets[k].append(i)
@@ -378,6 +388,75 @@ class Conceptualizer:
         fc.events = self._events(fc)
         fc.seconds = time.perf_counter() - t0
         return fc
+
+    def _update_tracks(self, frame, index, ts, image, t0) -> FrameConcept:  # noqa: ANN001
+        """``objects="tracks"``: the tracker's tracks classed from their boxes' motion."""
+        from granvid.concept.tracks import STRIDES
+
+        c = self.config
+        fc = FrameConcept(index, ts, P=c.P_max, P_rule=c.P_max)
+        f = frame if isinstance(frame, Frame) else Frame(index, ts, image)
+        tracks = self._tracker.update(f)
+        self._motion.add(index, tracks)
+        H, W = np.asarray(image).shape[:2]
+        sets: dict[str, list[int]] = {
+            k: [] for k in ("lower_object", "upper_object", "lower_background", "upper_background")
+        }
+        for t in tracks:
+            d, spacing = self._motion.shifts(t.id)
+            if d is None:  # too young to have P displacements
+                continue
+            d = _minor_axis_quiet(np.round(d), c.sign_tol)
+            b = t.box
+            xyxy = (b.x, b.y, b.x + b.w, b.y + b.h)
+            cls, me, mem, info = self._classify(t.id, d, index, xyxy, (H, W), spacing=spacing)
+            for k in sets:
+                if getattr(mem, k):
+                    sets[k].append(t.id)
+            diag = {**info, "displacements": d.tolist(), "spacing": spacing,
+                    "highlight": me > c.sudden_min, "track_state": t.state.value}  # fmt: skip
+            fc.objects.append(Track(t.id, b, t.state, t.approx, motion_class=cls,
+                                    motion_entropy=me, diagnostics=diag))  # fmt: skip
+        fc.sets = sets
+        keep = c.P_max * max(STRIDES)
+        self._continuous = {k: v for k, v in self._continuous.items() if index - v <= keep}
+        fc.events = self._events(fc)
+        fc.seconds = time.perf_counter() - t0
+        return fc
+
+    def _classify(self, i, d, index, box, size, *, ext=None, mem=None, spacing=1):  # noqa: ANN001
+        """Eqs. 7.5-7.9 and Algorithm 6 for object ``i`` with displacements ``d`` (sampled
+        every ``spacing`` frames) at frame ``index``: its class, ME, memberships and
+        diagnostics. ``box`` (``x0, y0, x1, y1``) in a frame of ``size`` (H, W) decides the
+        border rule; ``ext``, the changed extents per pair, the shrink rule (none for
+        tracks); ``mem``, memberships given from elsewhere (``sets="granules"``)."""
+        c = self.config
+        me, info = motion_entropy(d, mode=c.me_mode, rel_tol=c.rel_tol, sc_deadzone=c.sc_deadzone)
+        if mem is None:
+            mem = membership(d)
+        if mem.lower_object:
+            self._continuous[i] = index
+        was_continuous = index - self._continuous.get(i, -(10**9)) <= c.P_max * spacing
+        kind = static_transition(d)
+        if kind is not None and ext is not None and _hidden_or_emerging(kind, ext, d, c.shrink):
+            kind = None
+        turned = c.reversals and was_continuous and reversal(d, run=c.reversal_run)
+        consistent = kind == "start" or (kind == "stop" and was_continuous)
+        cls = decide(
+            mem, me, cont_max=c.cont_max, sudden_min=c.sudden_min, strict=c.strict,
+            consistent=consistent or not c.consistent, turned=turned,
+        )  # fmt: skip
+        H, W = size
+        at_border = (
+            box[0] <= c.border or box[1] <= c.border or box[2] >= W - c.border
+            or box[3] >= H - c.border
+        )  # fmt: skip
+        if at_border and cls == SUDD_CHNG:
+            cls = RND_MOV  # entering or leaving the view: "newly appeared" (Algorithm 6)
+        info["at_border"] = bool(at_border)
+        info["reversal"] = turned
+        info["change_frame"] = index - change_offset(d) * spacing + 1
+        return cls, me, mem, info
 
     def _events(self, fc: FrameConcept) -> list[Event]:
         """Open, update and end events. An object that turns ``SuddChng`` next to an event

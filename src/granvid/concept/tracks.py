@@ -1,0 +1,101 @@
+"""Motion patterns of *tracked* objects (``ConceptConfig(objects="tracks")``).
+
+Frame differencing fragments a real object into granules whose set changes from pair to pair,
+and a far car moving 1-2 px per frame at 240 px moves by no more than its fragments jitter: on
+CDnet highway 96 % of the motion-granule objects on vehicles are ``RndMov``. With
+``objects="tracks"`` the conceptualizer classes the objects a tracker follows instead
+(``tracker``, any ``granvid track --method`` without a box; NRFT by default), with the Eq. 7.4
+displacements taken between the track's boxes:
+
+* **reference point**: the box centre; a shift between two boxes whose areas differ by more than
+  ``1 / stable`` (a blob that merged with or split from a neighbour moves its centre without
+  the object moving) is replaced by the median of the window's other shifts (**[decision]**;
+  ``stable=0`` keeps every shift);
+* **sampling** (the book's adaptive P, applied to the spacing of the ``P`` displacements): the
+  boxes are taken every ``s`` frames, ``s`` the smallest of :data:`STRIDES` at which the track's
+  speed *while it moved* spans ``jitter`` px, so that a slow object's shifts exceed the jitter
+  of its box. The speed is the median per-frame (Manhattan) shift of the centre over the last
+  ``2P`` frames — a box stepping one pixel every other frame moves 0.5 px/frame — taken while
+  it is above 0 and frozen while the object stands (its centre moved by less than half a pixel
+  over its last spacing), so that its stop and its start are seen at the same spacing and a
+  stop is not found again at a longer one; a track younger than ``P·s + 1`` frames uses the
+  longest spacing its history allows.
+
+``docs/results/ch7.md`` ("Objects from tracks") measures it against the motion granules.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from granvid.types import Track
+
+__all__ = ["STRIDES", "TrackMotion"]
+
+#: frame spacings the displacements may be sampled at
+STRIDES = (1, 2, 3, 4, 6)
+
+
+class TrackMotion:
+    """Per track id, its recent boxes and speed; :meth:`shifts` gives the displacements of
+    Eq. 7.4 (``P × 2``, ``(dy, dx)``, most recent first) and their spacing. Memory is bounded:
+    ``P · max(STRIDES) + 1`` boxes per track, and tracks unseen for that many frames are
+    forgotten."""
+
+    def __init__(self, P: int, jitter: float, stable: float) -> None:
+        self.P, self.jitter, self.stable = P, float(jitter), float(stable)
+        self.keep = P * max(STRIDES) + 1
+        self._boxes: dict[int, list[tuple[float, float, float, float]]] = {}
+        self._seen: dict[int, int] = {}
+        self._speed: dict[int, float] = {}
+        self._spacing: dict[int, int] = {}
+
+    def add(self, index: int, tracks: list[Track]) -> None:
+        """Record the frame's boxes (``y0, x0, y1, x1``)."""
+        for t in tracks:
+            b = t.box
+            h = self._boxes.setdefault(t.id, [])
+            h.append((b.y, b.x, b.y + b.h, b.x + b.w))
+            del h[: max(0, len(h) - self.keep)]
+            self._seen[t.id] = index
+        for tid in [k for k, v in self._seen.items() if index - v > self.keep]:
+            del self._boxes[tid], self._seen[tid]
+            self._speed.pop(tid, None)
+            self._spacing.pop(tid, None)
+
+    def _stride(self, tid: int) -> int:
+        h = self._boxes.get(tid, [])[-2 * self.P - 1 :]
+        last = self._spacing.get(tid, STRIDES[0])
+        if len(h) > last:
+            c = np.array([((b[0] + b[2]) / 2, (b[1] + b[3]) / 2) for b in h])
+            standing = np.abs(c[-1] - c[-1 - last]).sum() < 0.5  # over its last spacing
+            m = float(np.median(np.abs(np.diff(c, axis=0)).sum(axis=1)))
+            if m > 0 and not standing:  # it moves: its speed; standing, the last one stays
+                self._speed[tid] = m
+        v = self._speed.get(tid)
+        s = STRIDES[0] if v is None else next(
+            (q for q in STRIDES if v * q >= self.jitter), STRIDES[-1])  # fmt: skip
+        self._spacing[tid] = s
+        return s
+
+    def shifts(self, tid: int) -> tuple[np.ndarray | None, int]:
+        """The track's displacements and their spacing ``s`` in frames; ``(None, 1)`` for a
+        track seen in fewer than ``P + 1`` frames."""
+        h = self._boxes.get(tid, [])
+        s = self._stride(tid)
+        if len(h) < self.P * s + 1:
+            s = max((q for q in STRIDES if len(h) >= self.P * q + 1), default=0)
+            if not s:
+                return None, 1
+        bx = np.array([h[-1 - k * s] for k in range(self.P + 1)], float)
+        e = bx[:-1] - bx[1:]
+        d = (e[:, :2] + e[:, 2:]) / 2  # the centre's shifts
+        if self.stable > 0:
+            area = (bx[:, 2] - bx[:, 0]) * (bx[:, 3] - bx[:, 1])
+            r = area[:-1] / np.maximum(area[1:], 1.0)
+            bad = (r < self.stable) | (r > 1 / self.stable)
+            if bad.all():
+                d[:] = 0.0
+            elif bad.any():
+                d[bad] = np.median(d[~bad], axis=0)
+        return d, s
