@@ -730,6 +730,26 @@ def test_watch_cli_replays_a_file_and_rejects_bad_input(tmp_path, capsys):
     assert rc == 2 and "SOURCE" in err
 
 
+def test_watch_with_objects_from_tracks(tmp_path, capsys):
+    """``watch --objects tracks --every-frame``: the live runner classes NRFT's tracks and
+    raises the stop-go walker's stop and start (as ``conceptualize --objects tracks`` does);
+    ``--tracker`` without ``--objects tracks`` is refused."""
+    from granvid.synth import make_scene
+
+    scene = make_scene("stop-go", frames=110, seed=0)
+    scene.write(tmp_path / "s")
+    labelled = [e["frame"] for e in scene.sudden_events]
+    out = tmp_path / "w"
+    rc, text, err = run(capsys, "watch", str(tmp_path / "s"), "--speed", "8", "--every-frame",
+                        "--objects", "tracks", "-o", str(out))  # fmt: skip
+    assert rc == 0, err
+    s = json.loads((out / "summary.json").read_text())
+    assert s["frames"] == 110 and s["events"] == 2, s
+    assert all(any(abs(e - f) <= 2 for e in s["event_frames"]) for f in labelled), s
+    rc, _, err = run(capsys, "watch", str(tmp_path / "s"), "--tracker", "nrft")
+    assert rc == 2 and "needs --objects tracks" in err
+
+
 def test_track_notices_a_moving_camera_and_stabilizes_on_request(tmp_path, capsys):
     """A panning camera is reported (stderr note, ``camera_motion_frames``); ``--stabilize``
     registers the frames, and the walker is then followed in the video's own pixels."""

@@ -317,6 +317,11 @@ def test_mqtt_url_and_yaml_config(tmp_path):
     cfg.write_text("frigate: {}\n")
     with pytest.raises(ParameterError):
         load_config(cfg)
+    cfg.write_text("detect: {objects: tracks, tracker: granular-norfair}\n")
+    assert load_config(cfg) == {"objects": "tracks", "tracker": "granular-norfair"}
+    cfg.write_text("detect: {objects: pixels}\n")
+    with pytest.raises(ParameterError, match="detect.objects"):
+        load_config(cfg)
 
 
 class _FlakySource:

@@ -59,6 +59,15 @@ def configure(p: argparse.ArgumentParser) -> None:
     p.add_argument("--mqtt-discovery", metavar="PREFIX", default=None,
                    help="Home Assistant discovery prefix (default homeassistant; 'off' sends "
                    "none)")  # fmt: skip
+    p.add_argument("--objects", choices=("motion", "tracks"), default=None,
+                   help="the moving objects: motion granules (default) or the tracks of "
+                   "--tracker (granvid conceptualize --objects)")  # fmt: skip
+    p.add_argument(
+        "--tracker",
+        default=None,
+        metavar="METHOD",
+        help="with --objects tracks: a granvid track method without a box (nrft)",
+    )
     p.add_argument("--db", help="SQLite event database: events, snapshots, live frames")
     p.add_argument("--db-max-age", type=float, metavar="DAYS", help="delete older events")
     p.add_argument("--db-max-mb", type=float, metavar="MB", help="keep the database this small")
@@ -86,7 +95,8 @@ def _settings(args: argparse.Namespace) -> dict:
     if args.config:
         s.update(load_config(args.config))
     for k in ("source", "height", "fps", "gpio_pin", "led_ms", "mqtt", "mqtt_client_id",
-              "webhook", "jsonl", "camera", "db", "db_max_age", "db_max_mb"):  # fmt: skip
+              "webhook", "jsonl", "camera", "db", "db_max_age", "db_max_mb", "objects",
+              "tracker"):  # fmt: skip
         v = getattr(args, k, None)
         if v is not None:
             s[k] = v
@@ -95,6 +105,21 @@ def _settings(args: argparse.Namespace) -> dict:
     if not s.get("source"):
         raise ParameterError("granvid watch needs a SOURCE (or cameras: in --config)")
     return s
+
+
+def _concept(s: dict) -> dict:
+    """The conceptualizer's settings (``ConceptConfig`` fields) from ``--objects`` /
+    ``--tracker`` or the YAML ``detect`` section."""
+    from granvid.errors import ParameterError
+
+    out = {}
+    if s.get("objects"):
+        out["objects"] = s["objects"]
+    if s.get("tracker"):
+        if out.get("objects") != "tracks":
+            raise ParameterError("--tracker (detect.tracker) needs --objects tracks")
+        out["tracker"] = s["tracker"]
+    return out
 
 
 def run(args: argparse.Namespace) -> int:
@@ -141,6 +166,7 @@ def run(args: argparse.Namespace) -> int:
             every_frame=args.every_frame,
             reconnect=args.reconnect_max,
             drop_clutter=args.drop_clutter,
+            concept=_concept(s),
         ),
         sinks,
     )

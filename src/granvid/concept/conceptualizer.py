@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import time
 import warnings
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -93,7 +93,8 @@ class ConceptConfig:
     membership in Algorithm 6 (ME stays the object's). The granule centroids of a textured
     object jitter (``reference``), so the literal reading places fewer granules in
     ``low(O_t)``; ``docs/results/ch7.md`` measures both.
-    ``reversal_run``: shifts each side of a reversal (:func:`~granvid.concept.entropy.reversal`).
+    ``reversal_run``: shifts each side of a reversal (:func:`~granvid.concept.entropy.reversal`);
+    ``None`` (default): 2 with motion granules, 3 with tracks.
     ``objects``: what the moving objects are. ``"motion"`` (default): Algorithm 5's groups of
     motion granules. ``"tracks"`` (**[decision]**, :meth:`tracks` is the preset): the tracks of
     ``tracker`` (any ``granvid track --method`` that needs no box), their displacements taken
@@ -129,7 +130,7 @@ class ConceptConfig:
     match_iou: float = 0.1
     masks: bool = False
     sets: str = "objects"
-    reversal_run: int = 2
+    reversal_run: int | None = None
     objects: str = "motion"
     tracker: str = "nrft"
     jitter: float = 2.0
@@ -138,9 +139,9 @@ class ConceptConfig:
     @classmethod
     def tracks(cls, **overrides: Any) -> ConceptConfig:
         """The objects of a tracker instead of motion granules (``objects="tracks"``,
-        :mod:`granvid.concept.tracks`), with a reversal needing three shifts each way
-        (``reversal_run=3``: a track's box jitters more than a granule tube's extent)."""
-        return cls(**{"objects": "tracks", "reversal_run": 3, **overrides})
+        :mod:`granvid.concept.tracks`); its reversals need three shifts each way (the default
+        ``reversal_run`` there: a track's box jitters more than a granule tube's extent)."""
+        return cls(**{"objects": "tracks", **overrides})
 
 
 @dataclass
@@ -194,6 +195,8 @@ class Conceptualizer:
             raise ParameterError(f"sets must be 'objects' or 'granules', got {c.sets!r}")
         if c.objects not in ("motion", "tracks"):
             raise ParameterError(f"objects must be 'motion' or 'tracks', got {c.objects!r}")
+        if c.reversal_run is None:
+            c = replace(c, reversal_run=3 if c.objects == "tracks" else 2)
         if c.reversal_run < 1 or c.jitter <= 0 or not 0 <= c.stable < 1:
             raise ParameterError("need reversal_run >= 1, jitter > 0 and 0 <= stable < 1")
         self._tracker = self._motion = None

@@ -138,7 +138,7 @@ def load_config(path: str | Path) -> dict[str, Any]:
         webhook: {url: "http://hass.local:8123/api/webhook/granvid"}
         jsonl: {path: events.jsonl}
         database: {path: events.db, max_age_days: 30, max_mb: 500}   # granvid.store
-        detect: {height: 240, fps: 15}
+        detect: {height: 240, fps: 15, objects: tracks, tracker: nrft}   # objects: motion
         cameras: {porch: {path: "rtsp://cam.local/stream1"}}   # one camera
 
     Returns the flat option names of ``granvid watch`` (command-line flags win over it).
@@ -170,7 +170,7 @@ def load_config(path: str | Path) -> dict[str, Any]:
         "webhook": {"url"},
         "jsonl": {"path"},
         "database": {"path", "max_age_days", "max_mb"},
-        "detect": {"height", "fps"},
+        "detect": {"height", "fps", "objects", "tracker"},
     }
     known = {*fields, "cameras"}
     unknown = set(doc) - known
@@ -235,6 +235,13 @@ def load_config(path: str | Path) -> dict[str, Any]:
             out["height"] = num("detect", "height", int)
         if "fps" in d:
             out["fps"] = num("detect", "fps", float)
+        if "objects" in d:
+            if d["objects"] not in ("motion", "tracks"):
+                raise ParameterError(f"{p}: detect.objects must be motion or tracks, got "
+                                     f"{d['objects']!r}")  # fmt: skip
+            out["objects"] = d["objects"]
+        if "tracker" in d:
+            out["tracker"] = text("detect", "tracker")
     if (c := doc.get("cameras")) is not None:
         if not isinstance(c, dict) or not c:
             raise ParameterError(f"{p}: cameras: expected a mapping name -> {{path: ...}}")
