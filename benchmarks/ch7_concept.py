@@ -39,13 +39,19 @@ OUT = Path(__file__).resolve().parents[1] / "docs" / "results"
 LITERAL = {"reversals": False, "consistent": False, "rel_tol": 0.0, "sc_deadzone": 0.0}
 
 
-def sudden(config: dict) -> dict[str, tuple[int, int, int, int]]:
+def sudden(config) -> dict[str, tuple[int, int, int, int]]:  # noqa: ANN001
+    """Per scene, over seeds 0-7: (labelled changes found within ±2 frames of an event's change
+    frame, labelled changes, events near a labelled change, events). ``config``: a
+    ``ConceptConfig`` or its overrides."""
+    from granvid.concept import ConceptConfig
+
     res = {}
     for sc in ("sudden-change", "stop-go", "occlusion+sudden-change"):
         tp = n = good = m = 0
         for seed in range(8):
             s = make_scene(sc, frames=150, seed=seed)
-            cz = Conceptualizer(**config)
+            cz = Conceptualizer(config) if isinstance(config, ConceptConfig) else (
+                Conceptualizer(**config))  # fmt: skip
             found = []
             for t in range(150):
                 fc = cz.update(Frame(t, t / 15, s.render(t)[0]))

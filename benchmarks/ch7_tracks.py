@@ -30,7 +30,6 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import realdata as R  # noqa: E402
 from granvid.concept import CONT_MOV, RND_MOV, SUDD_CHNG, ConceptConfig, Conceptualizer  # noqa: E402
-from granvid.types import Frame  # noqa: E402
 
 
 def config(args) -> ConceptConfig:  # noqa: ANN001
@@ -80,25 +79,12 @@ def highway(args) -> dict | None:  # noqa: ANN001
 
 
 def synthetic(args) -> dict:  # noqa: ANN001
-    from granvid.synth import make_scene
+    from ch7_concept import sudden
 
-    res = {}
-    for sc in ("sudden-change", "stop-go", "occlusion+sudden-change"):
-        tp = n = good = m = 0
-        for seed in range(8):
-            s = make_scene(sc, frames=150, seed=seed)
-            cz = Conceptualizer(config(args))
-            found = []
-            for t in range(150):
-                fc = cz.update(Frame(t, t / 15, s.render(t)[0]))
-                found += [e.info["change_frame"] for e in fc.events if e.type == "new"]
-            lab = [e["frame"] for e in s.sudden_events]
-            tp += sum(any(abs(g - f) <= 2 for g in found) for f in lab)
-            good += sum(any(abs(g - f) <= 2 for f in lab) for g in found)
-            n, m = n + len(lab), m + len(found)
+    res = sudden(config(args))
+    for sc, (tp, n, good, m) in res.items():
         prec = f"{good / m:.2f}" if m else "–"
         print(f"{sc}: found {tp}/{n}, precision {prec} ({m} events)")
-        res[sc] = (tp, n, good, m)
     return res
 
 
