@@ -37,6 +37,7 @@ from granvid.concept.entropy import (
     reversal,
     static_transition,
 )
+from granvid.concept.tracks import STRIDES, TrackMotion
 from granvid.errors import ParameterError
 from granvid.granules.motion import MotionGranulator, MotionGranules, displacements
 from granvid.types import Approximation, Box, Event, Frame, Track, TrackState, iou_matrix
@@ -201,7 +202,6 @@ class Conceptualizer:
             raise ParameterError("need reversal_run >= 1, jitter > 0 and 0 <= stable < 1")
         self._tracker = self._motion = None
         if c.objects == "tracks":
-            from granvid.concept.tracks import TrackMotion
             from granvid.track.registry import FROM_BOX, make_tracker
 
             if c.tracker in FROM_BOX:
@@ -210,14 +210,19 @@ class Conceptualizer:
             self._tracker = make_tracker(c.tracker)
             self._motion = TrackMotion(c.P_max, c.jitter, c.stable)
         self.config = c
-        self.granulator = MotionGranulator(
-            P_max=c.P_max,
-            th=c.th,
-            thr_factor=c.thr_factor,
-            thr_source=c.thr_source,
-            pairs=c.pairs,
-            min_size=c.min_size,
-            adaptive_P=c.adaptive_P,
+        # the motion granules (objects="tracks" has none)
+        self.granulator = (
+            None
+            if self._tracker is not None
+            else MotionGranulator(
+                P_max=c.P_max,
+                th=c.th,
+                thr_factor=c.thr_factor,
+                thr_source=c.thr_source,
+                pairs=c.pairs,
+                min_size=c.min_size,
+                adaptive_P=c.adaptive_P,
+            )
         )
         self._prev: dict[int, np.ndarray] = {}  # id -> xyxy granule box of the last frame
         self._next_id = 1
@@ -394,8 +399,6 @@ class Conceptualizer:
 
     def _update_tracks(self, frame, index, ts, image, t0) -> FrameConcept:  # noqa: ANN001
         """``objects="tracks"``: the tracker's tracks classed from their boxes' motion."""
-        from granvid.concept.tracks import STRIDES
-
         c = self.config
         fc = FrameConcept(index, ts, P=c.P_max, P_rule=c.P_max)
         f = frame if isinstance(frame, Frame) else Frame(index, ts, image)

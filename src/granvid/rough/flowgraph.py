@@ -90,15 +90,20 @@ class FlowGraph:
             self._out[m] = self._out.get(m, 0.0) + v
             self._in[n] = self._in.get(n, 0.0) + v
 
-    def _derived(self, flows: Mapping[Branch, float], *, normalized: bool) -> FlowGraph:
-        """A graph on this one's layers with ``flows`` (branches of this graph, so nothing to
-        check): what :meth:`__init__` would build from them, without its validation pass."""
+    @staticmethod
+    def _unchecked(layers, layer_of, flows: Mapping[Branch, float], normalized: bool) -> FlowGraph:  # noqa: ANN001
+        """What :meth:`__init__` builds from valid ``layers`` and ``flows`` (known nodes,
+        consecutive layers, no negative flow), without its validation pass."""
         g = object.__new__(FlowGraph)
-        g.layers, g._layer_of = self.layers, self._layer_of
+        g.layers, g._layer_of = layers, layer_of
         g.flows = {b: float(v) for b, v in flows.items() if v > 0}
         g.normalized = normalized
         g._sum_nodes()
         return g
+
+    def _derived(self, flows: Mapping[Branch, float], *, normalized: bool) -> FlowGraph:
+        """A graph on this one's layers with ``flows`` (branches of this graph)."""
+        return self._unchecked(self.layers, self._layer_of, flows, normalized)
 
     # -- construction -----------------------------------------------------------------------------
     @classmethod
@@ -181,12 +186,9 @@ class FlowGraph:
             return cls(layers, flows)  # the nodes' names must be checked for uniqueness
         # (name, value) nodes of distinct layers are unique, and every branch joins consecutive
         # layers with a positive flow by construction: what __init__ would build, unvalidated
-        g = object.__new__(cls)
-        g.layers = tuple(layers)
-        g._layer_of = {n: j for j, lay in enumerate(g.layers) for n in lay}
-        g.flows, g.normalized = flows, False
-        g._sum_nodes()
-        return g
+        layers_t = tuple(layers)
+        layer_of = {n: j for j, lay in enumerate(layers_t) for n in lay}
+        return cls._unchecked(layers_t, layer_of, flows, False)
 
     # -- measures ---------------------------------------------------------------------------------
     @property
