@@ -97,6 +97,22 @@ def _connect(uri: str, *, timeout: float) -> sqlite3.Connection:
     return con
 
 
+def _wal(con: sqlite3.Connection, timeout: float) -> str:
+    """Switch ``con``'s file to WAL and return the journal mode. The switch needs the file to
+    itself, and SQLite answers "locked" at once (no busy handler) while another connection
+    opening the same new file holds it: retried until ``timeout``."""
+    import time
+
+    deadline = time.monotonic() + timeout
+    while True:
+        try:
+            return con.execute("PRAGMA journal_mode = WAL").fetchone()[0]
+        except sqlite3.OperationalError as e:
+            if "locked" not in str(e) or time.monotonic() > deadline:
+                raise
+            time.sleep(0.02)
+
+
 class EventStore:
     """One writer (or reader, ``readonly``) of the event database at ``path``; see the module
     docstring. ``max_age`` (s) / ``max_bytes``: the retention the writer applies by itself.
@@ -146,7 +162,7 @@ class EventStore:
             self.con = _connect(f"file:{self.path}?mode=rwc", timeout=timeout)
             self.con.execute("PRAGMA foreign_keys = ON")
             self._check_version(self.con, upgrade=True)
-            mode = self.con.execute("PRAGMA journal_mode = WAL").fetchone()[0]
+            mode = _wal(self.con, timeout)
             if mode.lower() != "wal":
                 raise sqlite3.OperationalError(f"cannot use WAL journal here ({mode})")
             self.con.execute("PRAGMA synchronous = NORMAL")
