@@ -14,6 +14,17 @@ ground-truth vehicles (≥ 30 % of the box, frames 470-900) and elsewhere, and t
 events over the 900 frames (the sequence has none: every one is false). Synthetic (seeds 0-7,
 150 frames): labelled sudden changes found within ±2 frames of an event's change frame, and the
 events' precision, as ``ch7_concept.py`` measures them.
+
+Objects coming and going (``--only lifecycle``; the objects' ``new`` / ``end`` events of
+:class:`~granvid.concept.Conceptualizer`, for every tracker in ``--trackers``): the labelled
+events are each ground-truth id's first frame (``new``) and last frame (``end``), ignoring the ids
+present on the first frame (no ``new``) or on the last (no ``end``) — TUD-Campus (240 px,
+MOTChallenge ``gt.txt``) and the synthetic ``appear`` scene (seeds 0-7, an object counted from
+the first to the last frame it is at least 25 % visible). An event is right when it has the
+labelled event's type, its change frame is within ±5 frames, and its box overlaps the labelled
+object's box there (IoU ≥ 0.1), one to one. ``new`` events dated within the first 5 frames
+(objects there from the start) and ``end`` events the stream's end raises are not counted either
+way, as the ground truth ignores them.
 """
 
 from __future__ import annotations
@@ -57,7 +68,8 @@ def highway(args) -> dict | None:  # noqa: ANN001
             n += 1
             fc = cz.update(f)
             spent += fc.seconds
-            events += [e.info["change_frame"] for e in fc.events if e.type == "new"]
+            events += [e.info["change_frame"] for e in fc.events
+                          if e.type == "new" and e.label == "sudden-change"]
             if not a <= f.index + 1 <= b:
                 continue
             m = cv2.resize((cd.labels(f.index + 1) == 255).astype(np.uint8), src.size,
@@ -78,6 +90,89 @@ def highway(args) -> dict | None:  # noqa: ANN001
     return {"classes": stat, "events": events, "frames": n, "ms": ms}
 
 
+TOL, IOU_MIN = 5, 0.1
+
+
+def labelled_lifecycle(per_frame: list[dict[int, tuple]]) -> list[tuple[str, int, tuple]]:
+    """``(type, frame, box)`` of every ``new`` / ``end`` in a ground truth given per frame as
+    ``{id: (x, y, w, h)}``; ids on the first frame have no ``new``, ids on the last no ``end``."""
+    first, last = {}, {}
+    for i, objs in enumerate(per_frame):
+        for k, b in objs.items():
+            first.setdefault(k, (i, b))
+            last[k] = (i, b)
+    n = len(per_frame) - 1
+    out = [("new", f, b) for f, b in first.values() if f > 0]
+    return out + [("end", f, b) for f, b in last.values() if f < n]
+
+
+def lifecycle_events(cz, frames) -> list[tuple[str, int, tuple]]:  # noqa: ANN001
+    """The conceptualizer's object events ``(type, change frame, box)`` that can be scored."""
+    out = []
+    for f in frames:
+        out += [e for e in cz.update(f).events if e.label == "object"]
+    out += [e for e in cz.close() if e.label == "object"]
+    return [(e.type, e.info["change_frame"], tuple(e.box.as_array())) for e in out
+            if not (e.type == "new" and e.info["change_frame"] < TOL)
+            and e.info["cause"] != "stream ended"]  # fmt: skip
+
+
+def match_lifecycle(pred, lab) -> tuple[int, int, int]:  # noqa: ANN001
+    """(labelled events found, labelled events, events predicted): one to one, nearest frame
+    first, same type, ±``TOL`` frames, box IoU ≥ ``IOU_MIN``."""
+    from granvid.types import iou_matrix
+
+    pairs = []
+    for i, (ti, fi, bi) in enumerate(lab):
+        for j, (tj, fj, bj) in enumerate(pred):
+            if ti == tj and abs(fi - fj) <= TOL:
+                if iou_matrix(np.array([bi], float), np.array([bj], float))[0, 0] >= IOU_MIN:
+                    pairs.append((abs(fi - fj), i, j))
+    used_i, used_j = set(), set()
+    for _, i, j in sorted(pairs):
+        if i not in used_i and j not in used_j:
+            used_i.add(i)
+            used_j.add(j)
+    return len(used_i), len(lab), len(pred)
+
+
+def lifecycle(args) -> dict:  # noqa: ANN001
+    from granvid.synth import make_scene
+    from granvid.types import Frame
+
+    seq = R.tud(240)
+    res = {}
+    for tr in args.trackers.split(","):
+        cfg = ConceptConfig.tracks(tracker=tr)
+        row = {}
+        if seq is not None:
+            per_frame = []
+            for i in range(len(seq.frames)):
+                g = seq.gt_at(i)
+                per_frame.append({} if g is None else dict(zip(g[0], map(tuple, g[1]))))
+            row["TUD-Campus"] = match_lifecycle(
+                lifecycle_events(Conceptualizer(cfg), seq.frames), labelled_lifecycle(per_frame)
+            )
+        found = total = predicted = 0
+        for seed in range(8):
+            sc = make_scene("appear", frames=150, seed=seed)
+            frames, per_frame = [], []
+            for t in range(150):
+                frames.append(Frame(t, t / 15, sc.render(t)[0]))
+                per_frame.append({r["id"]: tuple(r["amodal"]) for r in sc.records[t]
+                                  if r["visibility"] >= 0.25})  # fmt: skip
+            a, b, c = match_lifecycle(
+                lifecycle_events(Conceptualizer(cfg), frames), labelled_lifecycle(per_frame)
+            )
+            found, total, predicted = found + a, total + b, predicted + c
+        row["appear"] = (found, total, predicted)
+        res[tr] = row
+        print(f"{tr}: " + "; ".join(
+            f"{k} found {a}/{b} (recall {a / b if b else float('nan'):.2f}), precision "
+            f"{a / c if c else float('nan'):.2f} ({c} events)" for k, (a, b, c) in row.items()))
+    return res
+
+
 def synthetic(args) -> dict:  # noqa: ANN001
     from ch7_concept import sudden
 
@@ -95,11 +190,16 @@ def main() -> int:
     ap.add_argument("--stable", type=float, default=0.75)
     ap.add_argument("--jitter", type=float, default=2.0)
     ap.add_argument("--run", type=int, default=3)
-    ap.add_argument("--only", choices=("highway", "synthetic"))
+    ap.add_argument("--only", choices=("highway", "synthetic", "lifecycle"))
+    ap.add_argument("--trackers", default="nrft,granular-norfair,mog2-norfair,hog-norfair",
+                    help="comma-separated, for --only lifecycle")  # fmt: skip
     args = ap.parse_args()
     what = "motion granules (the default)" if args.objects == "motion" else (
         f"tracks of {args.tracker}, stable {args.stable}, jitter {args.jitter}, reversal run "
         f"{args.run}")  # fmt: skip
+    if args.only == "lifecycle":
+        lifecycle(args)
+        return 0
     print(f"# objects: {what}")
     if args.only != "synthetic":
         highway(args)

@@ -652,6 +652,7 @@ def test_conceptualize_writes_events_highlights_and_report(tmp_path, capsys):
     assert rc == 0, err
     s = json.loads((out / "summary.json").read_text())
     assert s["frames"] == 110 and s["events"] == 2
+    assert s["object_events"] is None  # motion granules: no object life-cycle events
     assert [abs(a - b) <= 2 for a, b in zip(s["event_frames"], labelled)] == [True, True]
     assert 0 < s["reduction"] < 1 and s["highlights"] >= 1 and s["fps"] > 0
     rows = list(csv.DictReader(open(out / "highlights.csv")))
@@ -681,6 +682,17 @@ def test_conceptualize_objects_from_tracks(tmp_path, capsys):
     s = json.loads((out / "summary.json").read_text())
     assert s["events"] == 2, s["event_frames"]
     assert [abs(a - b) <= 2 for a, b in zip(s["event_frames"], labelled)] == [True, True]
+    # the walker, walking in at the left edge from frame 0 and out at the right, is one object:
+    # new at the start, end within 5 frames of the last frame a quarter of him is in view
+    last = max(t for t, rs in enumerate(scene.records) if any(r["visibility"] >= 0.25 for r in rs))
+    assert s["object_events"] == {"new": 1, "end": 1}, s["object_event_frames"]
+    assert s["object_event_frames"]["new"][0] <= 6
+    assert abs(s["object_event_frames"]["end"][0] - last) <= 5, (s["object_event_frames"], last)
+    lines = [json.loads(x) for x in (out / "events.jsonl").read_text().splitlines()]
+    obj = [x for x in lines if x["label"] == "object"]
+    assert [(x["type"], x["cause"]) for x in obj] == [("new", "entered"), ("end", "left")]
+    assert obj[0]["event_id"] == obj[1]["event_id"] and obj[0]["box"] is not None
+    assert all(x["label"] == "sudden-change" for x in lines if x not in obj)
     rc, _, err = run(capsys, "conceptualize", str(tmp_path / "s"), "-o", str(tmp_path / "d"),
                      "--objects", "tracks", "--tracker", "kcf")  # fmt: skip
     assert rc != 0 and "needs a first box" in err and len(err.strip().splitlines()) == 1
@@ -746,6 +758,7 @@ def test_watch_with_objects_from_tracks(tmp_path, capsys):
     s = json.loads((out / "summary.json").read_text())
     assert s["frames"] == 110 and s["events"] == 2, s
     assert all(any(abs(e - f) <= 2 for e in s["event_frames"]) for f in labelled), s
+    assert s["object_events"] == {"new": 1, "end": 1}, s
     rc, _, err = run(capsys, "watch", str(tmp_path / "s"), "--tracker", "nrft")
     assert rc == 2 and "needs --objects tracks" in err
 

@@ -290,6 +290,11 @@ class Event:
     score: float | None = None
     info: dict[str, Any] = field(default_factory=dict)
 
+    @property
+    def label(self) -> str | None:
+        """What the event is about (``info["label"]``: ``sudden-change``, ``object``, ...)."""
+        return self.info.get("label")
+
     def to_dict(self) -> dict[str, Any]:
         d: dict[str, Any] = {"frame": self.frame, "type": self.type, "object_id": self.object_id}
         if self.timestamp is not None:

@@ -16,7 +16,8 @@ def _run(scenario, seed, frames=150, **cfg):
 
 
 def _events(out):
-    return [e for fc in out for e in fc.events if e.type == "new"]
+    """The sudden-change events' ``new`` messages."""
+    return [e for fc in out for e in fc.events if e.type == "new" and e.label == "sudden-change"]
 
 
 def test_extent_reference_measures_the_velocity_exactly():
@@ -202,3 +203,66 @@ def test_objects_from_tracks_bad_config():
         Conceptualizer(ConceptConfig.tracks(stable=1.0))
     with pytest.raises(ParameterError):
         Conceptualizer(ConceptConfig.tracks(tracker="no-such-tracker"))
+
+
+class _Scripted:
+    """A tracker whose tracks are given per frame: ``{frame: [(id, x, state), ...]}``."""
+
+    def __init__(self, script):
+        self.script = script
+
+    def update(self, frame):
+        from granvid.types import Track, TrackState
+
+        return [Track(i, Box(x, 40, 20, 30), TrackState(st), diagnostics={"first_frame": ff})
+                for i, x, st, ff in self.script.get(frame.index, [])]  # fmt: skip
+
+
+def test_objects_come_and_go_as_new_and_end_events(monkeypatch):
+    """``lifecycle`` (on with tracks): ``new`` when the tracker first reports a track, dated at
+    the frame it first saw it; occluded / lost (coasted) frames do not count as seen; ``end``
+    once the tracker drops it, dated at its last seen frame; the stream's end closes the rest;
+    the two messages of one object share an event id, distinct from every other event's."""
+    import granvid.track.registry as reg
+    from granvid.concept import OBJECT, ConceptConfig
+
+    script = {}
+    for t in range(60):
+        rows = []
+        if t <= 40:  # id 1 in the middle of the view, reported from frame 0 (born at 0)
+            rows.append((1, 150, "moving", 0))
+        if 10 <= t <= 55:  # id 2 enters at the left edge, confirmed at 10 (first seen at 7)
+            state = "occluded" if 20 <= t <= 25 else "lost" if t > 50 else "moving"
+            rows.append((2, 0 if t < 15 else 3 * (t - 15), state, 7))
+        if t >= 30:  # id 3 appears inside the view and stays to the end
+            rows.append((3, 200, "stopped", 30))
+        script[t] = rows
+    monkeypatch.setattr(reg, "make_tracker", lambda name: _Scripted(script))
+    cz = Conceptualizer(ConceptConfig.tracks())
+    assert cz.config.lifecycle is True
+    ev = [
+        e
+        for t in range(60)
+        for e in cz.update(Frame(t, t / 10, np.zeros((120, 320, 3), np.uint8))).events
+    ]
+    ev += cz.close()
+    got = [(e.type, e.object_id, e.frame, e.info["change_frame"], e.info["cause"])
+           for e in ev if e.label == OBJECT]  # fmt: skip
+    assert got == [
+        ("new", 1, 0, 0, "appeared"),
+        ("new", 2, 10, 7, "entered"),
+        ("new", 3, 30, 30, "appeared"),
+        ("end", 1, 41, 40, "disappeared"),
+        ("end", 2, 56, 50, "disappeared"),
+        ("end", 3, 59, 59, "stream ended"),
+    ]
+    ids = {}
+    for e in ev:
+        ids.setdefault(e.info["event_id"], set()).add((e.label, e.object_id))
+    assert all(len(v) == 1 for v in ids.values()) and len(ids) == 3 + sum(
+        e.label != OBJECT and e.type == "new" for e in ev
+    )
+    # off with motion granules, and refused there when asked for
+    assert Conceptualizer().config.lifecycle is False
+    with pytest.raises(ParameterError, match="need objects='tracks'"):
+        Conceptualizer(lifecycle=True)

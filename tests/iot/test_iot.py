@@ -97,6 +97,32 @@ def test_led_lights_on_each_event(video):
     assert states[-1] is False  # off again after led_ms and on close
 
 
+def test_object_events_neither_light_the_led_nor_turn_sudden_change_on():
+    """An object's new / end (tracked objects) is published like any event, but the LED (the
+    book's alert) and Home Assistant's sudden_change state follow the sudden changes only."""
+    from gpiozero.pins.mock import MockFactory
+
+    obj = {"type": "new", "id": "r-1", "label": "object"}
+    sc = {"type": "new", "id": "r-2", "label": "sudden-change"}
+    led = LEDSink(18, led_ms=30, pin_factory=MockFactory())
+    led.open()
+    led.send(obj, None)
+    assert led.lit == 0
+    led.send(sc, None)
+    assert led.lit == 1
+    led.close()
+    sink = MQTTSink("mqtt://127.0.0.1:1/granvid", camera="c")  # not opened: messages queue
+    state = sink.topics["sudden_change"]
+    sink.send(obj, None)
+    assert state not in sink._states and len(sink.queue) == 1
+    sink.send(sc, None)
+    assert sink._states[state] == "ON"
+    sink.send({**obj, "type": "end"}, None)
+    assert sink._states[state] == "ON"
+    sink.send({**sc, "type": "end"}, None)
+    assert sink._states[state] == "OFF"
+
+
 class _Hook(BaseHTTPRequestHandler):
     fail_first = 0
     received: list = []

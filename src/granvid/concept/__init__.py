@@ -1,7 +1,13 @@
 """Video conceptualization (book ch. 7): motion entropy, moving-pattern classes, probable events
 and highlight frames, streaming."""
 
-from granvid.concept.conceptualizer import ConceptConfig, Conceptualizer, FrameConcept
+from granvid.concept.conceptualizer import (
+    OBJECT,
+    SUDDEN_CHANGE,
+    ConceptConfig,
+    Conceptualizer,
+    FrameConcept,
+)
 from granvid.concept.entropy import (
     CONT_MOV,
     RND_MOV,
@@ -18,6 +24,8 @@ __all__ = [
     "Conceptualizer",
     "ConceptConfig",
     "FrameConcept",
+    "SUDDEN_CHANGE",
+    "OBJECT",
     "CONT_MOV",
     "RND_MOV",
     "SUDD_CHNG",

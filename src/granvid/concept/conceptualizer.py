@@ -8,7 +8,13 @@ object the displacements of its slice centroids (Eq. 7.4), its rough-set members
 motion entropy (Eqs. 7.6–7.9) and Algorithm 6's class. Objects keep an id from frame to frame
 (greedy IoU matching of their granule boxes), so a sudden change becomes one *event* with a
 stable id: ``new`` when an object is first classified ``SuddChng``, ``update`` while it stays
-so, ``end`` after ``event_hold`` frames without (or when the object vanishes). Highlight frames
+so, ``end`` after ``event_hold`` frames without (or when the object vanishes). With tracked
+objects (``objects="tracks"``) every object also has a life-cycle event (``label`` ``"object"``,
+``lifecycle``): ``new`` on the first frame its tracker reports it, dated at the frame the tracker
+first saw it (its ``first_frame``, before the tracker confirmed it; ``cause`` ``entered`` at the
+frame's border, else ``appeared``), ``end`` when the tracker drops it for good, dated at the last
+frame it was seen (``left`` / ``disappeared``; ``stream ended`` at :meth:`Conceptualizer.close`).
+The two kinds share one event-id counter. Highlight frames
 are those with an object of ``ME > 0.9``; the frames that need no further processing are the
 others (book Table 7.4).
 
@@ -42,7 +48,12 @@ from granvid.errors import ParameterError
 from granvid.granules.motion import MotionGranulator, MotionGranules, displacements
 from granvid.types import Approximation, Box, Event, Frame, Track, TrackState, iou_matrix
 
-__all__ = ["ConceptConfig", "FrameConcept", "Conceptualizer"]
+__all__ = ["ConceptConfig", "FrameConcept", "Conceptualizer", "SUDDEN_CHANGE", "OBJECT"]
+
+#: the ``label`` of a sudden-change event (``new`` / ``update`` / ``end``, Algorithm 6)
+SUDDEN_CHANGE = "sudden-change"
+#: the ``label`` of an object's life-cycle event (``new`` when it appears, ``end`` when gone)
+OBJECT = "object"
 
 
 @dataclass(frozen=True)
@@ -103,6 +114,12 @@ class ConceptConfig:
     px, a shift between boxes whose areas differ by more than ``1 / stable`` replaced by the
     window's median (:mod:`granvid.concept.tracks`); ``masks`` is ignored there, and the
     shrink rule is the tracker's own occlusion handling.
+    ``lifecycle``: the objects' ``new`` / ``end`` events (label :data:`OBJECT`); ``None``
+    (default): on with tracks, off with motion granules. **[decision]** They need tracks: a
+    motion-granule object exists only while its pixels change, so it would "end" whenever its
+    object stands still (``True`` with ``objects="motion"`` is refused). A track is *seen* in a
+    frame unless its state is ``occluded`` or ``lost`` (the tracker coasting it); its ``end``
+    is raised when the tracker stops reporting it, with ``change_frame`` its last seen frame.
     """
 
     P_max: int = 6
@@ -136,6 +153,7 @@ class ConceptConfig:
     tracker: str = "nrft"
     jitter: float = 2.0
     stable: float = 0.75
+    lifecycle: bool | None = None
 
     @classmethod
     def tracks(cls, **overrides: Any) -> ConceptConfig:
@@ -198,6 +216,13 @@ class Conceptualizer:
             raise ParameterError(f"objects must be 'motion' or 'tracks', got {c.objects!r}")
         if c.reversal_run is None:
             c = replace(c, reversal_run=3 if c.objects == "tracks" else 2)
+        if c.lifecycle is None:
+            c = replace(c, lifecycle=c.objects == "tracks")
+        elif c.lifecycle and c.objects != "tracks":
+            raise ParameterError(
+                "object new/end events (lifecycle) need objects='tracks': a motion-granule "
+                "object vanishes whenever it stands still"
+            )
         if c.reversal_run < 1 or c.jitter <= 0 or not 0 <= c.stable < 1:
             raise ParameterError("need reversal_run >= 1, jitter > 0 and 0 <= stable < 1")
         self._tracker = self._motion = None
@@ -228,6 +253,7 @@ class Conceptualizer:
         self._next_id = 1
         self._next_event = 1
         self._open: dict[int, dict[str, Any]] = {}  # object id -> open event
+        self._life: dict[int, dict[str, Any]] = {}  # track id -> its open life-cycle event
         self._continuous: dict[int, int] = {}  # object id -> last frame it was in low(O_t)
         self._index = -1
 
@@ -427,8 +453,43 @@ class Conceptualizer:
         keep = c.P_max * max(STRIDES)
         self._continuous = {k: v for k, v in self._continuous.items() if index - v <= keep}
         fc.events = self._events(fc)
+        if c.lifecycle:
+            new, end = self._lifecycle(fc, tracks, (H, W))
+            fc.events = new + fc.events + end
         fc.seconds = time.perf_counter() - t0
         return fc
+
+    def _lifecycle(self, fc: FrameConcept, tracks: list[Track], size: tuple[int, int]):  # noqa: ANN202
+        """The tracks' ``new`` (first reported) and ``end`` (no longer reported) events."""
+        new, end = [], []
+        for t in tracks:
+            seen = t.state in (TrackState.MOVING, TrackState.STOPPED)
+            life = self._life.get(t.id)
+            if life is None and seen:
+                born = min(int(t.diagnostics.get("first_frame", fc.index)), fc.index)
+                life = self._life[t.id] = {
+                    "event_id": self._next_event, "label": OBJECT, "start": fc.index,
+                    "change_frame": born, "last": fc.index, "box": t.box, "me": None,
+                }  # fmt: skip
+                self._next_event += 1
+                life["cause"] = "entered" if self._at_border(t.box, size) else "appeared"
+                new.append(self._event(fc, t.id, life, "new", None))
+            elif life is not None and seen:
+                life["last"], life["box"] = fc.index, t.box
+        live = {t.id for t in tracks}
+        for tid in [k for k in self._life if k not in live]:
+            life = self._life.pop(tid)
+            life["change_frame"] = life["last"]
+            life["cause"] = "left" if self._at_border(life["box"], size) else "disappeared"
+            end.append(self._event(fc, tid, life, "end", None))
+        return new, end
+
+    def _at_border(self, box: Box, size: tuple[int, int]) -> bool:
+        """The box comes within ``border`` pixels, or 5 % of the frame's larger side, of the
+        frame's edge (a tracker reports an entering object once part of it is in view)."""
+        H, W = size
+        m = max(self.config.border, 0.05 * max(H, W))
+        return box.x <= m or box.y <= m or box.x + box.w >= W - m or box.y + box.h >= H - m
 
     def _classify(self, i, d, index, box, size, *, ext=None, mem=None, spacing=1):  # noqa: ANN001
         """Eqs. 7.5-7.9 and Algorithm 6 for object ``i`` with displacements ``d`` (sampled
@@ -490,6 +551,7 @@ class Conceptualizer:
             if ev is None:
                 ev = self._open[o.id] = {
                     "event_id": self._next_event,
+                    "label": SUDDEN_CHANGE,
                     "start": fc.index,
                     "change_frame": o.diagnostics["change_frame"],
                 }
@@ -521,19 +583,25 @@ class Conceptualizer:
             fc.timestamp,
             ev["box"],
             ev["me"],
-            {"event_id": ev["event_id"], "label": "sudden-change", "start_frame": ev["start"],
-             "change_frame": ev["change_frame"], "class": cls},
+            {"event_id": ev["event_id"], "label": ev["label"], "start_frame": ev["start"],
+             "change_frame": ev["change_frame"], "class": cls, "cause": ev.get("cause")},
         )  # fmt: skip
 
     def close(self, index: int | None = None, timestamp: float = float("nan")) -> list[Event]:
-        """End every open event (end of stream); returns the ``end`` events."""
+        """End every open event (end of stream): the sudden changes', then the objects' (their
+        ``cause`` ``stream ended``, dated at their last seen frame); returns the ``end``
+        events."""
         fc = FrameConcept(self._index if index is None else index, timestamp)
         out, seen = [], set()
         for oid, ev in self._open.items():
             if ev["event_id"] not in seen:
                 seen.add(ev["event_id"])
                 out.append(self._event(fc, oid, ev, "end", None))
+        for tid, life in self._life.items():
+            life["change_frame"], life["cause"] = life["last"], "stream ended"
+            out.append(self._event(fc, tid, life, "end", None))
         self._open.clear()
+        self._life.clear()
         return out
 
 

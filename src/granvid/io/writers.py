@@ -417,8 +417,12 @@ SUMMARY_KEYS: dict[str, str] = {
     "for nrbfg (granvid track)",
     "stabilized": "frames were registered onto the first before tracking (--stabilize)",
     "config": "the tracker's configuration, every field (granvid track, analyze)",
-    "events": "number of events",
-    "event_frames": "frames (0-based) with events",
+    "events": "number of events (sudden changes: their new messages)",
+    "event_frames": "frames (0-based) with events (the sudden changes' change frames)",
+    "object_events": "the tracked objects' new / end counts (conceptualize, watch with --objects "
+    "tracks; null otherwise)",
+    "object_event_frames": "the frames (0-based) the objects appeared (new) and were last seen "
+    "(end)",
     "highlights": "number of highlight frames",
     "flagged_frames": "frames (0-based) the trust indices flag as mis-tracked",
     "reduction": "share of frames needing no further processing",

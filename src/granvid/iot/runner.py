@@ -30,7 +30,7 @@ from typing import Any
 import cv2
 import numpy as np
 
-from granvid.concept import Conceptualizer
+from granvid.concept import OBJECT, Conceptualizer
 from granvid.errors import GranvidError, ParameterError, SourceError
 from granvid.io import open_source
 from granvid.iot.sinks import Sink
@@ -122,6 +122,7 @@ def event_message(e: Event, run_id: str, captured_at: float) -> dict[str, Any]:
         "frame": e.frame,
         "change_frame": e.info["change_frame"],
         "start_frame": e.info["start_frame"],
+        "cause": e.info.get("cause"),
         "video_time": None if e.timestamp is None or not np.isfinite(e.timestamp) else e.timestamp,
         "captured_at": captured_at,
         "sent_at": time.time(),
@@ -281,7 +282,8 @@ class LiveRunner:
         # samples, the events are counted, and only the last WINDOW event frames are kept
         self.latencies: deque[float] = deque(maxlen=WINDOW)  # capture -> alert, new events (s)
         self.frame_latencies: deque[float] = deque(maxlen=WINDOW)  # capture -> result (s)
-        self.new_events = 0
+        self.new_events = 0  # sudden-change events
+        self.object_events: dict[str, int] = {}  # the objects' new / end events (tracks)
         self.sink_failures: dict[str, int] = {}  # sink name -> messages it failed to take
         self.event_frames: deque[int] = deque(maxlen=WINDOW)
         self.size: tuple[int, int] = (0, 0)
@@ -389,10 +391,13 @@ class LiveRunner:
                 # a JSON-lines file on a full disk must not silence the LED and MQTT alerts
                 self.sink_failures[s.name] = self.sink_failures.get(s.name, 0) + 1
                 log.warning("%s sink: %s", s.name, err)
-        if e.type == "new":
+        if e.info["label"] == OBJECT:
+            self.object_events[e.type] = self.object_events.get(e.type, 0) + 1
+        elif e.type == "new":
             self.new_events += 1
-            self.latencies.append(time.monotonic() - t_cap)
             self.event_frames.append(int(e.info["change_frame"]))
+        if e.type == "new":
+            self.latencies.append(time.monotonic() - t_cap)
 
     def _warm_up(self) -> None:
         """Compile the kernels on a few synthetic frames of the source's size, so the first
@@ -455,8 +460,10 @@ class LiveRunner:
 
     def summary_json(self, result: dict[str, Any], *, seconds: float, files: dict) -> dict:
         """``summary.json`` of a watch run (README, "summary.json") from :meth:`run`'s result."""
-        keys = ("frames", "fps", "events", "event_frames", "dropped", "sink_failures",
-                "sink_dropped", "cpu_share", "latency_ms")  # fmt: skip
+        keys = tuple(
+            "frames fps events event_frames object_events dropped sink_failures sink_dropped "
+            "cpu_share latency_ms".split()
+        )
         return {
             "command": "watch",
             "source": str(self.config.source),
@@ -477,6 +484,11 @@ class LiveRunner:
             "dropped": self.dropped,
             "events": self.new_events,
             "event_frames": sorted(self.event_frames),
+            "object_events": (
+                {"new": self.object_events.get("new", 0), "end": self.object_events.get("end", 0)}
+                if self.conceptualizer.config.lifecycle
+                else None
+            ),
             "fps": round(self.processed / wall, 2) if wall > 0 else None,
             "cpu_share": round(cpu / wall, 3) if wall > 0 else None,
             "latency_ms": {

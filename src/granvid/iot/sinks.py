@@ -32,6 +32,7 @@ from pathlib import Path
 from typing import Any, Protocol
 from urllib.parse import urlsplit
 
+from granvid.concept.conceptualizer import SUDDEN_CHANGE
 from granvid.errors import GranvidError, ParameterError, SourceError
 from granvid.io.writers import JSONLinesWriter
 
@@ -65,7 +66,9 @@ def _dumps(message: dict[str, Any]) -> str:
 
 # -- GPIO LED ------------------------------------------------------------------------------------
 class LEDSink:
-    """Light an LED on BCM ``pin`` for ``led_ms`` after each new event (gpiozero).
+    """Light an LED on BCM ``pin`` for ``led_ms`` after each new event whose label is one of
+    ``labels`` (default: sudden changes, the book's alert, not objects coming and going)
+    (gpiozero).
 
     ``pin_factory``: a gpiozero pin factory; ``None`` uses gpiozero's default (real pins on a
     Raspberry Pi) and falls back to its mock factory, with a warning, where there are no pins —
@@ -74,12 +77,20 @@ class LEDSink:
 
     name = "gpio"
 
-    def __init__(self, pin: int = 18, led_ms: int = 500, *, pin_factory: Any = None) -> None:
+    def __init__(
+        self,
+        pin: int = 18,
+        led_ms: int = 500,
+        *,
+        pin_factory: Any = None,
+        labels: tuple[str, ...] = (SUDDEN_CHANGE,),
+    ) -> None:
         if not 0 <= pin <= 27:
             raise ParameterError(f"--gpio-pin must be a BCM pin 0..27, got {pin}")
         if led_ms <= 0:
             raise ParameterError(f"--led-ms must be > 0, got {led_ms}")
         self.pin_no, self.led_ms, self.pin_factory = pin, led_ms, pin_factory
+        self.labels = tuple(labels)
         self.led: Any = None
         self.pin: Any = None
         self.lit = 0
@@ -105,7 +116,8 @@ class LEDSink:
         self.pin = factory.pin(self.pin_no) if hasattr(factory, "pin") else None
 
     def send(self, message: dict[str, Any], snapshot: bytes | None) -> None:
-        if message["type"] != "new" or self.led is None:
+        label = message.get("label", SUDDEN_CHANGE)
+        if message["type"] != "new" or label not in self.labels or self.led is None:
             return
         self.lit += 1
         self.led.blink(on_time=self.led_ms / 1000.0, off_time=0.001, n=1, background=True)
@@ -320,6 +332,8 @@ class MQTTSink:
         self._put(self.topics["events"], _dumps(message), 1, False)
         if snapshot is not None and message["type"] == "new":
             self._put(self.topics["snapshot"], snapshot, 0, True)
+        if message.get("label", SUDDEN_CHANGE) != SUDDEN_CHANGE:
+            return  # an object's new / end: no alarm state
         if message["type"] == "end":
             self._open_events.discard(message["id"])
         else:

@@ -4,7 +4,9 @@
 result, or its ``concept``) and writes, flushed per frame so a killed run keeps what it made:
 
 * ``events.jsonl`` — one line per event message (``type`` new / update / end, ``event_id``,
-  ``object_id``, ``frame``, ``change_frame``, ``timecode``, ``box``, ``class``, ``ME``);
+  ``label`` — ``sudden-change``, or ``object`` for an object's ``new`` / ``end`` with tracked
+  objects — ``object_id``, ``frame``, ``change_frame``, ``timecode``, ``box``, ``class``, ``ME``,
+  ``cause``);
 * ``frames.csv`` — per frame ``P`` (used and the book's rule), ``Thr_t``, object count, class
   counts, the largest ME, highlight flag and the time the conceptualizer took;
 * ``objects.csv`` — per frame and object: id, class, ME, VR, AR, box;
@@ -29,7 +31,7 @@ from typing import Any
 import cv2
 import numpy as np
 
-from granvid.concept.conceptualizer import FrameConcept
+from granvid.concept.conceptualizer import OBJECT, FrameConcept
 from granvid.concept.entropy import CONT_MOV, RND_MOV, SUDD_CHNG
 from granvid.io.report import figure_img, jpeg_img, table_html, timecode
 from granvid.io.sources import to_source
@@ -82,6 +84,8 @@ class ConceptFiles:
         self.highlights = 0
         self.event_frames: list[int] = []
         self.event_count = 0
+        #: the objects' life-cycle events (change frames of ``new`` and ``end``); None: off
+        self.lifecycle: dict[str, list[int]] | None = None
         self.seconds = 0.0
 
     @property
@@ -145,7 +149,9 @@ class ConceptFiles:
         image = annotated if annotated is not None else frame.image
         for e in fc.events:
             self.events.write(_record(e, e.frame, tc, e.timestamp, self.scale))
-            if e.type == "new":
+            if e.info["label"] == OBJECT:
+                self._object_event(e)
+            elif e.type == "new":
                 self.event_count += 1
                 self.event_frames.append(int(e.info["change_frame"]))
                 if len(self.thumbs) < self.thumbs_max:
@@ -170,6 +176,11 @@ class ConceptFiles:
                     {"frame": fc.index, "timecode": tc, "max_me": fc.max_me, "file": name}
                 )
 
+    def _object_event(self, e: Event) -> None:
+        if self.lifecycle is None:
+            self.lifecycle = {"new": [], "end": []}
+        self.lifecycle[e.type].append(int(e.info["change_frame"]))
+
     def _end_events(self) -> None:
         """Write the ``end`` messages of the events still open."""
         if self.end is None or self.last is None:
@@ -177,6 +188,8 @@ class ConceptFiles:
         i, ts = self.last.index, self.last.timestamp
         for e in self.end(i, ts):
             self.events.write(_record(e, i, timecode(ts), ts, self.scale))
+            if e.info["label"] == OBJECT:
+                self._object_event(e)
 
     def _found(self) -> list[int | None]:
         """Per labelled frame, the nearest event frame within ``tol`` (None: missed)."""
@@ -187,11 +200,19 @@ class ConceptFiles:
         return out
 
     def summary(self) -> dict[str, Any]:
-        """``events``, ``event_frames``, ``highlights``, ``reduction`` (README keys); with
-        labelled frames ``labelled_events`` and ``labelled_found`` (within ``tol`` frames)."""
+        """``events``, ``event_frames`` (sudden changes), ``highlights``, ``reduction`` (README
+        keys); ``object_events`` (``new`` / ``end`` counts of the objects' life-cycle events) and
+        ``object_event_frames`` (their change frames) once there is one; with labelled frames
+        ``labelled_events`` and ``labelled_found`` (within ``tol`` frames)."""
         s = {
             "events": self.event_count,
             "event_frames": sorted(self.event_frames),
+            "object_events": None
+            if self.lifecycle is None
+            else {k: len(v) for k, v in self.lifecycle.items()},
+            "object_event_frames": None
+            if self.lifecycle is None
+            else {k: sorted(v) for k, v in self.lifecycle.items()},
             "highlights": self.highlights,
             "reduction": round(1.0 - self.highlights / self.n, 4) if self.n else None,
         }
@@ -312,4 +333,5 @@ def _record(
         "box": None if e.box is None else to_source(e.box, scale),
         "class": e.info["class"],
         "ME": e.score,
+        "cause": e.info.get("cause"),
     }

@@ -66,6 +66,7 @@ class NorfairTracker(abc.ABC):
         )
         #: boxes (k × 4, x y w h) of the last frame's detections (Norfair's input)
         self.detections = np.zeros((0, 4))
+        self._index = -1
 
     @abc.abstractmethod
     def detect(self, img: np.ndarray) -> np.ndarray:
@@ -77,13 +78,17 @@ class NorfairTracker(abc.ABC):
         boxes = np.asarray(self.detect(as_image(frame)), float).reshape(-1, 4)
         self.detections = boxes
         dets = [Detection(points=(b[:2] + b[2:] / 2)[None, :], data=tuple(b)) for b in boxes]
+        self._index = frame.index if isinstance(frame, Frame) else self._index + 1
         out = []
+        now = {id(d) for d in dets}
         for t in self._tracker.update(detections=dets):
             x, y, w, h = t.last_detection.data
             cx, cy = t.estimate[0]
-            live = t.hit_counter_is_positive and t.last_detection is not None
-            state = TrackState.MOVING if live else TrackState.LOST
-            out.append(Track(int(t.id), Box(cx - w / 2, cy - h / 2, w, h), state))
+            # matched in this frame; otherwise Norfair coasts it until its hit counter runs out
+            state = TrackState.MOVING if id(t.last_detection) in now else TrackState.LOST
+            first = {"first_frame": self._index - int(t.age)}  # before its initialization delay
+            out.append(Track(int(t.id), Box(cx - w / 2, cy - h / 2, w, h), state,
+                             diagnostics=first))  # fmt: skip
         return out
 
 
