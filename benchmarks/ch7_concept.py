@@ -55,8 +55,11 @@ def sudden(config) -> dict[str, tuple[int, int, int, int]]:  # noqa: ANN001
             found = []
             for t in range(150):
                 fc = cz.update(Frame(t, t / 15, s.render(t)[0]))
-                found += [e.info["change_frame"] for e in fc.events
-                          if e.type == "new" and e.label == "sudden-change"]
+                found += [
+                    e.info["change_frame"]
+                    for e in fc.events
+                    if e.type == "new" and e.label == "sudden-change"
+                ]
             lab = [e["frame"] for e in s.sudden_events]
             tp += sum(any(abs(g - f) <= 2 for g in found) for f in lab)
             good += sum(any(abs(g - f) <= 2 for f in lab) for g in found)

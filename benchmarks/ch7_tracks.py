@@ -68,8 +68,11 @@ def highway(args) -> dict | None:  # noqa: ANN001
             n += 1
             fc = cz.update(f)
             spent += fc.seconds
-            events += [e.info["change_frame"] for e in fc.events
-                          if e.type == "new" and e.label == "sudden-change"]
+            events += [
+                e.info["change_frame"]
+                for e in fc.events
+                if e.type == "new" and e.label == "sudden-change"
+            ]
             if not a <= f.index + 1 <= b:
                 continue
             m = cv2.resize((cd.labels(f.index + 1) == 255).astype(np.uint8), src.size,
@@ -167,9 +170,14 @@ def lifecycle(args) -> dict:  # noqa: ANN001
             found, total, predicted = found + a, total + b, predicted + c
         row["appear"] = (found, total, predicted)
         res[tr] = row
-        print(f"{tr}: " + "; ".join(
-            f"{k} found {a}/{b} (recall {a / b if b else float('nan'):.2f}), precision "
-            f"{a / c if c else float('nan'):.2f} ({c} events)" for k, (a, b, c) in row.items()))
+        print(
+            f"{tr}: "
+            + "; ".join(
+                f"{k} found {a}/{b} (recall {a / b if b else float('nan'):.2f}), precision "
+                f"{a / c if c else float('nan'):.2f} ({c} events)"
+                for k, (a, b, c) in row.items()
+            )
+        )
     return res
 
 
