@@ -22,9 +22,9 @@ present on the first frame (no ``new``) or on the last (no ``end``) — TUD-Camp
 MOTChallenge ``gt.txt``) and the synthetic ``appear`` scene (seeds 0-7, an object counted from
 the first to the last frame it is at least 25 % visible). An event is right when it has the
 labelled event's type, its change frame is within ±5 frames, and its box overlaps the labelled
-object's box there (IoU ≥ 0.1), one to one. ``new`` events dated within the first 5 frames
-(objects there from the start) and ``end`` events the stream's end raises are not counted either
-way, as the ground truth ignores them.
+object's box at the frame the event was raised (IoU ≥ 0.1), one to one. ``new`` events dated
+within the first 5 frames (objects there from the start) and ``end`` events the stream's end
+raises are not counted either way, as the ground truth ignores them.
 """
 
 from __future__ import annotations
@@ -96,39 +96,42 @@ def highway(args) -> dict | None:  # noqa: ANN001
 TOL, IOU_MIN = 5, 0.1
 
 
-def labelled_lifecycle(per_frame: list[dict[int, tuple]]) -> list[tuple[str, int, tuple]]:
-    """``(type, frame, box)`` of every ``new`` / ``end`` in a ground truth given per frame as
-    ``{id: (x, y, w, h)}``; ids on the first frame have no ``new``, ids on the last no ``end``."""
-    first, last = {}, {}
+def labelled_lifecycle(per_frame: list[dict[int, tuple]]) -> list[tuple[str, int, dict]]:
+    """``(type, frame, boxes)`` of every ``new`` / ``end`` in a ground truth given per frame as
+    ``{id: (x, y, w, h)}`` (``boxes``: the object's box per frame); ids on the first frame have
+    no ``new``, ids on the last no ``end``."""
+    boxes: dict[int, dict[int, tuple]] = {}
     for i, objs in enumerate(per_frame):
         for k, b in objs.items():
-            first.setdefault(k, (i, b))
-            last[k] = (i, b)
+            boxes.setdefault(k, {})[i] = b
     n = len(per_frame) - 1
-    out = [("new", f, b) for f, b in first.values() if f > 0]
-    return out + [("end", f, b) for f, b in last.values() if f < n]
+    out = [("new", min(b), b) for b in boxes.values() if min(b) > 0]
+    return out + [("end", max(b), b) for b in boxes.values() if max(b) < n]
 
 
-def lifecycle_events(cz, frames) -> list[tuple[str, int, tuple]]:  # noqa: ANN001
-    """The conceptualizer's object events ``(type, change frame, box)`` that can be scored."""
+def lifecycle_events(cz, frames) -> list[tuple[str, int, tuple, int]]:  # noqa: ANN001
+    """The conceptualizer's object events ``(type, change frame, box, frame)`` that can be
+    scored (``box``: the event's, seen at ``frame``, the one it was raised at)."""
     out = []
     for f in frames:
         out += [e for e in cz.update(f).events if e.label == "object"]
     out += [e for e in cz.close() if e.label == "object"]
-    return [(e.type, e.info["change_frame"], tuple(e.box.as_array())) for e in out
+    return [(e.type, e.info["change_frame"], tuple(e.box.as_array()), e.frame) for e in out
             if not (e.type == "new" and e.info["change_frame"] < TOL)
             and e.info["cause"] != "stream ended"]  # fmt: skip
 
 
 def match_lifecycle(pred, lab) -> tuple[int, int, int]:  # noqa: ANN001
     """(labelled events found, labelled events, events predicted): one to one, nearest frame
-    first, same type, ±``TOL`` frames, box IoU ≥ ``IOU_MIN``."""
+    first, same type, ±``TOL`` frames, the event's box overlapping (IoU ≥ ``IOU_MIN``) the
+    labelled object's box at the frame the event was raised (or its nearest frame in view)."""
     from granvid.types import iou_matrix
 
     pairs = []
-    for i, (ti, fi, bi) in enumerate(lab):
-        for j, (tj, fj, bj) in enumerate(pred):
+    for i, (ti, fi, boxes) in enumerate(lab):
+        for j, (tj, fj, bj, at) in enumerate(pred):
             if ti == tj and abs(fi - fj) <= TOL:
+                bi = boxes[min(boxes, key=lambda f: abs(f - at))]
                 if iou_matrix(np.array([bi], float), np.array([bj], float))[0, 0] >= IOU_MIN:
                     pairs.append((abs(fi - fj), i, j))
     used_i, used_j = set(), set()

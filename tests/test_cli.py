@@ -698,6 +698,24 @@ def test_conceptualize_objects_from_tracks(tmp_path, capsys):
     assert rc != 0 and "needs a first box" in err and len(err.strip().splitlines()) == 1
 
 
+def test_analyze_objects_from_its_own_tracks(tmp_path, capsys):
+    """``analyze --objects tracks``: the run's NRFT tracks are what is conceptualized; the
+    ``appear`` scene's three walkers and car come as three new events (the car and the second
+    walker within 5 frames of entering) and the report lists them."""
+    from granvid.synth import make_scene
+
+    make_scene("appear", frames=100, seed=0).write(tmp_path / "s")
+    out = tmp_path / "a"
+    rc, text, err = run(capsys, "analyze", str(tmp_path / "s"), "-o", str(out), "--objects",
+                        "tracks", "--no-video", "--report")  # fmt: skip
+    assert rc == 0, err
+    s = json.loads((out / "summary.json").read_text())
+    new = s["object_event_frames"]["new"]
+    assert s["object_events"]["new"] == 3 and s["tracks"] == 3, s["object_event_frames"]
+    assert abs(new[1] - 25) <= 5 and abs(new[2] - 50) <= 5, new
+    assert "Objects coming and going" in (out / "report.html").read_text()
+
+
 def test_conceptualize_single_frame_and_still_video(tmp_path, capsys):
     import cv2
 

@@ -136,7 +136,11 @@ class Analyzer:
         t0 = time.perf_counter()
         tracks: list[Track] = self.tracker.update(frame)
         t1 = time.perf_counter()
-        fc = self.concept.update(frame)
+        # objects from tracks: the conceptualizer classes this tracker's tracks (not its own)
+        if self.concept.config.objects == "tracks":
+            fc = self.concept.update(frame, tracks)
+        else:
+            fc = self.concept.update(frame)
         t2 = time.perf_counter()
         visible = {t.id: t.box for t in tracks if t.state.value != "occluded"}
         rows = self.trust.update(frame.image, visible)

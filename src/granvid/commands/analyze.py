@@ -7,7 +7,9 @@ track and frame), ``stages.csv`` (per-frame timing of the three stages), the fil
 ``granvid conceptualize`` (``events.jsonl``, ``frames.csv``, ``objects.csv``, ``highlights/``),
 ``report.html`` with ``--report`` and ``summary.json``; with ``--gt`` (MOT ``gt.txt``) the
 tracking measures too; with ``--db FILE`` the events, their snapshots and the track summaries
-go into the SQLite event database that ``granvid serve`` shows (``--camera`` names the camera).
+go into the SQLite event database that ``granvid serve`` shows (``--camera`` names the camera);
+``--objects tracks`` conceptualizes this run's own tracks (motion classes from their boxes, and
+each track's ``new`` / ``end`` event) instead of motion granules.
 """
 
 from __future__ import annotations
@@ -30,6 +32,9 @@ def configure(p: argparse.ArgumentParser) -> None:
     p.add_argument("--no-video", action="store_true", help="skip analysis.mp4")
     p.add_argument("--db", help="also store events, snapshots and tracks in this event database")
     p.add_argument("--camera", help="camera name in the event database (default: the source's)")
+    p.add_argument("--objects", choices=("motion", "tracks"), default="motion",
+                   help="what the conceptualizer classes: motion granules (default) or this "
+                   "run's tracks (their new / end events too)")  # fmt: skip
 
 
 def run(args: argparse.Namespace) -> int:
@@ -49,12 +54,17 @@ def run(args: argparse.Namespace) -> int:
         store = EventStore(args.db)
     src, tracker, _ = c.open_tracking(args)
     out = c.output_folder(args)
-    concept = None
+    from granvid.concept import ConceptConfig, Conceptualizer
+
+    concept = (
+        Conceptualizer(ConceptConfig.tracks(), tracker=tracker)  # classes the tracks below
+        if args.objects == "tracks"
+        else Conceptualizer()
+    )
     if args.drop_clutter:  # the events of clutter objects go too, labelled by the same network
-        from granvid.concept import Conceptualizer
         from granvid.recognize.clutter import ConceptClutterFilter
 
-        concept = ConceptClutterFilter(Conceptualizer(), tracker.tracker.labels.model)
+        concept = ConceptClutterFilter(concept, tracker.tracker.labels.model)
     analyzer = Analyzer(tracker=tracker, conceptualizer=concept)
 
     def draw(s):  # noqa: ANN001, ANN202

@@ -200,7 +200,9 @@ class FrameConcept:
 class Conceptualizer:
     """``concept.update(frame) -> FrameConcept``; see the module docstring."""
 
-    def __init__(self, config: ConceptConfig | None = None, **overrides: Any) -> None:
+    def __init__(
+        self, config: ConceptConfig | None = None, *, tracker: Any = None, **overrides: Any
+    ) -> None:
         c = config or ConceptConfig()
         if overrides:
             c = ConceptConfig(**{**asdict(c), **overrides})
@@ -226,7 +228,12 @@ class Conceptualizer:
         if c.reversal_run < 1 or c.jitter <= 0 or not 0 <= c.stable < 1:
             raise ParameterError("need reversal_run >= 1, jitter > 0 and 0 <= stable < 1")
         self._tracker = self._motion = None
-        if c.objects == "tracks":
+        if tracker is not None and c.objects != "tracks":
+            raise ParameterError("a tracker is given but objects is not 'tracks'")
+        if tracker is not None:  # someone else's (the main job's): its tracks come to update()
+            self._tracker = tracker
+            self._motion = TrackMotion(c.P_max, c.jitter, c.stable)
+        elif c.objects == "tracks":
             from granvid.track.registry import FROM_BOX, make_tracker
 
             if c.tracker in FROM_BOX:
@@ -328,8 +335,11 @@ class Conceptualizer:
         return ids
 
     # -- per frame -------------------------------------------------------------------------------
-    def update(self, frame: Frame | np.ndarray) -> FrameConcept:
-        """Conceptualize the next frame (RGB or gray, or a :class:`Frame`)."""
+    def update(self, frame: Frame | np.ndarray, tracks: list[Track] | None = None) -> FrameConcept:
+        """Conceptualize the next frame (RGB or gray, or a :class:`Frame`). ``tracks``
+        (``objects="tracks"``): the frame's tracks, already computed by the tracker given
+        to the constructor (the main job's); without them the conceptualizer runs its
+        tracker itself."""
         t0 = time.perf_counter()
         if isinstance(frame, Frame):
             index, ts, image = frame.index, frame.timestamp, frame.image
@@ -338,7 +348,9 @@ class Conceptualizer:
         self._index = index
         c = self.config
         if self._tracker is not None:
-            return self._update_tracks(frame, index, ts, image, t0)
+            return self._update_tracks(frame, index, ts, image, t0, tracks)
+        if tracks is not None:
+            raise ParameterError("tracks are given but the objects are motion granules")
         g = self.granulator.update(image)
         fc = FrameConcept(index, ts)
         if g is None:
@@ -423,12 +435,13 @@ class Conceptualizer:
         fc.seconds = time.perf_counter() - t0
         return fc
 
-    def _update_tracks(self, frame, index, ts, image, t0) -> FrameConcept:  # noqa: ANN001
+    def _update_tracks(self, frame, index, ts, image, t0, tracks) -> FrameConcept:  # noqa: ANN001
         """``objects="tracks"``: the tracker's tracks classed from their boxes' motion."""
         c = self.config
         fc = FrameConcept(index, ts, P=c.P_max, P_rule=c.P_max)
-        f = frame if isinstance(frame, Frame) else Frame(index, ts, image)
-        tracks = self._tracker.update(f)
+        if tracks is None:
+            f = frame if isinstance(frame, Frame) else Frame(index, ts, image)
+            tracks = self._tracker.update(f)
         self._motion.add(index, tracks)
         H, W = np.asarray(image).shape[:2]
         sets: dict[str, list[int]] = {

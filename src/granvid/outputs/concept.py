@@ -86,6 +86,7 @@ class ConceptFiles:
         self.event_count = 0
         #: the objects' life-cycle events (change frames of ``new`` and ``end``); None: off
         self.lifecycle: dict[str, list[int]] | None = None
+        self.object_rows: list[list[Any]] = []
         self.seconds = 0.0
 
     @property
@@ -179,7 +180,11 @@ class ConceptFiles:
     def _object_event(self, e: Event) -> None:
         if self.lifecycle is None:
             self.lifecycle = {"new": [], "end": []}
-        self.lifecycle[e.type].append(int(e.info["change_frame"]))
+        f = int(e.info["change_frame"])
+        self.lifecycle[e.type].append(f)
+        if len(self.object_rows) < self.thumbs_max * 10:  # bounded, for the report's table
+            self.object_rows.append([e.info["event_id"], e.object_id, e.type, f, e.frame,
+                                     e.info.get("cause") or ""])  # fmt: skip
 
     def _end_events(self) -> None:
         """Write the ``end`` messages of the events still open."""
@@ -283,6 +288,18 @@ class ConceptFiles:
             )
         else:
             out.append(("Probable events (sudden changes)", "<p>No sudden change detected.</p>"))
+        if self.lifecycle is not None:
+            n = sum(len(v) for v in self.lifecycle.values())
+            more = f"<p class=muted>first {len(self.object_rows)} of {n}</p>" if n > len(
+                self.object_rows) else ""  # fmt: skip
+            head = (
+                f"<p>{len(self.lifecycle['new'])} objects appeared, "
+                f"{len(self.lifecycle['end'])} ended (an object's frame: the first or last "
+                "frame its tracker saw it; raised at: the frame the event was sent).</p>"
+            )
+            cols = ["event", "object", "type", "frame", "raised at", "cause"]
+            out.append(("Objects coming and going", head + table_html(cols, self.object_rows)
+                        + more))  # fmt: skip
         if self.labelled is not None:
             found = self._found()
             rows = [[f, "–" if g is None else g, "missed" if g is None else "found"]

@@ -167,9 +167,10 @@ class ConceptClutterFilter(_Dropping):
         every: int = 5, min_score: float = MIN_SCORE,
     ) -> None:  # fmt: skip
         super().__init__(conceptualizer, model, drop, every, min_score)
+        self.config = conceptualizer.config
 
-    def update(self, frame: Frame | np.ndarray) -> Any:
-        fc = self.inner.update(frame)
+    def update(self, frame: Frame | np.ndarray, tracks: Any = None) -> Any:
+        fc = self.inner.update(frame) if tracks is None else self.inner.update(frame, tracks)
         fc.objects = self._keep(frame, fc.objects)
         fc.events = self._events(fc.events)
         return fc
