@@ -742,9 +742,10 @@ def test_watch_cli_replays_a_file_and_rejects_bad_input(tmp_path, capsys):
     scene.write(tmp_path / "s")
     write_videos(scene, tmp_path / "s")
     out = tmp_path / "w"
+    # every frame: on a loaded machine a real-time replay drops frames, the stop's among them
     rc, text, err = run(
         capsys, "watch", str(tmp_path / "s" / "video.mp4"), "--speed", "4", "--gpio-pin", "18",
-        "--jsonl", str(tmp_path / "ev.jsonl"), "-o", str(out),
+        "--jsonl", str(tmp_path / "ev.jsonl"), "-o", str(out), "--every-frame",
     )  # fmt: skip
     assert rc == 0, err
     s = json.loads((out / "summary.json").read_text())
