@@ -22,9 +22,9 @@ present on the first frame (no ``new``) or on the last (no ``end``) — TUD-Camp
 MOTChallenge ``gt.txt``) and the synthetic ``appear`` scene (seeds 0-7, an object counted from
 the first to the last frame it is at least 25 % visible). An event is right when it has the
 labelled event's type, its change frame is within ±5 frames, and its box overlaps the labelled
-object's box at the frame the event was raised (IoU ≥ 0.1), one to one. ``new`` events dated
-within the first 5 frames (objects there from the start) and ``end`` events the stream's end
-raises are not counted either way, as the ground truth ignores them.
+object's box (the part in view) at the frame the event was raised (IoU ≥ 0.1), one to one.
+``new`` events dated within the first 5 frames (objects there from the start) and ``end`` events
+the stream's end raises are not counted either way, as the ground truth ignores them.
 """
 
 from __future__ import annotations
@@ -142,6 +142,14 @@ def match_lifecycle(pred, lab) -> tuple[int, int, int]:  # noqa: ANN001
     return len(used_i), len(lab), len(pred)
 
 
+def _in_view(b, size) -> tuple:  # noqa: ANN001
+    """A box ``(x, y, w, h)`` clipped to the frame (``size`` W, H): the trackers see only
+    that part, the ground truth's boxes may extend past the edge."""
+    x0, y0 = max(b[0], 0.0), max(b[1], 0.0)
+    x1, y1 = min(b[0] + b[2], size[0]), min(b[1] + b[3], size[1])
+    return (x0, y0, max(x1 - x0, 0.0), max(y1 - y0, 0.0))
+
+
 def lifecycle(args) -> dict:  # noqa: ANN001
     from granvid.synth import make_scene
     from granvid.types import Frame
@@ -155,7 +163,8 @@ def lifecycle(args) -> dict:  # noqa: ANN001
             per_frame = []
             for i in range(len(seq.frames)):
                 g = seq.gt_at(i)
-                per_frame.append({} if g is None else dict(zip(g[0], map(tuple, g[1]))))
+                per_frame.append({} if g is None else {
+                    k: _in_view(b, seq.size) for k, b in zip(g[0], g[1])})  # fmt: skip
             row["TUD-Campus"] = match_lifecycle(
                 lifecycle_events(Conceptualizer(cfg), seq.frames), labelled_lifecycle(per_frame)
             )
@@ -165,8 +174,8 @@ def lifecycle(args) -> dict:  # noqa: ANN001
             frames, per_frame = [], []
             for t in range(150):
                 frames.append(Frame(t, t / 15, sc.render(t)[0]))
-                per_frame.append({r["id"]: tuple(r["amodal"]) for r in sc.records[t]
-                                  if r["visibility"] >= 0.25})  # fmt: skip
+                per_frame.append({r["id"]: _in_view(r["amodal"], (320, 240))
+                                  for r in sc.records[t] if r["visibility"] >= 0.25})  # fmt: skip
             a, b, c = match_lifecycle(
                 lifecycle_events(Conceptualizer(cfg), frames), labelled_lifecycle(per_frame)
             )
