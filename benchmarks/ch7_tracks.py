@@ -25,6 +25,11 @@ labelled event's type, its change frame is within ±5 frames, and its box overla
 object's box (the part in view) at the frame the event was raised (IoU ≥ 0.1), one to one.
 ``new`` events dated within the first 5 frames (objects there from the start) and ``end`` events
 the stream's end raises are not counted either way, as the ground truth ignores them.
+
+Compression (``--only compression``): the same frames as image files and as H.264 MP4 (the
+project's ``VideoWriter``, libx264 CRF 20) — CDnet highway's 900 JPGs and the demo scene (``make
+demo``'s ``occlusion+sudden-change``, seed 0, 90 frames) — and how many of the events agree
+within ±2 frames.
 """
 
 from __future__ import annotations
@@ -193,6 +198,69 @@ def lifecycle(args) -> dict:  # noqa: ANN001
     return res
 
 
+def _events_of(source, cfg, height) -> dict[str, list[int]]:  # noqa: ANN001
+    """Per ``label type`` (``sudden-change new``, ``object new``, ``object end``), the change
+    frames of a conceptualizer's events over a source."""
+    from granvid.io import open_source
+
+    cz, out = Conceptualizer(cfg), collections.defaultdict(list)
+    with open_source(source, height=height) as src:
+        for f in src:
+            for e in cz.update(f).events:
+                out[f"{e.label} {e.type}"].append(int(e.info["change_frame"]))
+    for e in cz.close():
+        if e.info.get("cause") != "stream ended":
+            out[f"{e.label} {e.type}"].append(int(e.info["change_frame"]))
+    return {k: sorted(v) for k, v in out.items() if k != "sudden-change end"
+            and k != "sudden-change update"}  # fmt: skip
+
+
+def agreement(a: list[int], b: list[int], tol: int = 2) -> int:
+    """Events of ``a`` with one of ``b`` within ``tol`` frames, one to one."""
+    left, n = sorted(b), 0
+    for f in sorted(a):
+        near = [g for g in left if abs(g - f) <= tol]
+        if near:
+            left.remove(min(near, key=lambda g: abs(g - f)))
+            n += 1
+    return n
+
+
+def compression(args) -> dict:  # noqa: ANN001
+    """The same frames as the JPG / PNG files and as H.264 MP4 (``VideoWriter``: libx264, CRF
+    20, what ``granvid synth --save-video`` and every annotated video use): the events of each
+    and how many agree within ±2 frames."""
+    import tempfile
+
+    from granvid.io import open_source
+    from granvid.io.writers import VideoWriter
+    from granvid.synth import make_scene
+
+    cfg = config(args)
+    res = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        sources = {}
+        root = R.DATA / "cdnet_highway_dev" / "input"
+        if root.is_dir():
+            sources["highway"] = root
+        make_scene("occlusion+sudden-change", frames=90, seed=0).write(Path(tmp) / "demo")
+        sources["demo"] = Path(tmp) / "demo"  # the scene of make demo
+        for name, folder in sources.items():
+            mp4 = Path(tmp) / f"{name}.mp4"
+            with open_source(folder) as src:
+                w = VideoWriter(mp4, src.fps or 15.0, src.size)
+                for f in src:
+                    w.write(f.image)
+                w.close()
+            a, b = _events_of(folder, cfg, 240), _events_of(mp4, cfg, 240)
+            res[name] = {}
+            for k in sorted(set(a) | set(b)):
+                x, y = a.get(k, []), b.get(k, [])
+                res[name][k] = (x, y, agreement(x, y))
+                print(f"{name} {k}: images {x}, MP4 {y}; {agreement(x, y)} agree within ±2")
+    return res
+
+
 def synthetic(args) -> dict:  # noqa: ANN001
     from ch7_concept import sudden
 
@@ -210,7 +278,7 @@ def main() -> int:
     ap.add_argument("--stable", type=float, default=0.75)
     ap.add_argument("--jitter", type=float, default=2.0)
     ap.add_argument("--run", type=int, default=3)
-    ap.add_argument("--only", choices=("highway", "synthetic", "lifecycle"))
+    ap.add_argument("--only", choices=("highway", "synthetic", "lifecycle", "compression"))
     ap.add_argument("--trackers", default="nrft,granular-norfair,mog2-norfair,hog-norfair",
                     help="comma-separated, for --only lifecycle")  # fmt: skip
     args = ap.parse_args()
@@ -219,6 +287,10 @@ def main() -> int:
         f"{args.run}")  # fmt: skip
     if args.only == "lifecycle":
         lifecycle(args)
+        return 0
+    if args.only == "compression":
+        print(f"# objects: {what}")
+        compression(args)
         return 0
     print(f"# objects: {what}")
     if args.only != "synthetic":

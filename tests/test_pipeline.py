@@ -39,7 +39,7 @@ def test_analyze_conceptualizes_its_own_tracks_once(tmp_path):
 
     scene = make_scene("appear", frames=150, seed=0)
     tracker = Counting()
-    cz = Conceptualizer(ConceptConfig.tracks(), tracker=tracker)
+    cz = Conceptualizer(ConceptConfig.tracks(), tracks_from=tracker)
     results = list(granvid.analyze(scene.write(tmp_path / "s"), analyzer=Analyzer(
         tracker=tracker, conceptualizer=cz)))  # fmt: skip
     assert Counting.calls == len(results) == 150
@@ -51,5 +51,5 @@ def test_analyze_conceptualizes_its_own_tracks_once(tmp_path):
     end = [e.info["change_frame"] for e in ev if e.type == "end" and e.info["cause"] == "left"]
     assert len(new) == 3 and new[0] <= 5 and abs(new[1] - 40) <= 5 and abs(new[2] - 77) <= 5
     assert len(end) == 1 and abs(end[0] - 109) <= 5
-    with pytest.raises(ParameterError, match="objects is not 'tracks'"):
-        Conceptualizer(tracker=tracker)
+    with pytest.raises(ParameterError, match="tracks_from is given"):
+        Conceptualizer(tracks_from=tracker)

@@ -57,7 +57,7 @@ def run(args: argparse.Namespace) -> int:
     from granvid.concept import ConceptConfig, Conceptualizer
 
     concept = (
-        Conceptualizer(ConceptConfig.tracks(), tracker=tracker)  # classes the tracks below
+        Conceptualizer(ConceptConfig.tracks(), tracks_from=tracker)  # classes the tracks below
         if args.objects == "tracks"
         else Conceptualizer()
     )

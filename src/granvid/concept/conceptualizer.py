@@ -201,7 +201,7 @@ class Conceptualizer:
     """``concept.update(frame) -> FrameConcept``; see the module docstring."""
 
     def __init__(
-        self, config: ConceptConfig | None = None, *, tracker: Any = None, **overrides: Any
+        self, config: ConceptConfig | None = None, *, tracks_from: Any = None, **overrides: Any
     ) -> None:
         c = config or ConceptConfig()
         if overrides:
@@ -228,10 +228,10 @@ class Conceptualizer:
         if c.reversal_run < 1 or c.jitter <= 0 or not 0 <= c.stable < 1:
             raise ParameterError("need reversal_run >= 1, jitter > 0 and 0 <= stable < 1")
         self._tracker = self._motion = None
-        if tracker is not None and c.objects != "tracks":
-            raise ParameterError("a tracker is given but objects is not 'tracks'")
-        if tracker is not None:  # someone else's (the main job's): its tracks come to update()
-            self._tracker = tracker
+        if tracks_from is not None and c.objects != "tracks":
+            raise ParameterError("tracks_from is given but objects is not 'tracks'")
+        if tracks_from is not None:  # the main job's tracker: its tracks come to update()
+            self._tracker = tracks_from
             self._motion = TrackMotion(c.P_max, c.jitter, c.stable)
         elif c.objects == "tracks":
             from granvid.track.registry import FROM_BOX, make_tracker
@@ -338,8 +338,8 @@ class Conceptualizer:
     def update(self, frame: Frame | np.ndarray, tracks: list[Track] | None = None) -> FrameConcept:
         """Conceptualize the next frame (RGB or gray, or a :class:`Frame`). ``tracks``
         (``objects="tracks"``): the frame's tracks, already computed by the tracker given
-        to the constructor (the main job's); without them the conceptualizer runs its
-        tracker itself."""
+        to the constructor as ``tracks_from`` (the main job's); without them the
+        conceptualizer runs its tracker itself."""
         t0 = time.perf_counter()
         if isinstance(frame, Frame):
             index, ts, image = frame.index, frame.timestamp, frame.image
