@@ -117,9 +117,26 @@ def complete(out: Path, verb: str) -> dict[str, Any] | None:
     return s
 
 
+def _one_thread() -> None:
+    """A worker is one thread: OpenCV's and numba's own thread pools (each as large as the
+    machine) would make two workers on two cores fight over them."""
+    import cv2
+
+    cv2.setNumThreads(1)
+    try:
+        import numba
+
+        numba.set_num_threads(1)
+    except (ImportError, ValueError):  # pragma: no cover - numba is a dependency
+        pass
+
+
 def run_source(verb: str, source: str, out: str, verb_args: Sequence[str], force: bool) -> dict:
-    """Run ``granvid VERB SOURCE [verb_args] -o OUT`` in this process; never raises."""
+    """Run ``granvid VERB SOURCE [verb_args] -o OUT`` in this process (one thread: see
+    :func:`_one_thread`); never raises."""
     from granvid.cli import main
+
+    _one_thread()
 
     argv = [verb, source, *verb_args, "-o", out, *(["--force"] if force else [])]
     err, std = io.StringIO(), io.StringIO()
