@@ -28,7 +28,7 @@ the stream's end raises are not counted either way, as the ground truth ignores 
 
 Compression (``--only compression``): the same frames as image files and as H.264 MP4 (the
 project's ``VideoWriter``, libx264 CRF 20) — CDnet highway's 900 JPGs and the demo scene (``make
-demo``'s ``occlusion+sudden-change``, seed 0, 90 frames) — and how many of the events agree
+demo``'s ``occlusion+sudden-change``, seed 0, 150 frames) — and how many of the events agree
 within ±2 frames.
 """
 
@@ -50,9 +50,10 @@ from granvid.concept import CONT_MOV, RND_MOV, SUDD_CHNG, ConceptConfig, Concept
 
 def config(args) -> ConceptConfig:  # noqa: ANN001
     if args.objects == "motion":
-        return ConceptConfig()
+        return ConceptConfig(reversal_axis=args.axis)
     return ConceptConfig.tracks(tracker=args.tracker, stable=args.stable, jitter=args.jitter,
-                                reversal_run=args.run)  # fmt: skip
+                                reversal_run=args.run, reversal_axis=args.axis,
+                                sign_tol=args.sign_tol)  # fmt: skip
 
 
 def highway(args) -> dict | None:  # noqa: ANN001
@@ -243,7 +244,7 @@ def compression(args) -> dict:  # noqa: ANN001
         root = R.DATA / "cdnet_highway_dev" / "input"
         if root.is_dir():
             sources["highway"] = root
-        make_scene("occlusion+sudden-change", frames=90, seed=0).write(Path(tmp) / "demo")
+        make_scene("occlusion+sudden-change", frames=150, seed=0).write(Path(tmp) / "demo")
         sources["demo"] = Path(tmp) / "demo"  # the scene of make demo
         for name, folder in sources.items():
             mp4 = Path(tmp) / f"{name}.mp4"
@@ -278,6 +279,9 @@ def main() -> int:
     ap.add_argument("--stable", type=float, default=0.75)
     ap.add_argument("--jitter", type=float, default=2.0)
     ap.add_argument("--run", type=int, default=3)
+    ap.add_argument("--axis", choices=("median", "sum"), default="median",
+                    help="reversal_axis")  # fmt: skip
+    ap.add_argument("--sign-tol", type=float, default=1.0, help="sign_tol (tracks)")
     ap.add_argument("--only", choices=("highway", "synthetic", "lifecycle", "compression"))
     ap.add_argument("--trackers", default="nrft,granular-norfair,mog2-norfair,hog-norfair",
                     help="comma-separated, for --only lifecycle")  # fmt: skip

@@ -203,6 +203,8 @@ def test_objects_from_tracks_bad_config():
         Conceptualizer(ConceptConfig.tracks(stable=1.0))
     with pytest.raises(ParameterError):
         Conceptualizer(ConceptConfig.tracks(tracker="no-such-tracker"))
+    with pytest.raises(ParameterError, match="reversal_axis must be"):
+        Conceptualizer(reversal_axis="mean")
 
 
 class _Scripted:

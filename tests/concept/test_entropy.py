@@ -83,6 +83,13 @@ def test_transitions_reversal_and_change_offset():
     assert reversal(np.array([[0, -2], [0, -2], [0, 2], [0, 2], [0, 2]]))
     assert not reversal(np.array([[0, 2]] * 5))
     assert not reversal(np.array([[0, 2], [0, -2], [0, 2], [0, -2]]))  # alternating jitter
+    # a car driving down (dy 2) whose box jumps sideways once: its lateral jitter is not the
+    # axis of motion by the median |component| (by the sum it is, and its sign flip a turn)
+    jump = np.array([[2, -1], [2, -2], [3, -7], [2, 1], [2, 1], [2, 2]])
+    assert reversal(jump, run=3, axis="sum") and not reversal(jump, run=3)
+    # a real reversal along the same axis is found by both readings
+    back = np.array([[2, 0], [2, 1], [2, 0], [-2, 0], [-2, -1], [-2, 0]])
+    assert reversal(back, run=3) and reversal(back, run=3, axis="sum")
     assert change_offset(np.array([[0, 0], [0, 0], [0, 0], [0, 2], [0, 2]])) == 3
     assert change_offset(np.array([[0, -2], [0, -2], [0, 2], [0, 2]])) == 2
 

@@ -44,7 +44,7 @@ from granvid.concept.entropy import (
     static_transition,
 )
 from granvid.concept.tracks import STRIDES, TrackMotion
-from granvid.errors import ParameterError
+from granvid.errors import ParameterError, check_choice
 from granvid.granules.motion import MotionGranulator, MotionGranules, displacements
 from granvid.types import Approximation, Box, Event, Frame, Track, TrackState, iou_matrix
 
@@ -106,7 +106,8 @@ class ConceptConfig:
     object jitter (``reference``), so the literal reading places fewer granules in
     ``low(O_t)``; ``docs/results/ch7.md`` measures both.
     ``reversal_run``: shifts each side of a reversal (:func:`~granvid.concept.entropy.reversal`);
-    ``None`` (default): 2 with motion granules, 3 with tracks.
+    ``None`` (default): 2 with motion granules, 3 with tracks. ``reversal_axis``: how that
+    function picks the axis of motion (``"median"`` |component|, default, or ``"sum"``).
     ``objects``: what the moving objects are. ``"motion"`` (default): Algorithm 5's groups of
     motion granules. ``"tracks"`` (**[decision]**, :meth:`tracks` is the preset): the tracks of
     ``tracker`` (any ``granvid track --method`` that needs no box), their displacements taken
@@ -154,6 +155,7 @@ class ConceptConfig:
     jitter: float = 2.0
     stable: float = 0.75
     lifecycle: bool | None = None
+    reversal_axis: str = "median"
 
     @classmethod
     def tracks(cls, **overrides: Any) -> ConceptConfig:
@@ -225,6 +227,7 @@ class Conceptualizer:
                 "object new/end events (lifecycle) need objects='tracks': a motion-granule "
                 "object vanishes whenever it stands still"
             )
+        check_choice("reversal_axis", c.reversal_axis, ("median", "sum"))
         if c.reversal_run < 1 or c.jitter <= 0 or not 0 <= c.stable < 1:
             raise ParameterError("need reversal_run >= 1, jitter > 0 and 0 <= stable < 1")
         self._tracker = self._motion = None
@@ -520,7 +523,9 @@ class Conceptualizer:
         kind = static_transition(d)
         if kind is not None and ext is not None and _hidden_or_emerging(kind, ext, d, c.shrink):
             kind = None
-        turned = c.reversals and was_continuous and reversal(d, run=c.reversal_run)
+        turned = (
+            c.reversals and was_continuous and reversal(d, run=c.reversal_run, axis=c.reversal_axis)
+        )
         consistent = kind == "start" or (kind == "stop" and was_continuous)
         cls = decide(
             mem, me, cont_max=c.cont_max, sudden_min=c.sudden_min, strict=c.strict,

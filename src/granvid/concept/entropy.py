@@ -136,13 +136,31 @@ def motion_entropy(
     return me, {"VR": vr, "AR": ar, "MR": mr}
 
 
-def reversal(d: np.ndarray, *, run: int = 2) -> bool:
-    """A direction change inside the window: along the major axis of motion (larger mean
-    |d|), the non-zero components form a recent and an older run of at least ``run`` each,
-    of opposite signs (one sign change; the minor axis is ignored — a flickering part of a
-    walker moves its extent up and down without any change of direction)."""
+def reversal(d: np.ndarray, *, run: int = 2, axis: str = "median") -> bool:
+    """A direction change inside the window: along the major axis of motion, the non-zero
+    components form a recent and an older run of at least ``run`` each, of opposite signs
+    (one sign change; the minor axis is ignored — a flickering part of a walker moves its
+    extent up and down without any change of direction).
+
+    ``axis``: how the major axis is chosen. **[decision]** ``"median"`` (default): the axis of
+    the larger median |component| (ties: the larger sum) — one jump of a box that grew on one
+    side (a car's box taking in its neighbour's shadow) must not make the car's lateral
+    jitter its "major" axis and a sign flip there a turn; ``"sum"``: the larger mean |d|.
+
+    >>> d = [[2, -1], [2, -2], [3, -7], [2, 1], [2, 1], [2, 2]]   # driving down, one box jump
+    >>> reversal(d, run=3, axis="sum"), reversal(d, run=3)
+    (True, False)
+    """
     r = _rows(d)
-    ax = 0 if sum(abs(v[0]) for v in r) > sum(abs(v[1]) for v in r) else 1
+    if axis not in ("median", "sum"):
+        raise ValueError(f"axis must be 'median' or 'sum', got {axis!r}")
+    sy, sx = sum(abs(v[0]) for v in r), sum(abs(v[1]) for v in r)
+    if axis == "median" and r:
+        my = float(np.median([abs(v[0]) for v in r]))
+        mx = float(np.median([abs(v[1]) for v in r]))
+        ax = 0 if my > mx or (my == mx and sy > sx) else 1
+    else:
+        ax = 0 if sy > sx else 1
     sg = [1 if v[ax] > 0 else -1 for v in r if v[ax] != 0]
     flips = [i for i in range(1, len(sg)) if sg[i] != sg[i - 1]]
     return len(flips) == 1 and flips[0] >= run and len(sg) - flips[0] >= run
