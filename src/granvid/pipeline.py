@@ -137,7 +137,7 @@ class Analyzer:
         tracks: list[Track] = self.tracker.update(frame)
         t1 = time.perf_counter()
         # objects from tracks: the conceptualizer classes this tracker's tracks (not its own)
-        if self.concept.config.objects == "tracks":
+        if getattr(getattr(self.concept, "config", None), "objects", None) == "tracks":
             fc = self.concept.update(frame, tracks)
         else:
             fc = self.concept.update(frame)

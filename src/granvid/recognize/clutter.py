@@ -167,7 +167,7 @@ class ConceptClutterFilter(_Dropping):
         every: int = 5, min_score: float = MIN_SCORE,
     ) -> None:  # fmt: skip
         super().__init__(conceptualizer, model, drop, every, min_score)
-        self.config = conceptualizer.config
+        self.config = getattr(conceptualizer, "config", None)  # ConceptConfig, if it has one
 
     def update(self, frame: Frame | np.ndarray, tracks: Any = None) -> Any:
         fc = self.inner.update(frame) if tracks is None else self.inner.update(frame, tracks)
