@@ -233,16 +233,14 @@ class Conceptualizer:
         self._tracker = self._motion = None
         if tracks_from is not None and c.objects != "tracks":
             raise ParameterError("tracks_from is given but objects is not 'tracks'")
-        if tracks_from is not None:  # the main job's tracker: its tracks come to update()
-            self._tracker = tracks_from
-            self._motion = TrackMotion(c.P_max, c.jitter, c.stable)
-        elif c.objects == "tracks":
+        if c.objects == "tracks":
             from granvid.track.registry import FROM_BOX, make_tracker
 
-            if c.tracker in FROM_BOX:
+            if tracks_from is None and c.tracker in FROM_BOX:
                 raise ParameterError(f"tracker {c.tracker!r} needs a first box; pick one of "
                                      "the unsupervised trackers")  # fmt: skip
-            self._tracker = make_tracker(c.tracker)
+            # the main job's tracker (its tracks come to update()), or one of our own
+            self._tracker = tracks_from if tracks_from is not None else make_tracker(c.tracker)
             self._motion = TrackMotion(c.P_max, c.jitter, c.stable)
         self.config = c
         # the motion granules (objects="tracks" has none)
