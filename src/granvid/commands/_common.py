@@ -328,7 +328,8 @@ def add_events_gt_arg(p: argparse.ArgumentParser) -> None:
 
 def concept_files(args: argparse.Namespace, out: Path, src, conceptualizer, **kw):  # noqa: ANN001, ANN201
     """The verb's :class:`~granvid.outputs.ConceptFiles` with the thresholds its
-    conceptualizer decides by (``cont_max``, ``sudden_min``) and the ``--gt-events``."""
+    conceptualizer decides by (``cont_max``, ``sudden_min``), whether it raises the objects'
+    ``new`` / ``end`` (``lifecycle``) and the ``--gt-events``."""
     from granvid import outputs as o
     from granvid.io.groundtruth import read_event_frames
 
@@ -336,4 +337,4 @@ def concept_files(args: argparse.Namespace, out: Path, src, conceptualizer, **kw
     c = inner.config
     labelled = read_event_frames(args.gt_events) if getattr(args, "gt_events", None) else None
     return o.ConceptFiles(out, scale=src.scale, thresholds=(c.cont_max, c.sudden_min),
-                          labelled=labelled, **kw)  # fmt: skip
+                          labelled=labelled, lifecycle=c.lifecycle, **kw)  # fmt: skip

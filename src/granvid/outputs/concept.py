@@ -58,6 +58,7 @@ class ConceptFiles:
         thresholds: tuple[float, float] = (0.2, 0.9),
         labelled: list[int] | None = None,
         tol: int = 2,
+        lifecycle: bool = False,
     ) -> None:
         self.out = Path(out)
         self.scale, self.end, self.draw = scale, end, draw
@@ -85,7 +86,7 @@ class ConceptFiles:
         self.event_frames: list[int] = []
         self.event_count = 0
         #: the objects' life-cycle events (change frames of ``new`` and ``end``); None: off
-        self.lifecycle: dict[str, list[int]] | None = None
+        self.lifecycle: dict[str, list[int]] | None = {"new": [], "end": []} if lifecycle else None
         self.object_rows: list[list[Any]] = []
         self.seconds = 0.0
 
@@ -178,7 +179,7 @@ class ConceptFiles:
                 )
 
     def _object_event(self, e: Event) -> None:
-        if self.lifecycle is None:
+        if self.lifecycle is None:  # the conceptualizer raises them though nobody said so
             self.lifecycle = {"new": [], "end": []}
         f = int(e.info["change_frame"])
         self.lifecycle[e.type].append(f)
@@ -207,7 +208,7 @@ class ConceptFiles:
     def summary(self) -> dict[str, Any]:
         """``events``, ``event_frames`` (sudden changes), ``highlights``, ``reduction`` (README
         keys); ``object_events`` (``new`` / ``end`` counts of the objects' life-cycle events) and
-        ``object_event_frames`` (their change frames) once there is one; with labelled frames
+        ``object_event_frames`` (their change frames), None when they are off; with labelled frames
         ``labelled_events`` and ``labelled_found`` (within ``tol`` frames)."""
         s = {
             "events": self.event_count,
