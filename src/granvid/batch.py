@@ -121,14 +121,10 @@ def _one_thread() -> None:
     """A worker is one thread: OpenCV's and numba's own thread pools (each as large as the
     machine) would make two workers on two cores fight over them."""
     import cv2
+    import numba
 
     cv2.setNumThreads(1)
-    try:
-        import numba
-
-        numba.set_num_threads(1)
-    except (ImportError, ValueError):  # pragma: no cover - numba is a dependency
-        pass
+    numba.set_num_threads(1)
 
 
 def run_source(verb: str, source: str, out: str, verb_args: Sequence[str], force: bool) -> dict:

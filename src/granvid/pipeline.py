@@ -128,6 +128,10 @@ class Analyzer:
         self.concept = conceptualizer if conceptualizer is not None else Conceptualizer()
         self.trust = trust if trust is not None else TrustScorer()
         self.class_iou = class_iou
+        # objects from tracks: the conceptualizer classes this tracker's tracks (not its own)
+        self._give_tracks = (
+            getattr(getattr(self.concept, "config", None), "objects", "") == "tracks"
+        )
 
     def __call__(self, frame: Frame) -> AnalysisFrame:
         return self.update(frame)
@@ -136,11 +140,7 @@ class Analyzer:
         t0 = time.perf_counter()
         tracks: list[Track] = self.tracker.update(frame)
         t1 = time.perf_counter()
-        # objects from tracks: the conceptualizer classes this tracker's tracks (not its own)
-        if getattr(getattr(self.concept, "config", None), "objects", None) == "tracks":
-            fc = self.concept.update(frame, tracks)
-        else:
-            fc = self.concept.update(frame)
+        fc = self.concept.update(frame, tracks) if self._give_tracks else self.concept.update(frame)
         t2 = time.perf_counter()
         visible = {t.id: t.box for t in tracks if t.state.value != "occluded"}
         rows = self.trust.update(frame.image, visible)

@@ -499,11 +499,11 @@ class Conceptualizer:
         return new, end
 
     def _at_border(self, box: Box, size: tuple[int, int]) -> bool:
-        """The box comes within ``border`` pixels, or 5 % of the frame's larger side, of the
-        frame's edge (a tracker reports an entering object once part of it is in view)."""
-        H, W = size
-        m = max(self.config.border, 0.05 * max(H, W))
-        return box.x <= m or box.y <= m or box.x + box.w >= W - m or box.y + box.h >= H - m
+        """For an object's ``cause``: the box comes within ``border`` pixels, or 5 % of the
+        frame's larger side, of the frame's edge (a tracker reports an entering object once
+        part of it is in view)."""
+        m = max(self.config.border, 0.05 * max(size))
+        return _near_edge(box.as_xyxy(), size, m)
 
     def _classify(self, i, d, index, box, size, *, ext=None, mem=None, spacing=1):  # noqa: ANN001
         """Eqs. 7.5-7.9 and Algorithm 6 for object ``i`` with displacements ``d`` (sampled
@@ -529,11 +529,7 @@ class Conceptualizer:
             mem, me, cont_max=c.cont_max, sudden_min=c.sudden_min, strict=c.strict,
             consistent=consistent or not c.consistent, turned=turned,
         )  # fmt: skip
-        H, W = size
-        at_border = (
-            box[0] <= c.border or box[1] <= c.border or box[2] >= W - c.border
-            or box[3] >= H - c.border
-        )  # fmt: skip
+        at_border = _near_edge(box, size, c.border)
         if at_border and cls == SUDD_CHNG:
             cls = RND_MOV  # entering or leaving the view: "newly appeared" (Algorithm 6)
         info["at_border"] = bool(at_border)
@@ -619,6 +615,15 @@ class Conceptualizer:
         self._open.clear()
         self._life.clear()
         return out
+
+
+def _near_edge(box, size: tuple[int, int], margin: float) -> bool:  # noqa: ANN001
+    """The box (``x0, y0, x1, y1``) comes within ``margin`` pixels of the edge of a frame of
+    ``size`` (H, W)."""
+    H, W = size
+    return bool(
+        box[0] <= margin or box[1] <= margin or box[2] >= W - margin or box[3] >= H - margin
+    )
 
 
 def _hidden_or_emerging(kind: str, ext: np.ndarray, d: np.ndarray, shrink: float) -> bool:

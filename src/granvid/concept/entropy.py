@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from granvid.errors import ParameterError
+from granvid.errors import ParameterError, check_choice
 
 __all__ = [
     "CONT_MOV",
@@ -152,8 +152,7 @@ def reversal(d: np.ndarray, *, run: int = 2, axis: str = "median") -> bool:
     (True, False)
     """
     r = _rows(d)
-    if axis not in ("median", "sum"):
-        raise ValueError(f"axis must be 'median' or 'sum', got {axis!r}")
+    check_choice("axis", axis, ("median", "sum"))
     sy, sx = sum(abs(v[0]) for v in r), sum(abs(v[1]) for v in r)
     if axis == "median" and r:
         my = float(np.median([abs(v[0]) for v in r]))

@@ -391,7 +391,7 @@ class LiveRunner:
                 # a JSON-lines file on a full disk must not silence the LED and MQTT alerts
                 self.sink_failures[s.name] = self.sink_failures.get(s.name, 0) + 1
                 log.warning("%s sink: %s", s.name, err)
-        if e.info["label"] == OBJECT:
+        if e.label == OBJECT:
             self.object_events[e.type] = self.object_events.get(e.type, 0) + 1
         elif e.type == "new":
             self.new_events += 1

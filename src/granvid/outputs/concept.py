@@ -151,7 +151,7 @@ class ConceptFiles:
         image = annotated if annotated is not None else frame.image
         for e in fc.events:
             self.events.write(_record(e, e.frame, tc, e.timestamp, self.scale))
-            if e.info["label"] == OBJECT:
+            if e.label == OBJECT:
                 self._object_event(e)
             elif e.type == "new":
                 self.event_count += 1
@@ -194,7 +194,7 @@ class ConceptFiles:
         i, ts = self.last.index, self.last.timestamp
         for e in self.end(i, ts):
             self.events.write(_record(e, i, timecode(ts), ts, self.scale))
-            if e.info["label"] == OBJECT:
+            if e.label == OBJECT:
                 self._object_event(e)
 
     def _found(self) -> list[int | None]:
