@@ -178,3 +178,18 @@ def test_mutual_dependency_needs_equal_ratios(fg1, fg2):
         fg1.mutual_dependency(fg2)
     with pytest.raises(ParameterError):
         FlowGraph(LAYERS, {("x1", "z1"): 1})
+
+
+def test_strengths_are_the_values_as_arrays_and_line_up_two_graphs(fg1):
+    # σ per layer and per pair of layers, the same numbers as values(); on wider layers the
+    # nodes this graph lacks read 0, so two graphs' arrays can be divided element by element
+    nodes, branches = fg1.strengths()
+    v = fg1.values()
+    assert [list(a) for a in nodes] == [[v[n] for n in lay] for lay in LAYERS]
+    assert branches[1][0, 1] == pytest.approx(v[("y1", "z2")]) == pytest.approx(0.4)
+    wide = [["x0", "x1", "x2"], ["y2", "y1"], ["z1", "z2", "z3"]]
+    n2, b2 = fg1.strengths(wide)
+    assert list(n2[0]) == [0.0, v["x1"], v["x2"]] and list(n2[2]) == [v["z1"], v["z2"], 0.0]
+    assert b2[0][1, 0] == pytest.approx(v[("x1", "y2")]) and b2[1][:, 2].sum() == 0
+    with pytest.raises(ParameterError, match="every node"):
+        fg1.strengths([["x1"], ["y1", "y2"], ["z1", "z2"]])

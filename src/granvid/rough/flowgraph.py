@@ -53,6 +53,10 @@ class FlowGraph:
         Branch flows between consecutive layers (absent branches have flow 0).
     normalized : bool
         True when ``flows`` already are strengths σ (sum of input outflows = 1).
+
+    The flows are held as one matrix per pair of consecutive layers (``φ`` of layer ``k``'s
+    ``i``-th node to layer ``k + 1``'s ``j``-th), so that the expected graph of Eq. 3.11-3.12
+    is a few products of small matrices; :attr:`flows` is the same graph as a mapping.
     """
 
     def __init__(
@@ -62,48 +66,68 @@ class FlowGraph:
         *,
         normalized: bool = False,
     ) -> None:
-        self.layers: tuple[tuple[Node, ...], ...] = tuple(tuple(lay) for lay in layers)
-        if len(self.layers) < 2:
+        lays: tuple[tuple[Node, ...], ...] = tuple(tuple(lay) for lay in layers)
+        if len(lays) < 2:
             raise ParameterError("a flow graph needs at least two layers")
-        names = [n for lay in self.layers for n in lay]
+        names = [n for lay in lays for n in lay]
         if len(set(names)) != len(names):
             raise ParameterError("node names must be unique across layers")
-        self._layer_of = {n: k for k, lay in enumerate(self.layers) for n in lay}
-        self.flows: dict[Branch, float] = {}
+        layer_of = {n: k for k, lay in enumerate(lays) for n in lay}
+        pos = {n: i for lay in lays for i, n in enumerate(lay)}
+        mats = [np.zeros((len(a), len(b))) for a, b in zip(lays, lays[1:])]
         for (m, n), v in flows.items():
-            if m not in self._layer_of or n not in self._layer_of:
+            if m not in layer_of or n not in layer_of:
                 raise ParameterError(f"branch ({m!r}, {n!r}) names an unknown node")
-            if self._layer_of[n] != self._layer_of[m] + 1:
+            if layer_of[n] != layer_of[m] + 1:
                 raise ParameterError(f"branch ({m!r}, {n!r}) must join consecutive layers")
             if v < 0:
                 raise ParameterError(f"branch ({m!r}, {n!r}) has negative flow {v}")
-            if v > 0:
-                self.flows[(m, n)] = float(v)
+            mats[layer_of[m]][pos[m], pos[n]] = float(v)
+        self._set(lays, layer_of, pos, mats, normalized)
+
+    def _set(self, layers, layer_of, pos, mats: list[np.ndarray], normalized: bool) -> None:  # noqa: ANN001
+        """Hold valid ``layers`` (with each node's layer and place in it) and the branch
+        matrices (the graph is not changed after this)."""
+        self.layers, self._layer_of, self._pos = layers, layer_of, pos
+        self._mats = mats
         self.normalized = normalized
-        self._sum_nodes()
+        self._flows: dict[Branch, float] | None = None
+        self._sums: tuple[list[np.ndarray], list[np.ndarray]] | None = None
 
-    def _sum_nodes(self) -> None:
-        """Each node's outflow and inflow, summed once (the graph is not changed after this)."""
-        self._out: dict[Node, float] = {}
-        self._in: dict[Node, float] = {}
-        for (m, n), v in self.flows.items():
-            self._out[m] = self._out.get(m, 0.0) + v
-            self._in[n] = self._in.get(n, 0.0) + v
+    @property
+    def _out(self) -> list[np.ndarray]:
+        """Each layer's nodes' outflows (the last layer's 0), summed once when first asked."""
+        return self._node_sums()[0]
 
-    @staticmethod
-    def _unchecked(layers, layer_of, flows: Mapping[Branch, float], normalized: bool) -> FlowGraph:  # noqa: ANN001
-        """What :meth:`__init__` builds from valid ``layers`` and ``flows`` (known nodes,
-        consecutive layers, no negative flow), without its validation pass."""
+    @property
+    def _in(self) -> list[np.ndarray]:
+        """Each layer's nodes' inflows (the first layer's 0)."""
+        return self._node_sums()[1]
+
+    def _node_sums(self) -> tuple[list[np.ndarray], list[np.ndarray]]:
+        if self._sums is None:
+            m = self._mats
+            self._sums = ([x.sum(axis=1) for x in m] + [np.zeros(len(self.layers[-1]))],
+                          [np.zeros(len(self.layers[0]))] + [x.sum(axis=0) for x in m])  # fmt: skip
+        return self._sums
+
+    def _derived(self, mats: list[np.ndarray], *, normalized: bool) -> FlowGraph:
+        """A graph on this one's layers with the branch matrices ``mats``."""
         g = object.__new__(FlowGraph)
-        g.layers, g._layer_of = layers, layer_of
-        g.flows = {b: float(v) for b, v in flows.items() if v > 0}
-        g.normalized = normalized
-        g._sum_nodes()
+        g._set(self.layers, self._layer_of, self._pos, mats, normalized)
         return g
 
-    def _derived(self, flows: Mapping[Branch, float], *, normalized: bool) -> FlowGraph:
-        """A graph on this one's layers with ``flows`` (branches of this graph)."""
-        return self._unchecked(self.layers, self._layer_of, flows, normalized)
+    @property
+    def flows(self) -> dict[Branch, float]:
+        """``φ`` of every branch with a positive flow, ``(m, n) → φ``."""
+        if self._flows is None:
+            out: dict[Branch, float] = {}
+            for k, m in enumerate(self._mats):
+                a, b = self.layers[k], self.layers[k + 1]
+                for i, j in zip(*np.nonzero(m > 0)):
+                    out[(a[i], b[j])] = float(m[i, j])
+            self._flows = out
+        return self._flows
 
     # -- construction -----------------------------------------------------------------------------
     @classmethod
@@ -165,30 +189,28 @@ class FlowGraph:
             raise ParameterError(f"values do not match the counts' shape {cnt.shape}")
         if (cnt < 0).any() or cnt.sum() <= 0:
             raise ParameterError("counts must be non-negative with some row")
+        k = cnt.ndim
+        axes = tuple(range(k))
+        pairs = [cnt.sum(axis=tuple(a for a in axes if a not in (j, j + 1))) for j in range(k - 1)]
+        # a layer's node exists when some row passes through it: its margin, from a pair's
+        margins = [p.sum(axis=1) for p in pairs] + [pairs[-1].sum(axis=0)]
+        seen = [np.flatnonzero(m) for m in margins]
 
         def name(j: int, i: int) -> Node:
             v = values[j][i]
             return (layer_names[j], v) if layer_names is not None else v
 
-        k = cnt.ndim
-        axes = tuple(range(k))
-        layers = []
-        for j in range(k):
-            seen = cnt.sum(axis=tuple(a for a in axes if a != j))
-            layers.append(tuple(name(j, i) for i in np.flatnonzero(seen)))
-        flows: dict[Branch, float] = {}
-        for j in range(k - 1):
-            pair = cnt.sum(axis=tuple(a for a in axes if a not in (j, j + 1)))
-            a, b = np.nonzero(pair)
-            for x, y, v in zip(a.tolist(), b.tolist(), pair[a, b].tolist()):
-                flows[(name(j, x), name(j + 1, y))] = v
+        layers = tuple(tuple(name(j, int(i)) for i in s) for j, s in enumerate(seen))
         if layer_names is None or len(set(layer_names)) != k:
-            return cls(layers, flows)  # the nodes' names must be checked for uniqueness
-        # (name, value) nodes of distinct layers are unique, and every branch joins consecutive
-        # layers with a positive flow by construction: what __init__ would build, unvalidated
-        layers_t = tuple(layers)
-        layer_of = {n: j for j, lay in enumerate(layers_t) for n in lay}
-        return cls._unchecked(layers_t, layer_of, flows, False)
+            names = [n for lay in layers for n in lay]
+            if len(set(names)) != len(names):
+                raise ParameterError("node names must be unique across layers")
+        # every branch joins consecutive layers with a non-negative flow by construction
+        mats = [p[seen[j][:, None], seen[j + 1]] for j, p in enumerate(pairs)]
+        g = object.__new__(cls)
+        g._set(layers, {n: j for j, lay in enumerate(layers) for n in lay},
+               {n: i for lay in layers for i, n in enumerate(lay)}, mats, False)  # fmt: skip
+        return g
 
     # -- measures ---------------------------------------------------------------------------------
     @property
@@ -205,13 +227,21 @@ class FlowGraph:
 
     def total(self) -> float:
         """``φ(G)``: total flow out of the input layer."""
-        return sum(self._out.get(x, 0.0) for x in self.inputs)
+        return float(self._mats[0].sum())
 
     def outflow(self, node: Node) -> float:
-        return self._out.get(node, 0.0)
+        k = self._layer_of.get(node)
+        return 0.0 if k is None else float(self._out[k][self._pos[node]])
 
     def inflow(self, node: Node) -> float:
-        return self._in.get(node, 0.0)
+        k = self._layer_of.get(node)
+        return 0.0 if k is None else float(self._in[k][self._pos[node]])
+
+    def _flow(self, m: Node, n: Node) -> float:
+        k = self._layer_of.get(m)
+        if k is None or self._layer_of.get(n) != k + 1:
+            return 0.0
+        return float(self._mats[k][self._pos[m], self._pos[n]])
 
     def node_flow(self, node: Node) -> float:
         """``φ(n)``: outflow for input nodes, inflow otherwise."""
@@ -222,7 +252,7 @@ class FlowGraph:
         tot = self.total()
         if tot <= 0:
             raise ParameterError("cannot normalize a graph with no flow")
-        return self._derived({b: v / tot for b, v in self.flows.items()}, normalized=True)
+        return self._derived([m / tot for m in self._mats], normalized=True)
 
     def strength(self, item: Node | Branch) -> float:
         """σ of a node or a branch (0 for a branch with no flow)."""
@@ -233,23 +263,58 @@ class FlowGraph:
             return 0.0
         raise ParameterError(f"{item!r} is neither a node nor a branch of this graph")
 
+    def strengths(
+        self, layers: Sequence[Sequence[Node]] | None = None
+    ) -> tuple[list[np.ndarray], list[np.ndarray]]:
+        """σ of every node, one array per layer, and of every branch, one matrix per pair of
+        consecutive layers (rows: the first layer's nodes). On this graph's :attr:`layers`, or
+        on ``layers`` that hold each of them (in any order): a node this graph lacks has σ 0.
+        The arrays of two graphs on the same ``layers`` line up, for their mutual dependency."""
+        g = self if self.normalized else self.normalize()
+        nodes = [g._out[0], *g._in[1:]]
+        mats = g._mats
+        if layers is None:
+            return [n.copy() for n in nodes], [m.copy() for m in mats]
+        lays = [tuple(lay) for lay in layers]
+        if len(lays) != len(self.layers):
+            raise ParameterError(f"need {len(self.layers)} layers, got {len(lays)}")
+        at = []
+        for own, lay in zip(self.layers, lays):
+            where = {n: i for i, n in enumerate(lay)}
+            if any(n not in where for n in own):
+                raise ParameterError("the layers must hold every node of this graph")
+            at.append(np.array([where[n] for n in own], np.intp))
+        out_n = []
+        for k, lay in enumerate(lays):
+            v = np.zeros(len(lay))
+            v[at[k]] = nodes[k]
+            out_n.append(v)
+        out_b = []
+        for k, m in enumerate(mats):
+            v = np.zeros((len(lays[k]), len(lays[k + 1])))
+            v[at[k][:, None], at[k + 1]] = m
+            out_b.append(v)
+        return out_n, out_b
+
     def certainty(self, m: Node, n: Node) -> float:
         """``cer(m, n) = σ(m, n) / σ(m)``."""
         out = self.outflow(m)
-        return self.flows.get((m, n), 0.0) / out if out > 0 else 0.0
+        return self._flow(m, n) / out if out > 0 else 0.0
 
     def coverage(self, m: Node, n: Node) -> float:
         """``cov(m, n) = σ(m, n) / σ(n)``."""
         inn = self.inflow(n)
-        return self.flows.get((m, n), 0.0) / inn if inn > 0 else 0.0
+        return self._flow(m, n) / inn if inn > 0 else 0.0
 
     def input_distribution(self) -> dict[Node, float]:
         tot = self.total()
-        return {x: self.outflow(x) / tot for x in self.inputs}
+        return {x: float(v) / tot for x, v in zip(self.inputs, self._out[0])}
 
     def expected(self, distribution: Mapping[Node, float] | Sequence[float]) -> FlowGraph:
         """Expected normalized graph when the inputs' distribution becomes ``distribution``
-        (a mapping input → share, or shares in input order; normalized to sum 1)."""
+        (a mapping input → share, or shares in input order; normalized to sum 1): a branch
+        leaving node ``m`` carries ``cer(m, n) · σ'(m)``, and ``σ'(n)`` is the sum of its
+        inflows (Eq. 3.11-3.12), layer by layer."""
         if not isinstance(distribution, Mapping):
             vals = list(distribution)
             if len(vals) != len(self.inputs):
@@ -257,22 +322,18 @@ class FlowGraph:
             distribution = dict(zip(self.inputs, vals))
         if set(distribution) != set(self.inputs):
             raise ParameterError("distribution must give a share for every input node")
-        s = float(sum(distribution.values()))
-        if s <= 0 or any(v < 0 for v in distribution.values()):
+        alpha = np.array([float(distribution[x]) for x in self.inputs])
+        s = float(alpha.sum())
+        if s <= 0 or (alpha < 0).any():
             raise ParameterError("input shares must be non-negative and not all zero")
-        node_val: dict[Node, float] = {x: distribution[x] / s for x in self.inputs}
-        flows: dict[Branch, float] = {}
-        by_layer: list[list[Branch]] = [[] for _ in self.layers]
-        for b in self.flows:
-            by_layer[self._layer_of[b[0]]].append(b)
-        for k in range(len(self.layers) - 1):
-            inflow: dict[Node, float] = {}
-            for m, n in by_layer[k]:
-                v = flows[(m, n)] = self.certainty(m, n) * node_val[m]
-                inflow[n] = inflow.get(n, 0.0) + v
-            for n in self.layers[k + 1]:
-                node_val[n] = inflow.get(n, 0.0)
-        return self._derived(flows, normalized=True)
+        node_val = alpha / s
+        mats = []
+        for k, m in enumerate(self._mats):
+            out = self._out[k]
+            cer = np.divide(m, out[:, None], out=np.zeros_like(m), where=out[:, None] > 0)
+            mats.append(cer * node_val[:, None])
+            node_val = mats[-1].sum(axis=0)
+        return self._derived(mats, normalized=True)
 
     def values(self) -> dict[Node | Branch, float]:
         """σ of every node and branch."""

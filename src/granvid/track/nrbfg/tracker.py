@@ -351,14 +351,21 @@ class RuleBaseTracker:
         assert self.rules is not None
         if dec is None:
             dec, _, _ = self.rules.apply(codes)
-        ok = dec == labels
-        rows = np.column_stack([labels, codes, ok]).astype(np.int64)
         shape = (2, *self.rules.shape, 2)  # the table's rows counted (not a loop over granules)
-        cnt = np.bincount(np.ravel_multi_index(tuple(rows.T), shape), minlength=np.prod(shape))
+        row = labels.astype(np.int64)  # each granule's cell of the count tensor, row-major
+        for j in range(codes.shape[1]):
+            row = row * shape[j + 1] + codes[:, j]
+        row = row * 2 + (dec == labels)
+        cnt = np.bincount(row, minlength=int(np.prod(shape)))
+        names, vals = self._graph_layers()
+        return FlowGraph.from_counts(cnt.reshape(shape), values=vals, layer_names=names)
+
+    def _graph_layers(self) -> tuple[tuple[str, ...], tuple[tuple[str, ...], ...]]:
+        """The flow graph's layer names and each layer's values (:meth:`_flow_graph`)."""
+        assert self.rules is not None
         names = ("input", *self.rules.attributes, "decision")
         vals = (("B", "O"), *[GRANULE_VALUES] * len(self.rules.attributes), ("wrong", "correct"))
-        vals = tuple(v[:n] for v, n in zip(vals, shape))
-        return FlowGraph.from_counts(cnt.reshape(shape), values=vals, layer_names=names)
+        return names, tuple(v[:n] for v, n in zip(vals, (2, *self.rules.shape, 2)))
 
     def _adapt(self, codes: np.ndarray, labels: np.ndarray, dec: np.ndarray) -> list[str]:
         """Algorithm 1: compare the expected flow graph (the training graph with this frame's
@@ -375,38 +382,39 @@ class RuleBaseTracker:
         ``correct`` node's was 0.003)."""
         assert self.graph is not None and self.rules is not None
         test = self._flow_graph(codes, labels, dec)
-        dist = test.input_distribution()
-        if set(dist) != set(self.graph.inputs):  # one class only in one of the graphs
+        if set(test.inputs) != set(self.graph.inputs):  # one class only in one of the graphs
             return list(self.rules.attributes)
-        expected = self.graph.expected([dist[x] for x in self.graph.inputs]).values()
-        seen = test.values()
+        dist = test.input_distribution()
+        expected = self.graph.expected([dist[x] for x in self.graph.inputs])
+        # σ of both graphs on the same nodes (every value of every layer; absent ones σ 0)
+        names, vals = self._graph_layers()
+        full = [[(nm, v) for v in vs] for nm, vs in zip(names, vals)]
+        e_nodes, e_branches = expected.strengths(full)
+        t_nodes, t_branches = test.strengths(full)
         eps = self.config.min_share
 
-        def mu(key) -> float | None:
-            e, t = expected.get(key, 0.0), seen.get(key, 0.0)
-            if max(e, t) < eps:
-                return None
-            return e / t if t > 0 else float("inf")
+        def mu(e: np.ndarray, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+            """μ = e / t (∞ where only ``e`` has flow) and where it is defined."""
+            m = np.full_like(e, np.inf)
+            np.divide(e, t, out=m, where=t > 0)
+            return m, np.maximum(e, t) >= eps
 
-        decisions = {n for n in (*self.graph.decisions, *test.decisions)}
-        mus = {n[1]: mu(n) for n in decisions}
-        self.log[-1]["mu"] = {k: (None if v is None else round(v, 3)) for k, v in mus.items()}
-        moved = [
-            n
-            for n in decisions
-            if mus[n[1]] is not None
-            and abs(mus[n[1]] - 1) > self.config.tol
-            and abs(expected.get(n, 0.0) - seen.get(n, 0.0)) > eps
-        ]
-        if not moved:
+        m_dec, ok_dec = mu(e_nodes[-1], t_nodes[-1])
+        present = set(self.graph.decisions) | set(test.decisions)
+        self.log[-1]["mu"] = {
+            v: (round(float(m), 3) if ok else None)
+            for v, m, ok, n in zip(vals[-1], m_dec, ok_dec, full[-1]) if n in present
+        }  # fmt: skip
+        moved = ok_dec & (np.abs(m_dec - 1) > self.config.tol)
+        moved &= np.abs(e_nodes[-1] - t_nodes[-1]) > eps
+        if not moved.any():
             return []
-        attrs = set(self.rules.attributes)
         bad = set()
-        for key in set(expected) | set(seen):
-            if isinstance(key, tuple) and len(key) == 2 and isinstance(key[0], tuple):
-                m = mu(key)
-                if m is not None and abs(m - 1) > self.config.delta:
-                    bad |= {n[0] for n in key if n[0] in attrs}
+        last = len(names) - 1  # the decision layer; layers 1 … last − 1 are the attributes
+        for k, (e, t) in enumerate(zip(e_branches, t_branches)):
+            m, ok = mu(e, t)
+            if (ok & (np.abs(m - 1) > self.config.delta)).any():  # a branch of layers k, k + 1
+                bad |= {names[j] for j in (k, k + 1) if 0 < j < last}
         return sorted(bad)
 
     # -- the per-frame algorithm ------------------------------------------------------------------
