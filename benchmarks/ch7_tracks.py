@@ -3,7 +3,7 @@ against the motion-granule objects (the default), on CDnet highway and the synth
 sudden-change scenes; the numbers of ``docs/results/ch7.md``, "Objects from tracks".
 
     .venv/bin/python benchmarks/ch7_tracks.py [--objects motion|tracks] [--tracker nrft]
-        [--stable 0.75] [--jitter 2] [--run 3] [--only highway|synthetic]
+        [--stable 0.75] [--jitter 2] [--run 3] [--no-bridge] [--only highway|synthetic]
 
 ``--objects tracks`` is :meth:`granvid.concept.ConceptConfig.tracks` with the options given
 (``--stable 0`` keeps every box shift, ``--run`` is ``reversal_run``); ``--objects motion`` the
@@ -53,7 +53,7 @@ def config(args) -> ConceptConfig:  # noqa: ANN001
         return ConceptConfig(reversal_axis=args.axis)
     return ConceptConfig.tracks(tracker=args.tracker, stable=args.stable, jitter=args.jitter,
                                 reversal_run=args.run, reversal_axis=args.axis,
-                                sign_tol=args.sign_tol)  # fmt: skip
+                                sign_tol=args.sign_tol, bridge=not args.no_bridge)  # fmt: skip
 
 
 def highway(args) -> dict | None:  # noqa: ANN001
@@ -282,6 +282,8 @@ def main() -> int:
     ap.add_argument("--axis", choices=("median", "sum"), default="median",
                     help="reversal_axis")  # fmt: skip
     ap.add_argument("--sign-tol", type=float, default=1.0, help="sign_tol (tracks)")
+    ap.add_argument("--no-bridge", action="store_true",
+                    help="bridge=False (tracks: keep the boxes a track coasted on)")  # fmt: skip
     ap.add_argument("--only", choices=("highway", "synthetic", "lifecycle", "compression"))
     ap.add_argument("--trackers", default="nrft,granular-norfair,mog2-norfair,hog-norfair",
                     help="comma-separated, for --only lifecycle")  # fmt: skip

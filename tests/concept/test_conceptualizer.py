@@ -174,6 +174,21 @@ def test_objects_from_tracks_find_the_stop_and_the_start_and_nothing_else():
     assert classes.count(CONT_MOV) / len(classes) >= 0.9
 
 
+@pytest.mark.slow
+def test_objects_from_tracks_find_both_changes_of_the_demo_scene():
+    """``make demo``'s scene (``occlusion+sudden-change``, seed 0): the car stops at 51 behind
+    the pillar, where NRFT coasts it, and the walker turns at 76. Both are found (±2 frames)
+    and nothing else: the car's coasted boxes are corrected once it is seen again
+    (``bridge``); without that, its stop is lost."""
+    s, out = _run_tracks("occlusion+sudden-change", 0)
+    labelled = [e["frame"] for e in s.sudden_events]
+    changes = sorted(e.info["change_frame"] for e in _events(out))
+    assert labelled == [51, 76]
+    assert len(changes) == 2 and all(abs(c - f) <= 2 for c, f in zip(changes, labelled))
+    _, out = _run_tracks("occlusion+sudden-change", 0, bridge=False)
+    assert not any(abs(e.info["change_frame"] - 51) <= 2 for e in _events(out))
+
+
 def test_a_slow_track_is_sampled_at_a_spacing_that_spans_the_jitter():
     """A box moving 0.5 px/frame (a far car) is sampled every 4 frames (0.5 · 4 ≥ 2 px), so its
     displacements are the 2-px steps of a continuous mover; with merges (a box whose area jumps)
@@ -190,6 +205,56 @@ def test_a_slow_track_is_sampled_at_a_spacing_that_spans_the_jitter():
     np.testing.assert_allclose(d[:, 1], 2.0)  # x shifts, the merged frame's replaced
     np.testing.assert_allclose(d[:, 0], 0.0)
     assert tm.shifts(99) == (None, 1)
+
+
+def test_the_boxes_a_track_coasted_on_are_corrected_once_it_is_seen_again():
+    """``bridge``: a car at 2 px/frame coasts 8 frames on a 2.5 px/frame prediction and is
+    seen again 4 px behind the prediction: the correction is spread over the coasted boxes
+    (their last one 3.6 px back), so the window's shifts are ≈ 2 px each and no correction
+    jump is left; a box that jumps to another blob (far off, or of another size) is kept as
+    it is, and ``bridge=False`` keeps every coasted box."""
+    from granvid.concept.tracks import TrackMotion
+    from granvid.types import Track, TrackState
+
+    def run(last_x, last_w=30, bridge=True):
+        tm = TrackMotion(P=6, jitter=2.0, stable=0.75, bridge=bridge)
+        x = 10.0
+        for t in range(20):  # seen, 2 px/frame
+            tm.add(t, [Track(7, Box(x, 20, 30, 12))])
+            x += 2
+        x -= 2
+        for t in range(20, 28):  # coasted at 2.5 px/frame
+            x += 2.5
+            tm.add(t, [Track(7, Box(x, 20, 30, 12), TrackState.OCCLUDED)])
+        tm.add(28, [Track(7, Box(last_x, 20, last_w, 12), TrackState.MOVING)])
+        return np.array(tm._boxes[7])[:, 1], tm.shifts(7)[0]
+
+    coasted = 48 + 2.5 * np.arange(1, 9)  # 50.5 ... 68, predicted 70.5 at frame 28
+    xs, d = run(66.5)  # seen 4 px behind the prediction: 0.44 px/frame, within jitter / 2
+    np.testing.assert_allclose(xs[-9:-1], coasted - 4 * np.arange(1, 9) / 9)
+    assert np.abs(d[:, 1] - 2.06).max() < 0.2  # no shift carries the correction alone
+    for kept in (run(66.5, bridge=False), run(40.0), run(66.5, last_w=60)):
+        np.testing.assert_allclose(kept[0][-9:-1], coasted)
+
+
+def test_a_sudden_change_is_raised_from_seen_boxes_only(monkeypatch):
+    """A track that stops while the tracker coasts it (``occluded``: its boxes are the
+    tracker's predictions) raises no sudden-change event; the same boxes seen raise one."""
+    import granvid.track.registry as reg
+    from granvid.concept import SUDDEN_CHANGE, ConceptConfig
+
+    def events(state):
+        script = {t: [(1, 20 + 3 * min(t, 30), "moving" if t < 30 else state, 0)]
+                  for t in range(50)}  # fmt: skip
+        monkeypatch.setattr(reg, "make_tracker", lambda name: _Scripted(script))
+        cz = Conceptualizer(ConceptConfig.tracks(lifecycle=False))
+        return [e for t in range(50)
+                for e in cz.update(Frame(t, t / 10, np.zeros((120, 320, 3), np.uint8))).events
+                if e.label == SUDDEN_CHANGE and e.type == "new"]  # fmt: skip
+
+    seen = events("stopped")
+    assert len(seen) == 1 and abs(seen[0].info["change_frame"] - 31) <= 2
+    assert events("occluded") == []
 
 
 def test_objects_from_tracks_bad_config():

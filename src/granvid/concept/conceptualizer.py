@@ -54,6 +54,8 @@ __all__ = ["ConceptConfig", "FrameConcept", "Conceptualizer", "SUDDEN_CHANGE", "
 SUDDEN_CHANGE = "sudden-change"
 #: the ``label`` of an object's life-cycle event (``new`` when it appears, ``end`` when gone)
 OBJECT = "object"
+#: the states of a track the tracker coasts (its box a prediction, not seen)
+COASTING = (TrackState.OCCLUDED.value, TrackState.LOST.value)
 
 
 @dataclass(frozen=True)
@@ -114,7 +116,10 @@ class ConceptConfig:
     between the track's boxes, sampled at a spacing at which the track's speed spans ``jitter``
     px, a shift between boxes whose areas differ by more than ``1 / stable`` replaced by the
     window's median (:mod:`granvid.concept.tracks`); ``masks`` is ignored there, and the
-    shrink rule is the tracker's own occlusion handling.
+    shrink rule is the tracker's own occlusion handling. ``bridge`` (tracks, **[decision]**,
+    default on): the boxes a track coasted on (``occluded`` / ``lost``: the tracker's
+    predictions) are replaced, once it is seen again, by the straight line from its last seen
+    box to the new one, so the correction of a prediction is not read as a motion.
     ``lifecycle``: the objects' ``new`` / ``end`` events (label :data:`OBJECT`); ``None``
     (default): on with tracks, off with motion granules. **[decision]** They need tracks: a
     motion-granule object exists only while its pixels change, so it would "end" whenever its
@@ -156,6 +161,7 @@ class ConceptConfig:
     stable: float = 0.75
     lifecycle: bool | None = None
     reversal_axis: str = "median"
+    bridge: bool = True
 
     @classmethod
     def tracks(cls, **overrides: Any) -> ConceptConfig:
@@ -241,7 +247,7 @@ class Conceptualizer:
                                      "the unsupervised trackers")  # fmt: skip
             # the main job's tracker (its tracks come to update()), or one of our own
             self._tracker = tracks_from if tracks_from is not None else make_tracker(c.tracker)
-            self._motion = TrackMotion(c.P_max, c.jitter, c.stable)
+            self._motion = TrackMotion(c.P_max, c.jitter, c.stable, c.bridge)
         self.config = c
         # the motion granules (objects="tracks" has none)
         self.granulator = (
@@ -559,6 +565,8 @@ class Conceptualizer:
                     ):
                         ev = self._open[o.id] = other
                         break
+            if ev is None and o.diagnostics.get("track_state") in COASTING:
+                continue  # a sudden change is raised from seen boxes, not from predicted ones
             phase = "update" if ev is not None else "new"
             if ev is None:
                 ev = self._open[o.id] = {

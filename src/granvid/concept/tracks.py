@@ -28,7 +28,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from granvid.types import Track
+from granvid.types import Track, TrackState
 
 __all__ = ["STRIDES", "TrackMotion"]
 
@@ -42,8 +42,9 @@ class TrackMotion:
     ``P · max(STRIDES) + 1`` boxes per track, and tracks unseen for that many frames are
     forgotten."""
 
-    def __init__(self, P: int, jitter: float, stable: float) -> None:
-        self.P, self.jitter, self.stable = P, float(jitter), float(stable)
+    def __init__(self, P: int, jitter: float, stable: float, bridge: bool = True) -> None:
+        self.P, self.jitter, self.stable, self.bridge = P, float(jitter), float(stable), bridge
+        self._coasted: dict[int, int] = {}  # per track: the boxes it coasted on since last seen
         self.keep = P * max(STRIDES) + 1
         self._boxes: dict[int, list[tuple[float, float, float, float]]] = {}
         self._seen: dict[int, int] = {}
@@ -51,17 +52,46 @@ class TrackMotion:
         self._spacing: dict[int, int] = {}
 
     def add(self, index: int, tracks: list[Track]) -> None:
-        """Record the frame's boxes (``y0, x0, y1, x1``)."""
+        """Record the frame's boxes (``y0, x0, y1, x1``). With ``bridge``, a track seen again
+        after coasting has the boxes it coasted on replaced by the straight line from its last
+        seen box to this one (module docstring)."""
         for t in tracks:
             b = t.box
             h = self._boxes.setdefault(t.id, [])
             h.append((b.y, b.x, b.y + b.h, b.x + b.w))
+            if t.state in (TrackState.MOVING, TrackState.STOPPED):
+                gap = self._coasted.pop(t.id, 0)
+                if self.bridge and 0 < gap and len(h) >= 3:
+                    self._bridge(h, gap)
+            elif t.id in self._coasted or len(h) > 1:  # predicted, not seen
+                self._coasted[t.id] = self._coasted.get(t.id, 0) + 1
             del h[: max(0, len(h) - self.keep)]
             self._seen[t.id] = index
         for tid in [k for k, v in self._seen.items() if index - v > self.keep]:
             del self._boxes[tid], self._seen[tid]
             self._speed.pop(tid, None)
             self._spacing.pop(tid, None)
+            self._coasted.pop(tid, None)
+
+    def _bridge(self, h: list, gap: int) -> None:
+        """``h[-1]`` is seen after ``gap`` coasted boxes: the tracker's prediction for this frame
+        (the last coasted box moved on by its last step) was off by a correction ``r``, which
+        is spread over the coasted boxes (the ``k``-th of ``gap`` moved by ``r · k / (gap +
+        1)``), when it is small — at most half of ``jitter`` px per frame on the centre, and
+        the box's area within ``stable`` of the last one's. A larger correction is the box
+        jumping to another blob, not a motion: it stays one shift, as before."""
+        z, c = np.array(h[-1]), np.array(h[-2])
+        v = c - np.array(h[-3])
+        r = z - (c + v)
+        centre = np.abs((r[:2] + r[2:]) / 2).max()
+        area = ((z[2] - z[0]) * (z[3] - z[1])) / max((c[2] - c[0]) * (c[3] - c[1]), 1.0)
+        if centre > self.jitter / 2 * (gap + 1) or not (
+            self.stable <= area <= 1 / max(self.stable, 1e-9)):  # fmt: skip
+            return
+        n = min(gap, len(h) - 2)
+        for k in range(1, n + 1):
+            i = len(h) - 2 - n + k
+            h[i] = tuple((np.array(h[i]) + r * (gap - n + k) / (gap + 1)).tolist())
 
     def _stride(self, tid: int) -> int:
         h = self._boxes.get(tid, [])[-2 * self.P - 1 :]
