@@ -11,6 +11,14 @@ displacements taken between the track's boxes:
   ``1 / stable`` (a blob that merged with or split from a neighbour moves its centre without
   the object moving) is replaced by the median of the window's other shifts (**[decision]**;
   ``stable=0`` keeps every shift);
+* **coasted boxes** (``bridge``, **[decision]**): while the tracker coasts a track
+  (``occluded`` / ``lost``) its boxes are the tracker's predictions. Once it is seen again, the
+  prediction's miss — the seen box against the last coasted box moved on by its last step — is
+  spread over the coasted boxes when it is small (at most ``jitter / 2`` px per frame on the
+  centre, and the area within ``stable`` of the last box's), so that the correction is not read
+  as one backward shift (the demo scene's car stops behind the pillar while NRFT coasts it and
+  is seen 3 px behind the prediction). A larger miss is the box jumping to another blob: it
+  stays one shift (spread, it would read as consistent motion);
 * **sampling** (the book's adaptive P, applied to the spacing of the ``P`` displacements): the
   boxes are taken every ``s`` frames, ``s`` the smallest of :data:`STRIDES` at which the track's
   speed *while it moved* spans ``jitter`` px, so that a slow object's shifts exceed the jitter
