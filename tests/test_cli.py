@@ -82,14 +82,18 @@ def test_usage_error_exit_2(capsys):
 
 
 def test_demo(tmp_path, capsys):
-    rc, out, err = run(capsys, "demo", "-o", str(tmp_path / "d"), "--length", "90")
+    """``make demo``'s job: its scene (150 frames, seed 0) tracked, conceptualized from the
+    tracks, both labelled sudden changes found (the car's stop behind the pillar at 51, the
+    walker's turn at 76)."""
+    rc, out, err = run(capsys, "demo", "-o", str(tmp_path / "d"))
     assert rc == 0, err
     d = tmp_path / "d"
     s = json.loads((d / "summary.json").read_text())
-    assert s["frames"] == 90 and {"MOTA", "IDF1", "IDSW", "HOTA", "events", "reduction"} <= set(s)
-    assert s["tracks"] >= 2 and s["MOTA"] > 0.3
+    assert s["frames"] == 150 and {"MOTA", "IDF1", "IDSW", "HOTA", "events", "reduction"} <= set(s)
+    assert s["tracks"] >= 2 and s["MOTA"] > 0.3 and s["object_events"]["new"] >= 3
     ev = json.loads((d / "labelled_events.json").read_text())
-    assert len(ev["labelled"]) == 2 and ev["found_within_2"]  # at least one change is found
+    assert ev["labelled"] == [51, 76] and ev["found_within_2"] == [51, 76]
+    assert "2 of 2 found" in out
     for name in ("gt_overlay.mp4", "analysis.mp4"):
         assert (d / name).stat().st_size > 1000
     html = (d / "report.html").read_text()

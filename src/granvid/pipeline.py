@@ -11,7 +11,10 @@ the ground-truth-free trust indices (ch. 5) on every frame.
 Each :class:`~granvid.types.FrameResult` holds the tracks — each with the motion class and
 motion entropy of the conceptualized object it overlaps most (IoU ≥ ``class_iou``) and its
 trust indices ``k``, ``f``, ``b`` in ``diagnostics`` from the second frame it is seen —, the
-frame's events and per-stage timings (``track``, ``concept``, ``trust``, seconds).
+frame's events and per-stage timings (``track``, ``concept``, ``trust``, seconds). By default
+the conceptualizer classes the tracker's own tracks (``ConceptConfig.tracks()``, their
+``new`` / ``end`` events too); give ``conceptualizer=Conceptualizer()`` for the book's motion
+granules.
 :class:`Analyzer` keeps the three stages' states; ``analyze()`` iterates a source through it.
 """
 
@@ -24,7 +27,7 @@ from typing import Any
 
 import numpy as np
 
-from granvid.concept import Conceptualizer, FrameConcept
+from granvid.concept import ConceptConfig, Conceptualizer, FrameConcept
 from granvid.metrics.trust import TrustScorer
 from granvid.types import Frame, FrameResult, Track, iou_matrix
 
@@ -125,7 +128,9 @@ class Analyzer:
         from granvid.track.nrft import NRFTTracker
 
         self.tracker = tracker if tracker is not None else NRFTTracker()
-        self.concept = conceptualizer if conceptualizer is not None else Conceptualizer()
+        if conceptualizer is None:  # the main job's default: its own tracks are the objects
+            conceptualizer = Conceptualizer(ConceptConfig.tracks(), tracks_from=self.tracker)
+        self.concept = conceptualizer
         self.trust = trust if trust is not None else TrustScorer()
         self.class_iou = class_iou
         # objects from tracks: the conceptualizer classes this tracker's tracks (not its own)

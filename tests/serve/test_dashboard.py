@@ -294,7 +294,9 @@ def test_watch_serve_and_analyze_db_share_one_database(served, tmp_path):
     summary = json.loads((tmp_path / "a" / "summary.json").read_text())
     assert summary["files"]["db"] == str(db) and summary["db_run"] == runs["archive"]["id"]
     archive = s.events(camera="archive")
-    assert len(archive) == summary["events"] >= 1
+    labels = [e["label"] for e in archive]  # analyze classes its tracks: objects come and go
+    assert labels.count("sudden-change") == summary["events"] >= 1
+    assert labels.count("object") == summary["object_events"]["new"] >= 1  # one row per object
     assert all(s.snapshot(e["id"])[:2] == b"\xff\xd8" for e in archive)
     tracks = s.track_rows(runs["archive"]["id"])
     assert len(tracks) == summary["tracks"] and all(t["frames"] > 0 for t in tracks)

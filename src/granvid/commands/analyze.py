@@ -8,8 +8,13 @@ track and frame), ``stages.csv`` (per-frame timing of the three stages), the fil
 ``report.html`` with ``--report`` and ``summary.json``; with ``--gt`` (MOT ``gt.txt``) the
 tracking measures too; with ``--db FILE`` the events, their snapshots and the track summaries
 go into the SQLite event database that ``granvid serve`` shows (``--camera`` names the camera);
-``--objects tracks`` conceptualizes this run's own tracks (motion classes from their boxes, and
-each track's ``new`` / ``end`` event) instead of motion granules.
+the conceptualizer classes this run's own tracks (motion classes from their boxes, and each
+track's ``new`` / ``end`` event; ``--objects motion``: the book's motion granules instead, as
+``granvid conceptualize`` does by default). **[decision]** Tracks are the main job's default:
+on the demo scene they find both labelled changes (motion granules one), on CDnet highway they
+class 57 % of the vehicle object-frames ContMov (motion granules 4 %) with no false event
+(5.6 per 1000 frames), on the synthetic sudden-change scenes they find as many or more at
+precision 1.00 (``docs/results/ch7.md``).
 """
 
 from __future__ import annotations
@@ -32,9 +37,9 @@ def configure(p: argparse.ArgumentParser) -> None:
     p.add_argument("--no-video", action="store_true", help="skip analysis.mp4")
     p.add_argument("--db", help="also store events, snapshots and tracks in this event database")
     p.add_argument("--camera", help="camera name in the event database (default: the source's)")
-    p.add_argument("--objects", choices=("motion", "tracks"), default="motion",
-                   help="what the conceptualizer classes: motion granules (default) or this "
-                   "run's tracks (their new / end events too)")  # fmt: skip
+    p.add_argument("--objects", choices=("motion", "tracks"), default="tracks",
+                   help="what the conceptualizer classes: this run's tracks (default; their "
+                   "new / end events too) or the book's motion granules")  # fmt: skip
 
 
 def run(args: argparse.Namespace) -> int:

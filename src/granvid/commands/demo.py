@@ -26,8 +26,8 @@ def configure(p: argparse.ArgumentParser) -> None:
                    help="output folder (an earlier demo there is replaced)")  # fmt: skip
     add_length_arg(p, 150, "frames of the demo scene")
     # the combined occlusion + sudden-change scene is ch. 7's hardest case: the car stops half
-    # behind the pillar, which reads as occlusion, and only the walker's turn is found on most
-    # seeds (docs/results/ch7.md has the rates); seed 0 shows that and tracks well
+    # behind the pillar, where NRFT coasts it; from the tracks both changes are found on seeds
+    # 0-7 (docs/results/ch7.md has the rates)
     p.add_argument("--seed", type=int, default=0, help="the scene's random seed")
 
 
