@@ -44,4 +44,37 @@ def bench_concept(n: int = 120) -> list[Row]:
             Row("concept", "analyze (nrft+concept+trust)", "320x240", n,
                 time_ms(pipeline, repeat=2, per=n), mog, "synthetic occlusion+sudden-change")
         )  # fmt: skip
+        rows += _real_rows()
+    return rows
+
+
+def _real_rows() -> list[Row]:
+    """The main job on CDnet highway frames 470-589 at 240 px (real), when ``../shared/data``
+    is there: its default (the conceptualizer classes NRFT's tracks) and with the book's
+    motion granules."""
+    from granvid.bench.granules import DATA
+    from granvid.concept import Conceptualizer
+    from granvid.io import open_source
+    from granvid.pipeline import Analyzer
+
+    root = DATA / "cdnet_highway_dev" / "input"
+    if not root.is_dir():
+        return []
+    with open_source(root, height=240, start=469, stop=589) as src:
+        frames = list(src)
+    mog = mog2_ms([f.image for f in frames])
+    size = f"{frames[0].image.shape[1]}x{frames[0].image.shape[0]}"
+    rows = []
+    for what, make in (("analyze (nrft+concept+trust)", Analyzer),
+                       ("analyze --objects motion", lambda: Analyzer(
+                           conceptualizer=Conceptualizer()))):  # fmt: skip
+
+        def pipeline(make=make) -> None:
+            a = make()
+            for f in frames:
+                a.update(f)
+
+        pipeline()
+        ms = time_ms(pipeline, repeat=2, per=len(frames))
+        rows.append(Row("concept", what, size, len(frames), ms, mog, "CDnet highway (real)"))
     return rows
