@@ -755,7 +755,9 @@ def test_watch_cli_replays_a_file_and_rejects_bad_input(tmp_path, capsys):
     s = json.loads((out / "summary.json").read_text())
     assert s["events"] >= 1 and s["frames"] + s["dropped"] == 100
     assert {"alert_p50", "alert_p95"} <= set(s["latency_ms"]) and s["cpu_share"] > 0
-    assert (tmp_path / "ev.jsonl").read_text().count('"type":"new"') == s["events"]
+    lines = [json.loads(x) for x in (tmp_path / "ev.jsonl").read_text().splitlines()]
+    new = [e["label"] for e in lines if e["type"] == "new"]  # tracked objects by default
+    assert new.count("sudden-change") == s["events"] and new.count("object") >= 1
     # no such camera: retried forever by default (it may come up); --reconnect-max 0 gives up
     rc, _, err = run(capsys, "watch", "9", "--reconnect-max", "0")
     assert rc == 1 and len(err.strip().splitlines()) == 1 and "gave up" in err
@@ -766,9 +768,9 @@ def test_watch_cli_replays_a_file_and_rejects_bad_input(tmp_path, capsys):
 
 
 def test_watch_with_objects_from_tracks(tmp_path, capsys):
-    """``watch --objects tracks --every-frame``: the live runner classes NRFT's tracks and
-    raises the stop-go walker's stop and start (as ``conceptualize --objects tracks`` does);
-    ``--tracker`` without ``--objects tracks`` is refused."""
+    """``watch --objects tracks --every-frame`` (the default objects): the live runner classes
+    NRFT's tracks and raises the stop-go walker's stop and start (as ``conceptualize --objects
+    tracks`` does); ``--tracker`` with ``--objects motion`` is refused."""
     from granvid.synth import make_scene
 
     scene = make_scene("stop-go", frames=110, seed=0)
@@ -782,7 +784,9 @@ def test_watch_with_objects_from_tracks(tmp_path, capsys):
     assert s["frames"] == 110 and s["events"] == 2, s
     assert all(any(abs(e - f) <= 2 for e in s["event_frames"]) for f in labelled), s
     assert s["object_events"] == {"new": 1, "end": 1}, s
-    rc, _, err = run(capsys, "watch", str(tmp_path / "s"), "--tracker", "nrft")
+    rc, _, err = run(
+        capsys, "watch", str(tmp_path / "s"), "--objects", "motion", "--tracker", "nrft"
+    )
     assert rc == 2 and "needs --objects tracks" in err
 
 

@@ -7,8 +7,12 @@ Sinks combine freely: ``--gpio-pin 18 [--led-ms 500]``, ``--mqtt mqtt://user@hos
 :mod:`granvid.store`, with ``--db-max-age DAYS`` / ``--db-max-mb MB`` retention); or a YAML
 file with Frigate-style names (``--config``; flags win). ``--serve`` runs the web dashboard of
 ``granvid serve`` in the same process (``--serve-host``, ``--serve-port``, ``--serve-token``).
-The runner drops frames rather than fall behind, reconnects a camera/stream that drops, and
-on SIGINT/SIGTERM ends open events, flushes and closes every sink. With ``-o OUT`` it writes
+The moving objects are NRFT's tracks (``--objects tracks``, the default here as in ``granvid
+analyze``: sudden changes and the objects' ``new`` / ``end``; ``--tracker`` another method) or
+the book's motion granules (``--objects motion``, the default of ``LiveRunner`` and
+``granvid conceptualize``). The runner drops frames rather than fall behind, reconnects a
+camera/stream that drops, and on SIGINT/SIGTERM ends open events, flushes and closes every
+sink. With ``-o OUT`` it writes
 ``summary.json`` (``frames``, ``events``, ``event_frames``, ``dropped``, ``fps``,
 ``cpu_share``, ``latency_ms``, ``camera``).
 """
@@ -60,8 +64,8 @@ def configure(p: argparse.ArgumentParser) -> None:
                    help="Home Assistant discovery prefix (default homeassistant; 'off' sends "
                    "none)")  # fmt: skip
     p.add_argument("--objects", choices=("motion", "tracks"), default=None,
-                   help="the moving objects: motion granules (default) or the tracks of "
-                   "--tracker (granvid conceptualize --objects)")  # fmt: skip
+                   help="the moving objects: the tracks of --tracker (default) or the book's "
+                   "motion granules (granvid conceptualize --objects)")  # fmt: skip
     p.add_argument(
         "--tracker",
         default=None,
@@ -112,11 +116,11 @@ def _concept(s: dict) -> dict:
     ``--tracker`` or the YAML ``detect`` section."""
     from granvid.errors import ParameterError
 
-    out = {}
-    if s.get("objects"):
-        out["objects"] = s["objects"]
+    # **[decision]** tracked objects by default, as ``granvid analyze``: their new / end events,
+    # and no false sudden change on CDnet highway (motion granules: 5.6 per 1000 frames)
+    out = {"objects": s.get("objects") or "tracks"}
     if s.get("tracker"):
-        if out.get("objects") != "tracks":
+        if out["objects"] != "tracks":
             raise ParameterError("--tracker (detect.tracker) needs --objects tracks")
         out["tracker"] = s["tracker"]
     return out
