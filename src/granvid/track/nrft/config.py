@@ -154,7 +154,6 @@ class NRFTConfig:
     beta: float = 0.5
     pace: float = 0.5
     straight: float = 0.0
-    moving_t: float = 0.0
     ThV_rel: float = 0.0
     stack_gap: float = 0.0
     stack_overlap: float = 0.8

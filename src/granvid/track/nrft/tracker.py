@@ -84,32 +84,6 @@ class _Track:
     path: list = field(default_factory=list)  # box centres while tentative (``straight``)
 
 
-def path_velocity_t(pts: np.ndarray) -> float:
-    """How many standard errors the velocity of the least-squares line through the points
-    ``pts`` (``n × 2``, one per frame, ``n ≥ 3``) lies from zero: ``|v̂| / SE(v̂)``, with the
-    residuals of x and y pooled (``σ² = Σ r² / (2 (n − 2))``, ``SE = σ / √Σ(t − t̄)²``). A
-    mover's path gives a large value at any speed and size once it outruns its jitter; a
-    jitterer's, around a fixed place, a small one.
-
-    >>> t = np.arange(8.0)
-    >>> bool(path_velocity_t(np.c_[t, 0 * t] + [[0.3, 0], [-0.3, 0]] * 4) > 10)
-    True
-    >>> bool(path_velocity_t(np.c_[np.resize([1.0, -1.0], 8), np.zeros(8)]) < 1)
-    True
-    """
-    n = len(pts)
-    t = np.arange(n, dtype=np.float64)
-    t -= t.mean()
-    stt = float(t @ t)
-    xy = pts - pts.mean(axis=0)
-    v = (t @ xy) / stt  # the fitted velocity (x, y)
-    res = xy - np.outer(t, v)
-    s2 = float((res * res).sum()) / max(2 * (n - 2), 1)
-    if s2 <= 1e-12:
-        return math.inf if float(np.hypot(*v)) > 1e-9 else 0.0
-    return float(np.hypot(*v)) / math.sqrt(s2 / stt)
-
-
 def colour_roughness(model_px: np.ndarray, region_px: np.ndarray, thr_c: float = 5.0) -> float:
     """``RÕ`` of Eq. 4.13 over Eq. 3.5's colour neighborhood granules
     (:func:`granvid.granules.methods.color_granules`, ``thr_c`` per channel) of the model's and
@@ -642,18 +616,12 @@ class NRFTTracker:
             return
         cs = np.array(t.corners, np.float64)
         pace = (cs[-1] - cs[0])[free].mean(axis=0) / (len(cs) - 1)  # net px/frame
-        if c.straight > 0 or c.moving_t > 0:  # the centre's path over 2P frames goes somewhere
+        if c.straight > 0:  # the centre's path over the last 2P frames goes somewhere
             pts = np.array(t.path[-(2 * self.P + 1) :])
-            if len(pts) < self.P + 1:
+            steps = float(np.hypot(*np.diff(pts, axis=0).T).sum())
+            net = float(np.hypot(*(pts[-1] - pts[0])))
+            if len(pts) < self.P + 1 or net < c.straight * steps:
                 return
-            if c.moving_t > 0:
-                if path_velocity_t(pts) < c.moving_t:
-                    return
-            else:
-                steps = float(np.hypot(*np.diff(pts, axis=0).T).sum())
-                net = float(np.hypot(*(pts[-1] - pts[0])))
-                if net < c.straight * steps:
-                    return
         if nv > self.P / 2 and np.abs(pace).max() >= c.ThV * c.pace:
             t.confirmed = True
 
