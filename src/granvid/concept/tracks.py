@@ -61,8 +61,8 @@ class TrackMotion:
 
     def add(self, index: int, tracks: list[Track]) -> None:
         """Record the frame's boxes (``y0, x0, y1, x1``). With ``bridge``, a track seen again
-        after coasting has the boxes it coasted on replaced by the straight line from its last
-        seen box to this one (module docstring)."""
+        after coasting has the boxes it coasted on corrected by the prediction's miss
+        (:meth:`_bridge`, module docstring)."""
         for t in tracks:
             b = t.box
             h = self._boxes.setdefault(t.id, [])
