@@ -117,9 +117,10 @@ class ConceptConfig:
     px, a shift between boxes whose areas differ by more than ``1 / stable`` replaced by the
     window's median (:mod:`granvid.concept.tracks`); ``masks`` is ignored there, and the
     shrink rule is the tracker's own occlusion handling. ``bridge`` (tracks, **[decision]**,
-    default on): the boxes a track coasted on (``occluded`` / ``lost``: the tracker's
-    predictions) are replaced, once it is seen again, by the straight line from its last seen
-    box to the new one, so the correction of a prediction is not read as a motion.
+    default on): once a track is seen again, the boxes it coasted on (``occluded`` / ``lost``:
+    the tracker's predictions) take a small miss of the prediction spread over them, so the
+    correction is not read as one backward shift (:mod:`granvid.concept.tracks`). With tracks,
+    a sudden change is raised only from a track seen in that frame.
     ``lifecycle``: the objects' ``new`` / ``end`` events (label :data:`OBJECT`); ``None``
     (default): on with tracks, off with motion granules. **[decision]** They need tracks: a
     motion-granule object exists only while its pixels change, so it would "end" whenever its

@@ -93,8 +93,8 @@ class TrackMotion:
         r = z - (c + v)
         centre = np.abs((r[:2] + r[2:]) / 2).max()
         area = ((z[2] - z[0]) * (z[3] - z[1])) / max((c[2] - c[0]) * (c[3] - c[1]), 1.0)
-        if centre > self.jitter / 2 * (gap + 1) or not (
-            self.stable <= area <= 1 / max(self.stable, 1e-9)):  # fmt: skip
+        resized = self.stable > 0 and not self.stable <= area <= 1 / self.stable
+        if centre > self.jitter / 2 * (gap + 1) or resized:
             return
         n = min(gap, len(h) - 2)
         for k in range(1, n + 1):
