@@ -193,3 +193,31 @@ def test_strengths_are_the_values_as_arrays_and_line_up_two_graphs(fg1):
     assert b2[0][1, 0] == pytest.approx(v[("x1", "y2")]) and b2[1][:, 2].sum() == 0
     with pytest.raises(ParameterError, match="every node"):
         fg1.strengths([["x1"], ["y1", "y2"], ["z1", "z2"]])
+
+
+def test_count_and_expected_strengths_are_those_of_the_graphs_they_stand_for(fg1, fg2):
+    # the per-frame path of NRBFG's Algorithm 1: the test graph's σ straight from its count
+    # tensor, and the expected graph's σ from the training graph's certainties on full layers
+    rng = np.random.default_rng(1)
+    values = [("B", "O"), ("Be", "NB", "PB", "CC"), ("Be", "NB", "PB", "CC"), ("w", "c")]
+    names = ["in", "sp", "rgb", "dec"]
+    full = [[(n, v) for v in vs] for n, vs in zip(names, values)]
+    cnt = np.zeros([len(v) for v in values])
+    np.add.at(cnt, tuple(rng.integers(0, [2, 4, 3, 2], size=(300, 4)).T), 1)  # rgb: no CC
+    nodes, branches = FlowGraph.count_strengths(cnt)
+    g = FlowGraph.from_counts(cnt, values=values, layer_names=names)
+    want_n, want_b = g.strengths(full)
+    for a, b in zip(nodes + branches, want_n + want_b):
+        np.testing.assert_allclose(a, b)
+    assert nodes[2][3] == 0 and branches[1][:, 3].sum() == 0  # the value no row takes
+    e_n, e_b = g.expected_strengths(np.array([0.3, 0.7]), full)
+    w_n, w_b = g.expected({("in", "B"): 0.3, ("in", "O"): 0.7}).strengths(full)
+    for a, b in zip(e_n + e_b, w_n + w_b):
+        np.testing.assert_allclose(a, b)
+    # Fig. 3.6 through the array path: σ'(z1) of the expected graph for shares 0.4 / 0.6
+    z = fg1.expected_strengths(np.array([0.4, 0.6]), LAYERS)[0][2]
+    assert z[0] == pytest.approx(fg1.expected({"x1": 0.4, "x2": 0.6}).strength("z1"))
+    with pytest.raises(ParameterError, match="input shares"):
+        g.expected_strengths(np.array([0.0, 0.0]), full)
+    with pytest.raises(ParameterError, match="some row"):
+        FlowGraph.count_strengths(np.zeros((2, 2)))

@@ -190,8 +190,7 @@ class FlowGraph:
         if (cnt < 0).any() or cnt.sum() <= 0:
             raise ParameterError("counts must be non-negative with some row")
         k = cnt.ndim
-        axes = tuple(range(k))
-        pairs = [cnt.sum(axis=tuple(a for a in axes if a not in (j, j + 1))) for j in range(k - 1)]
+        pairs = _pair_margins(cnt)
         # a layer's node exists when some row passes through it: its margin, from a pair's
         margins = [p.sum(axis=1) for p in pairs] + [pairs[-1].sum(axis=0)]
         seen = [np.flatnonzero(m) for m in margins]
@@ -211,6 +210,45 @@ class FlowGraph:
         g._set(layers, {n: j for j, lay in enumerate(layers) for n in lay},
                {n: i for lay in layers for i, n in enumerate(lay)}, mats, False)  # fmt: skip
         return g
+
+    @staticmethod
+    def count_strengths(counts: np.ndarray) -> tuple[list[np.ndarray], list[np.ndarray]]:
+        """:meth:`strengths` of the graph :meth:`from_counts` builds from ``counts``, on every
+        value of every layer (a value no row passes through has σ 0), without building it:
+        the per-frame path of a test graph that is compared, not kept."""
+        cnt = np.asarray(counts, np.float64)
+        if cnt.ndim < 2 or (cnt < 0).any() or cnt.sum() <= 0:
+            raise ParameterError("counts needs two or more axes, non-negative, with some row")
+        pairs = _pair_margins(cnt)
+        tot = float(pairs[0].sum())
+        branches = [p / tot for p in pairs]
+        return [branches[0].sum(axis=1), *[b.sum(axis=0) for b in branches]], branches
+
+    def expected_strengths(
+        self, distribution: np.ndarray, layers: Sequence[Sequence[Node]]
+    ) -> tuple[list[np.ndarray], list[np.ndarray]]:
+        """``self.expected(d).strengths(layers)`` for input shares ``distribution`` given on
+        ``layers[0]`` (an array; shares of nodes this graph lacks must be 0), with this graph's
+        certainties on ``layers`` computed once per ``layers`` (Eq. 3.11-3.12: a branch leaving
+        ``m`` carries ``cer(m, n) · σ'(m)``, ``σ'(n)`` the sum of its inflows)."""
+        key = tuple(tuple(lay) for lay in layers)
+        if getattr(self, "_cer_on", (None,))[0] != key:
+            _, branches = self.strengths(layers)
+            cer = []
+            for b in branches:
+                out = b.sum(axis=1)[:, None]
+                cer.append(np.divide(b, out, out=np.zeros_like(b), where=out > 0))
+            self._cer_on = (key, cer)
+        alpha = np.asarray(distribution, np.float64)
+        if alpha.shape != (len(key[0]),) or (alpha < 0).any() or alpha.sum() <= 0:
+            raise ParameterError(f"need {len(key[0])} non-negative input shares, not all zero")
+        node_val = alpha / alpha.sum()
+        nodes, mats = [node_val], []
+        for c in self._cer_on[1]:
+            mats.append(c * node_val[:, None])
+            node_val = mats[-1].sum(axis=0)
+            nodes.append(node_val)
+        return nodes, mats
 
     # -- measures ---------------------------------------------------------------------------------
     @property
@@ -376,3 +414,11 @@ class FlowGraph:
 
     def __repr__(self) -> str:
         return f"FlowGraph(layers={self.layers}, branches={len(self.flows)})"
+
+
+def _pair_margins(cnt: np.ndarray) -> list[np.ndarray]:
+    """The 2-D margins of consecutive axes of a count tensor: the branch flows of its layered
+    table."""
+    axes = tuple(range(cnt.ndim))
+    return [cnt.sum(axis=tuple(a for a in axes if a not in (j, j + 1)))
+            for j in range(cnt.ndim - 1)]  # fmt: skip

@@ -242,6 +242,8 @@ class RuleBaseTracker:
         self.models: _Models | None = None
         self.rules: RuleBase | None = None
         self.graph: FlowGraph | None = None  # the training flow graph (NRBFG)
+        self._trained_for: FlowGraph | None = None  # the graph whose node σ are below
+        self._trained_nodes: list[np.ndarray] = []  # its σ per layer, on every value
         self.has_depth: bool | None = None
         self._tracks: list[_Track] = []
         self._next_id = 1
@@ -348,17 +350,22 @@ class RuleBaseTracker:
         """Layers: the labelled input (O / B) → each granular attribute's value → whether the
         rule base decided the granule as labelled (correct / wrong); ``φ`` counts granules.
         ``dec``: the rule base's decisions of ``codes``, when already made."""
+        names, vals = self._graph_layers()
+        cnt = self._counts(codes, labels, dec)
+        return FlowGraph.from_counts(cnt, values=vals, layer_names=names)
+
+    def _counts(self, codes: np.ndarray, labels: np.ndarray, dec: np.ndarray | None) -> np.ndarray:
+        """The flow graph's table as its count tensor (``2 × values … × 2``): the granules'
+        rows counted, not a loop over granules."""
         assert self.rules is not None
         if dec is None:
             dec, _, _ = self.rules.apply(codes)
-        shape = (2, *self.rules.shape, 2)  # the table's rows counted (not a loop over granules)
+        shape = (2, *self.rules.shape, 2)
         row = labels.astype(np.int64)  # each granule's cell of the count tensor, row-major
         for j in range(codes.shape[1]):
             row = row * shape[j + 1] + codes[:, j]
         row = row * 2 + (dec == labels)
-        cnt = np.bincount(row, minlength=int(np.prod(shape)))
-        names, vals = self._graph_layers()
-        return FlowGraph.from_counts(cnt.reshape(shape), values=vals, layer_names=names)
+        return np.bincount(row, minlength=int(np.prod(shape))).reshape(shape)
 
     def _graph_layers(self) -> tuple[tuple[str, ...], tuple[tuple[str, ...], ...]]:
         """The flow graph's layer names and each layer's values (:meth:`_flow_graph`)."""
@@ -381,16 +388,18 @@ class RuleBaseTracker:
         with a handful of them: on CDnet highway its median ``|μ − 1|`` was 0.31 while the
         ``correct`` node's was 0.003)."""
         assert self.graph is not None and self.rules is not None
-        test = self._flow_graph(codes, labels, dec)
-        if set(test.inputs) != set(self.graph.inputs):  # one class only in one of the graphs
-            return list(self.rules.attributes)
-        dist = test.input_distribution()
-        expected = self.graph.expected([dist[x] for x in self.graph.inputs])
-        # σ of both graphs on the same nodes (every value of every layer; absent ones σ 0)
+        # σ of both graphs on the same nodes (every value of every layer; absent ones σ 0);
+        # the test graph's straight from its count tensor (it is compared, not kept)
         names, vals = self._graph_layers()
         full = [[(nm, v) for v in vs] for nm, vs in zip(names, vals)]
-        e_nodes, e_branches = expected.strengths(full)
-        t_nodes, t_branches = test.strengths(full)
+        t_nodes, t_branches = FlowGraph.count_strengths(self._counts(codes, labels, dec))
+        trained = self.graph.strengths(full)[0] if self._trained_for is not self.graph else None
+        if trained is not None:
+            self._trained_for, self._trained_nodes = self.graph, trained
+        g_nodes = self._trained_nodes
+        if ((t_nodes[0] > 0) != (g_nodes[0] > 0)).any():  # one class only in one graph
+            return list(self.rules.attributes)
+        e_nodes, e_branches = self.graph.expected_strengths(t_nodes[0], full)
         eps = self.config.min_share
 
         def mu(e: np.ndarray, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -400,10 +409,10 @@ class RuleBaseTracker:
             return m, np.maximum(e, t) >= eps
 
         m_dec, ok_dec = mu(e_nodes[-1], t_nodes[-1])
-        present = set(self.graph.decisions) | set(test.decisions)
+        present = (g_nodes[-1] > 0) | (t_nodes[-1] > 0)  # decision nodes of either graph
         self.log[-1]["mu"] = {
             v: (round(float(m), 3) if ok else None)
-            for v, m, ok, n in zip(vals[-1], m_dec, ok_dec, full[-1]) if n in present
+            for v, m, ok, p in zip(vals[-1], m_dec, ok_dec, present) if p
         }  # fmt: skip
         moved = ok_dec & (np.abs(m_dec - 1) > self.config.tol)
         moved &= np.abs(e_nodes[-1] - t_nodes[-1]) > eps
