@@ -93,6 +93,7 @@ class FlowGraph:
         self.normalized = normalized
         self._flows: dict[Branch, float] | None = None
         self._sums: tuple[list[np.ndarray], list[np.ndarray]] | None = None
+        self._cer_on: tuple[tuple, list[np.ndarray]] | None = None  # expected_strengths' cache
 
     @property
     def _out(self) -> list[np.ndarray]:
@@ -232,7 +233,7 @@ class FlowGraph:
         certainties on ``layers`` computed once per ``layers`` (Eq. 3.11-3.12: a branch leaving
         ``m`` carries ``cer(m, n) · σ'(m)``, ``σ'(n)`` the sum of its inflows)."""
         key = tuple(tuple(lay) for lay in layers)
-        if getattr(self, "_cer_on", (None,))[0] != key:
+        if self._cer_on is None or self._cer_on[0] != key:
             _, branches = self.strengths(layers)
             cer = []
             for b in branches:
