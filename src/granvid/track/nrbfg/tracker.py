@@ -242,8 +242,7 @@ class RuleBaseTracker:
         self.models: _Models | None = None
         self.rules: RuleBase | None = None
         self.graph: FlowGraph | None = None  # the training flow graph (NRBFG)
-        self._trained_for: FlowGraph | None = None  # the graph whose node σ are below
-        self._trained_nodes: list[np.ndarray] = []  # its σ per layer, on every value
+        self._trained_nodes: list[np.ndarray] = []  # its node σ per layer, on every value
         self.has_depth: bool | None = None
         self._tracks: list[_Track] = []
         self._next_id = 1
@@ -374,6 +373,11 @@ class RuleBaseTracker:
         vals = (("B", "O"), *[GRANULE_VALUES] * len(self.rules.attributes), ("wrong", "correct"))
         return names, tuple(v[:n] for v, n in zip(vals, (2, *self.rules.shape, 2)))
 
+    def _full_layers(self) -> list[list[tuple[str, str]]]:
+        """Every value of every layer of the flow graph, as its nodes (absent ones σ 0)."""
+        names, vals = self._graph_layers()
+        return [[(nm, v) for v in vs] for nm, vs in zip(names, vals)]
+
     def _adapt(self, codes: np.ndarray, labels: np.ndarray, dec: np.ndarray) -> list[str]:
         """Algorithm 1: compare the expected flow graph (the training graph with this frame's
         input ratio, Eq. 3.11-3.12) with this frame's test graph through the mutual dependency
@@ -391,11 +395,8 @@ class RuleBaseTracker:
         # σ of both graphs on the same nodes (every value of every layer; absent ones σ 0);
         # the test graph's straight from its count tensor (it is compared, not kept)
         names, vals = self._graph_layers()
-        full = [[(nm, v) for v in vs] for nm, vs in zip(names, vals)]
+        full = self._full_layers()
         t_nodes, t_branches = FlowGraph.count_strengths(self._counts(codes, labels, dec))
-        trained = self.graph.strengths(full)[0] if self._trained_for is not self.graph else None
-        if trained is not None:
-            self._trained_for, self._trained_nodes = self.graph, trained
         g_nodes = self._trained_nodes
         if ((t_nodes[0] > 0) != (g_nodes[0] > 0)).any():  # one class only in one graph
             return list(self.rules.attributes)
@@ -569,6 +570,7 @@ class RuleBaseTracker:
         self._learn_rules(allc, lab)
         if self.config.variant == "nrbfg":
             self.graph = self._flow_graph(allc, lab)
+            self._trained_nodes = self.graph.strengths(self._full_layers())[0]
 
     def _relearn_models(self, which: set[str]) -> None:
         """Relearn the named models (``RGB``, ``D``) from the object cores of the last ``P``
