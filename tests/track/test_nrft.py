@@ -520,3 +520,28 @@ def test_object_map_from_the_granular_segmenter_follows_the_walker():
     for bad in ({"object_map": "granule"}, {"beta": 0.0}, {"pace": -1.0}):
         with pytest.raises(ParameterError):
             NRFTConfig(**bad)
+
+
+@pytest.mark.parametrize("drift", [True, False])
+def test_a_prediction_that_slid_off_its_object_is_corrected_by_the_region(drift):
+    # step 5's colour test fails at a prediction that slid off the walker (a full box width
+    # behind him); the region the tracker found is the walker, of the model's size and colours.
+    # ``drift`` (default) takes it; the literal step 5 coasts on beside it (occluded)
+    s = make_scene("single", frames=150, seed=1)
+    tr = NRFTTracker(NRFTConfig(drift=drift))
+    for t in range(40):
+        tracks = tr.update(Frame(t, t / 15, s.render(t)[0]))
+    (t,) = [k for k in tr._tracks if k.confirmed]
+    img, inst = s.render(40)[0], s.render(40)[2]
+    region = inst == s.records[40][0]["id"]
+    seen = Box.from_mask(region)
+    t.predicted = seen.shifted(-seen.w, 0.0)
+    assert tr._roughness(img, t, t.predicted) > tr.config.Th_O  # the slid box fails the test
+    tr.frame_index = 40
+    tr._frames.append(img)
+    tr._assign(img, t, region)
+    if drift:
+        assert t.state == TrackState.MOVING and t.box.iou(seen) > 0.9
+        assert t.diag["drifted"] > tr.config.Th_O >= t.diag["roughness"]
+    else:
+        assert t.state == TrackState.OCCLUDED and t.box.iou(t.predicted) == pytest.approx(1.0)

@@ -114,6 +114,14 @@ class NRFTConfig:
         **[switch]** a region larger than the model (step 5's merge suspicion) whose box
         still overlaps the prediction at this IoU is the object grown (an approaching car),
         not a merge; above 1 turns it off.
+    drift : bool, default True
+        **[decision]** step 5's colour test is made again at the region's own box when it fails
+        at the prediction: a region of the model's size (neither ``partial`` nor grown) whose
+        colours match the model (``RÕ ≤ Th_O`` there) is the object, and the prediction had
+        drifted off it — nothing hides it. Without it a coasting box that slid off its object
+        kept failing the test at every frame (``RÕ`` high because the box is off) and coasted on
+        beside the object it should have taken (an H.264 copy of the demo scene: a walker
+        coasted 50 frames backwards beside himself). False is the literal step 5.
 
     :meth:`granular` is the granular object evidence for real video, measured on every dev
     sequence; :meth:`crowd` the setting measured on TUD-Campus (``docs/results/ch4.md``). String
@@ -158,6 +166,7 @@ class NRFTConfig:
     stack_gap: float = 0.0
     stack_overlap: float = 0.8
     grown_iou: float = 2.0
+    drift: bool = True
 
     @classmethod
     def granular(cls, **overrides) -> NRFTConfig:

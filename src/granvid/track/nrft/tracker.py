@@ -423,6 +423,14 @@ class NRFTTracker:
             t.odd += 1
         else:
             t.odd = 0
+        if ro > self.config.Th_O and not (partial or grown) and self.config.drift:
+            # **[decision]** ``drift``: the test made again at the region's own box; a region
+            # of the model's size and colours is the object, the prediction slid off it
+            rb = Box.from_mask(region)
+            at = self._roughness(img, t, rb) if rb is not None else 1.0
+            if at <= self.config.Th_O:
+                t.diag["drifted"] = ro  # the prediction's RÕ; the region's is kept below
+                ro = t.diag["roughness"] = at
         # a size change that lasts P frames is the object's new size, not an occlusion
         if t.confirmed and t.odd <= self.P and (ro > self.config.Th_O or partial or grown):
             vis = self._entropy_mask([t], region)[0]
