@@ -1,7 +1,7 @@
 """Chapter 4 on real video: NRFT against the trackers a user would pick instead, one run.
 
     .venv/bin/python benchmarks/ch4_real.py [--heights 240,480,0] [--methods nrft,nrft:crowd,...]
-        [--sequences ...] [--synthetic] [--strip]
+        [--sequences ...] [--synthetic [--h264]] [--strip]
 
 Every unsupervised tracker of :mod:`granvid.track.registry` with its defaults, on the real
 static-camera dev sequences of ``../shared/data`` (:mod:`realdata`: TUD-Campus with its
@@ -11,7 +11,11 @@ OTB Crossing's one annotated walker), at each processing height (0: the source's
 ``granvid track --gt`` computes them; Crossing: the share of frames a track covers the walker
 at IoU ≥ 0.5, the mean best IoU and the ids that did. ms/frame on one thread. ``hog-norfair``
 runs its detector at 480 px whatever the processing height, so it is timed at 240 only, and it
-is a pedestrian detector: it is not run on the highway's cars.
+is a pedestrian detector: it is not run on the highway's cars. A method is ``NAME``,
+``NAME:PRESET`` or ``NAME:PRESET:KEY=VALUE+KEY=VALUE`` (``nrft:book:drift=false``: the
+parameters of ``granvid track --param``). ``--synthetic --h264`` also runs every synthetic seed
+through the project's H.264 writer (libx264, CRF 20, 4:2:0, what a camera or a phone gives) and
+reports both MOTAs.
 """
 
 from __future__ import annotations
@@ -28,6 +32,38 @@ from granvid.metrics.mot import MOTAccumulator
 from granvid.track.registry import UNSUPERVISED, make_tracker
 
 SEQUENCES = {"TUD-Campus": R.tud, "CDnet highway": R.cdnet, "OTB Crossing": R.crossing}
+
+
+def maker(spec: str):  # noqa: ANN201 - a tracker factory
+    """``NAME[:PRESET[:KEY=VALUE+...]]`` → a function that builds that tracker (module
+    docstring), as ``granvid track --method NAME --preset PRESET --param KEY=VALUE`` does."""
+    from granvid.commands._common import parse_params
+    from granvid.track.registry import param_defaults
+
+    name, _, rest = spec.partition(":")
+    preset, _, kv = rest.partition(":")
+    params = parse_params(param_defaults(name), [x for x in kv.split("+") if x])
+    return lambda: make_tracker(name, preset or "book", params=params)
+
+
+def _h264(frames: list) -> list:
+    """The frames after an H.264 round trip through :class:`granvid.io.writers.VideoWriter`."""
+    import tempfile
+    from pathlib import Path
+
+    from granvid.io import open_source
+    from granvid.io.writers import VideoWriter
+    from granvid.types import Frame
+
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "scene.mp4"
+        h, w = frames[0].image.shape[:2]
+        writer = VideoWriter(path, 15.0, (w, h))
+        for f in frames:
+            writer.write(f.image)
+        writer.close()
+        with open_source(path) as src:
+            return [Frame(f.index, f.timestamp, f.image) for f in src]
 
 
 def score(seq: R.Sequence, make) -> dict:
@@ -88,36 +124,42 @@ def highway_strip(at=(520, 640, 760, 880), out="docs/results/ch4_highway_strip.p
     print(f"\nstrip: {out}")
 
 
-def synthetic_seeds(methods: list[str], seeds=(0, 1, 2, 3)) -> None:
+def synthetic_seeds(methods: list[str], seeds=(0, 1, 2, 3), h264: bool = False) -> None:
     """MOTA (and identity switches) of each method on the synthetic scenes of
     ``ch4_tracking.py`` and the demo's ``occlusion+sudden-change``, 150 frames, per seed: a
-    setting must hold on every seed, not on the one it was looked at on."""
+    setting must hold on every seed, not on the one it was looked at on. ``h264``: each cell
+    also after an H.264 round trip (``MOTA/IDSW · H.264 MOTA``)."""
     from ch4_tracking import SCENES, _run, _synthetic_gt
     from granvid.synth import make_scene
     from granvid.types import Frame
 
     scenes = (*SCENES, "occlusion+sudden-change")
-    print(f"\nsynthetic scenes, seeds {seeds} (MOTA/IDSW per seed)")
+    what = "MOTA/IDSW per seed" + (", then after H.264" if h264 else "")
+    print(f"\nsynthetic scenes, seeds {seeds} ({what})")
     print("| tracker | scene | " + " | ".join(f"seed {k}" for k in seeds) + " | mean |")
     print("|---|---|" + "---:|" * (len(seeds) + 1))
     for m in methods:
-        method, _, preset = m.partition(":")
-        means = []
+        make = maker(m)
+        means, means264 = [], []
         for sc in scenes:
-            vals = []
+            vals, cells = [], []
             for seed in seeds:
                 s = make_scene(sc, frames=150, seed=seed)
                 frames = [Frame(t, t / 15, s.render(t)[0]) for t in range(150)]
                 with single_thread():
-                    make = lambda a=method, b=preset or "book": make_tracker(a, b)  # noqa: E731
                     r, _ = _run(make, frames, _synthetic_gt(s))
-                vals.append(r)
-            mean = float(np.mean([r["MOTA"] for r in vals]))
+                    r2 = _run(make, _h264(frames), _synthetic_gt(s))[0] if h264 else None
+                vals.append((r["MOTA"], r2["MOTA"] if r2 else float("nan")))
+                after = f" · {r2['MOTA']:.3f}" if r2 else ""
+                cells.append(f"{r['MOTA']:.3f}/{r['IDSW']}{after}")
+            mean, mean264 = np.mean(vals, axis=0)
             if sc in SCENES:
                 means.append(mean)
-            cells = " | ".join(f"{r['MOTA']:.3f}/{r['IDSW']}" for r in vals)
-            print(f"| {m} | {sc} | {cells} | {mean:.3f} |", flush=True)
-        print(f"| {m} | mean of the {len(SCENES)} scenes | | | | | {np.mean(means):.3f} |")
+                means264.append(mean264)
+            tail = f"{mean:.3f}" + (f" · {mean264:.3f}" if h264 else "")
+            print(f"| {m} | {sc} | {' | '.join(cells)} | {tail} |", flush=True)
+        tail = f"{np.mean(means):.3f}" + (f" · {np.mean(means264):.3f}" if h264 else "")
+        print(f"| {m} | mean of the {len(SCENES)} scenes | | | | | {tail} |")
 
 
 def main() -> None:
@@ -129,6 +171,8 @@ def main() -> None:
     ap.add_argument("--strip", action="store_true", help="also write ch4_highway_strip.png")
     ap.add_argument("--synthetic", action="store_true",
                     help="also the synthetic scenes on seeds 0-3 (no hog-norfair)")  # fmt: skip
+    ap.add_argument("--h264", action="store_true",
+                    help="with --synthetic: each seed also after an H.264 round trip")  # fmt: skip
     args = ap.parse_args()
     unknown = [n for n in args.sequences.split(",") if n not in SEQUENCES]
     if unknown:
@@ -137,7 +181,7 @@ def main() -> None:
         highway_strip()
     methods = [m for m in args.methods.split(",") if m]
     if args.synthetic:
-        synthetic_seeds([m for m in methods if m != "hog-norfair"])
+        synthetic_seeds([m for m in methods if m != "hog-norfair"], h264=args.h264)
     for h in (int(v) for v in args.heights.split(",")):
         for name in args.sequences.split(","):
             seq = SEQUENCES[name](h or None)
@@ -152,9 +196,8 @@ def main() -> None:
             for m in methods:
                 if m == "hog-norfair" and (name == "CDnet highway" or h not in (240,)):
                     continue
-                method, _, preset = m.partition(":")  # "nrft:crowd" names a preset
                 with single_thread():
-                    r = score(seq, lambda a=method, b=preset or "book": make_tracker(a, b))
+                    r = score(seq, maker(m))
                 print(f"| {m} | {_cell(r)} | {r['ms']:.1f} |", flush=True)
 
 

@@ -167,6 +167,26 @@ def test_stacked_pieces_of_an_upright_body_are_one_object():
     assert stacked_groups(stats, 0.8, 0.0).tolist() == [0, 1, 2, 3, 4]  # 3 px > 0 px
     # a wide gap is allowed once the pieces are tall enough: 30 px <= 0.75 x 42 px
     assert stacked_groups(stats, 0.8, 0.75).tolist() == [0, 1, 1, 1, 4]
+    # fill_gap: a gap up to fill_gap × the taller piece joins only where ``filled`` says what
+    # lies between them is the object's too; it is asked about the rows between the pieces
+    # over their shared columns
+    asked = []
+
+    def between_jacket_and_trousers(rows, cols):
+        asked.append((rows.start, rows.stop, cols.start, cols.stop))
+        return rows.start >= 40
+
+    got = stacked_groups(stats, 0.8, 0.0, fill_gap=1.0, filled=between_jacket_and_trousers)
+    assert got.tolist() == [0, 1, 1, 3, 4]
+    # rows 40-43 over columns 11-21; then the head's 32 px gap to the grown 45 px body
+    assert asked == [(40, 43, 11, 21), (-12, 20, 12, 20)]
+    always = stacked_groups(stats, 0.8, 0.0, fill_gap=1.0, filled=lambda r, c: True)
+    assert always.tolist() == [0, 1, 1, 1, 4]
+    never = stacked_groups(stats, 0.8, 0.0, fill_gap=1.0, filled=lambda r, c: False)
+    assert never.tolist() == [0, 1, 2, 3, 4]
+    asked.clear()  # 3 px > 0.1 × 22 px: beyond fill_gap nothing is asked
+    got = stacked_groups(stats, 0.8, 0.0, fill_gap=0.1, filled=between_jacket_and_trousers)
+    assert got.tolist() == [0, 1, 2, 3, 4] and asked == []
 
 
 def test_consistent_corners_count():
@@ -530,7 +550,7 @@ def test_a_prediction_that_slid_off_its_object_is_corrected_by_the_region(drift)
     s = make_scene("single", frames=150, seed=1)
     tr = NRFTTracker(NRFTConfig(drift=drift))
     for t in range(40):
-        tracks = tr.update(Frame(t, t / 15, s.render(t)[0]))
+        tr.update(Frame(t, t / 15, s.render(t)[0]))
     (t,) = [k for k in tr._tracks if k.confirmed]
     img, inst = s.render(40)[0], s.render(40)[2]
     region = inst == s.records[40][0]["id"]
@@ -545,3 +565,27 @@ def test_a_prediction_that_slid_off_its_object_is_corrected_by_the_region(drift)
         assert t.diag["drifted"] > tr.config.Th_O >= t.diag["roughness"]
     else:
         assert t.state == TrackState.OCCLUDED and t.box.iou(t.predicted) == pytest.approx(1.0)
+
+
+@pytest.mark.slow
+def test_granular_preset_joins_a_walker_whose_jacket_matches_the_wall():
+    # occlusion seed 3: the walker's pink jacket falls in a granule of the grey-brown wall, so
+    # the granular segmenter finds his head and trousers apart, 12 px apart; its pixels are off
+    # the three-point background, so ``fill_gap`` joins them. Measured MOTA 0.880 with one id
+    # (without the fill: -0.009, the amodal box never matched)
+    from granvid.metrics.mot import MOTAccumulator
+
+    def run(config):
+        s = make_scene("occlusion", frames=150, seed=3)
+        tr, acc = NRFTTracker(config), MOTAccumulator()
+        for t in range(150):
+            tracks = tr.update(Frame(t, t / 15, s.render(t)[0]))
+            recs = [r for r in s.records[t] if r["kind"] != "distractor"]
+            gt = np.array([r["amodal"] for r in recs]).reshape(-1, 4)
+            got = np.array([k.box.as_array() for k in tracks]).reshape(-1, 4)
+            acc.update([r["id"] for r in recs], gt, [k.id for k in tracks], got)
+        return acc.summary()
+
+    m = run(NRFTConfig.granular())
+    assert m["MOTA"] > 0.8 and m["IDSW"] == 0, m
+    assert run(NRFTConfig.granular(fill_gap=0.0))["MOTA"] < 0.3

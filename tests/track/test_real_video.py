@@ -62,9 +62,9 @@ def test_tud_campus_standings(realdata):
 
 def test_granular_preset_holds_on_every_real_sequence(realdata):
     """``--preset granular`` (NRFTConfig.granular) against the defaults, at 240 px, measured:
-    TUD-Campus −0.050 / 0.151 (defaults 0 / 0: no track), highway 0.421 / 0.603 (0.271 /
-    0.468), OTB Crossing found 0.14 (0.06). It is still below the best baseline on TUD-Campus's
-    IDF1 (hog-norfair 0.243) and on the highway (granular-norfair 0.508 / 0.653)."""
+    TUD-Campus 0.003 / 0.148 (defaults 0 / 0: no track), highway 0.441 / 0.601 (0.271 /
+    0.468), OTB Crossing found 0.133 (0.117). It is still below the best baseline on
+    TUD-Campus's IDF1 (hog-norfair 0.243) and on the highway (granular-norfair 0.508 / 0.653)."""
     from ch4_real import score
 
     def run(seq, preset):

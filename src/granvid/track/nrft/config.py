@@ -110,6 +110,13 @@ class NRFTConfig:
         ``stack_overlap`` inside the other's and at most ``stack_gap`` × the taller's height
         apart, are one object: an upright body whose jacket and trousers are found apart
         (:func:`~granvid.track.nrft.tracker.stacked_groups`); ``stack_gap`` 0 turns it off.
+    fill_gap, fill_share : float, default 0 (off; 1 in :meth:`granular`), 0.5
+        **[switch]** stacked regions (as ``stack_gap``) at most ``fill_gap`` × the taller
+        one's height apart are one object when at least ``fill_share`` of the pixels between
+        them (their shared columns) are off the three-point background (``background``): the
+        head and trousers of a walker whose jacket's granule is mostly the wall behind him —
+        its granule does not change, its pixels do. Two cars one behind the other in a lane
+        have road between them, which is background. ``fill_gap`` 0 turns it off.
     grown_iou : float, default 2 (off; 0.6 in :meth:`granular`)
         **[switch]** a region larger than the model (step 5's merge suspicion) whose box
         still overlaps the prediction at this IoU is the object grown (an approaching car),
@@ -165,6 +172,8 @@ class NRFTConfig:
     ThV_rel: float = 0.0
     stack_gap: float = 0.0
     stack_overlap: float = 0.8
+    fill_gap: float = 0.0
+    fill_share: float = 0.5
     grown_iou: float = 2.0
     drift: bool = True
 
@@ -172,18 +181,21 @@ class NRFTConfig:
     def granular(cls, **overrides) -> NRFTConfig:
         """Real static-camera video: objects from the granular segmenter's decision
         (``object_map="granular"``, touching regions only, ≥ 100 px), the stacked pieces of an
-        upright body joined (``stack_gap`` 0.3), a grown region that still overlaps its
-        prediction taken as the object (``grown_iou`` 0.6), and a confirmation that asks for
-        a path that goes somewhere (``straight`` 0.5) instead of four steady corners (two
-        corners, ``ThV_rel`` 0.045, ``pace`` 0.1, no noise window). Measured on TUD-Campus,
-        CDnet highway, OTB Crossing and the synthetic scenes (seeds 0–3): better than the
-        defaults on all three real sequences, worse on the synthetic scenes over seeds 0–3
-        (``docs/results/ch4.md``), so not the default."""
+        upright body joined (``stack_gap`` 0.3, and up to a piece's height apart when what lies
+        between them is off the background, ``fill_gap`` 1), a grown region that still
+        overlaps its prediction taken as the object (``grown_iou`` 0.6), and a confirmation
+        that asks for a path that goes somewhere (``straight`` 0.5) instead of four steady
+        corners (two corners, ``ThV_rel`` 0.045, ``pace`` 0.1, no noise window). Measured on
+        TUD-Campus, CDnet highway, OTB Crossing and the synthetic scenes (seeds 0–3): better
+        than the defaults on all three real sequences; on the synthetic scenes 0.827 against
+        the defaults' 0.832, two scenes (``multi``, ``sudden-change``) 0.03–0.04 behind, and
+        1.2–1.4× the defaults' time (``docs/results/ch4.md``), so not the default."""
         base = {
             "object_map": "granular",
             "join": 1,
             "min_area": 100,
             "stack_gap": 0.3,
+            "fill_gap": 1.0,
             "grown_iou": 0.6,
             "straight": 0.5,
             "ThV_rel": 0.045,
@@ -238,6 +250,11 @@ class NRFTConfig:
             raise ParameterError(
                 f"need stack_gap >= 0 and 0 < stack_overlap <= 1, got {self.stack_gap}, "
                 f"{self.stack_overlap}"
+            )
+        if not self.fill_gap >= 0 or not 0 < self.fill_share <= 1:
+            raise ParameterError(
+                f"need fill_gap >= 0 and 0 < fill_share <= 1, got {self.fill_gap}, "
+                f"{self.fill_share}"
             )
         if not self.noise_window >= 0:
             raise ParameterError(f"noise_window must be >= 0, got {self.noise_window}")

@@ -7,6 +7,7 @@ from __future__ import annotations
 import math
 import statistics
 from collections import deque
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import cv2
@@ -25,12 +26,21 @@ from granvid.types import Approximation, Box, Frame, Track, TrackState, as_image
 __all__ = ["NRFTTracker", "stacked_groups"]
 
 
-def stacked_groups(stats: np.ndarray, overlap: float, gap: float) -> np.ndarray:
+def stacked_groups(
+    stats: np.ndarray,
+    overlap: float,
+    gap: float,
+    *,
+    fill_gap: float = 0.0,
+    filled: Callable[[slice, slice], bool] | None = None,
+) -> np.ndarray:
     """Join regions that are pieces of one upright object: two regions are one when the
     narrower one's columns lie at least ``overlap`` inside the other's and the rows between
-    them are at most ``gap`` × the taller one's height. ``stats`` is ``n × 5`` (x, y, w, h,
-    area; a zero area is no region); returns each label's group label (``n``, the smallest
-    label of its group), joined transitively on the grown boxes."""
+    them are at most ``gap`` × the taller one's height — or at most ``fill_gap`` × that height
+    and ``filled(rows, cols)`` says the gap between them (those rows, the shared columns) is
+    the object's too. ``stats`` is ``n × 5`` (x, y, w, h, area; a zero area is no region);
+    returns each label's group label (``n``, the smallest label of its group), joined
+    transitively on the grown boxes."""
     n = len(stats)
     root = np.arange(n)
     box = stats[:, :4].astype(np.float64).copy()
@@ -43,10 +53,15 @@ def stacked_groups(stats: np.ndarray, overlap: float, gap: float) -> np.ndarray:
                 i, j = alive[a], alive[b]
                 x1, y1, w1, h1 = box[i]
                 x2, y2, w2, h2 = box[j]
-                if min(x1 + w1, x2 + w2) - max(x1, x2) < overlap * min(w1, w2):
+                c0, c1 = max(x1, x2), min(x1 + w1, x2 + w2)
+                if c1 - c0 < overlap * min(w1, w2):
                     continue
-                if max(y1, y2) - min(y1 + h1, y2 + h2) > gap * max(h1, h2):
-                    continue
+                r0, r1 = min(y1 + h1, y2 + h2), max(y1, y2)  # the rows between them
+                if r1 - r0 > gap * max(h1, h2):
+                    if filled is None or r1 - r0 > fill_gap * max(h1, h2):
+                        continue
+                    if not filled(slice(int(r0), int(r1)), slice(int(c0), int(c1))):
+                        continue
                 X, Y = min(x1, x2), min(y1, y2)
                 box[i] = (X, Y, max(x1 + w1, x2 + w2) - X, max(y1 + h1, y2 + h2) - Y)
                 root[root == j] = i
@@ -299,10 +314,19 @@ class NRFTTracker:
         # grouping's (its boxes were 3 px larger on every side and ``min_area`` counted the
         # dilation)
         stats = K.masked_label_stats(lab, omap, n)
-        if self.config.stack_gap > 0:
+        c = self.config
+        fill = c.fill_gap > 0 and n > 2 and (c.background or c.object_map == "granular")
+        if c.stack_gap > 0 or fill:
             # **[switch]** the pieces of one upright object (a walker's head, jacket and
-            # trousers, apart where their colours match the background) are one object
-            root = stacked_groups(stats, self.config.stack_overlap, self.config.stack_gap)
+            # trousers, apart where their colours match the background) are one object:
+            # ``stack_gap`` whatever lies between them; ``fill_gap`` when what lies between
+            # them is off the background too (the torso whose granule is the wall's)
+            def filled(rows: slice, cols: slice) -> bool:
+                off = self._bg.changed_window(img, rows, cols)
+                return off.size > 0 and float(off.mean()) >= c.fill_share
+
+            root = stacked_groups(stats, c.stack_overlap, c.stack_gap, fill_gap=c.fill_gap,
+                                  filled=filled if fill else None)  # fmt: skip
             if (root != np.arange(n)).any():
                 lab = root[lab].astype(lab.dtype)
                 stats = K.masked_label_stats(lab, omap, n)
