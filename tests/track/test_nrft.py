@@ -589,3 +589,46 @@ def test_granular_preset_joins_a_walker_whose_jacket_matches_the_wall():
     m = run(NRFTConfig.granular())
     assert m["MOTA"] > 0.8 and m["IDSW"] == 0, m
     assert run(NRFTConfig.granular(fill_gap=0.0))["MOTA"] < 0.3
+
+
+def test_a_place_looks_like_the_model_up_to_the_tracks_own_roughness():
+    from granvid.track.nrft.tracker import _Track
+
+    t = _Track(1, Box(10.0, 10.0, 20.0, 40.0), None, confirmed=True)
+    own, fixed = NRFTTracker(), NRFTTracker(NRFTConfig(alike="fixed"))
+    assert own._alike(t) == fixed._alike(t) == 0.25  # Th_O / 2 with no history
+    t.seen_ro.extend([0.9, 0.1, 0.35, 0.2, 0.3, 0.1])  # the last P = 4: up to 0.35
+    assert own._alike(t) == pytest.approx(0.35) and fixed._alike(t) == 0.25
+    t.seen_ro.extend([0.7, 0.8])
+    assert own._alike(t) == pytest.approx(0.5)  # never above Th_O
+    with pytest.raises(ParameterError):
+        NRFTConfig(alike="book")
+
+
+@pytest.mark.slow
+def test_a_walker_who_stops_in_h264_video_is_stopped_not_coasted(tmp_path):
+    # stop-go seed 2 through the project's H.264 writer: the colour test of the walker seen in
+    # full reads 0.15-0.4 there (0-0.1 on the rendered frames), so with the fixed Th_O / 2 he
+    # coasted on past his stop (MOTA 0.232); judged by his own roughness he stops (0.680)
+    from granvid.io import open_source
+    from granvid.io.writers import VideoWriter
+
+    s = make_scene("stop-go", frames=150, seed=2)
+    w = VideoWriter(tmp_path / "s.mp4", 15.0, (320, 240))
+    for t in range(150):
+        w.write(s.render(t)[0])
+    w.close()
+    with open_source(tmp_path / "s.mp4") as src:
+        frames = [Frame(f.index, f.timestamp, f.image) for f in src]
+    box = [tuple(r[0]["amodal"]) if r else None for r in s.records]
+    stand = [t for t in range(1, 150) if box[t] is not None and box[t] == box[t - 1]]
+    at = stand[len(stand) // 2]  # the middle of his stop (frames 51-87)
+    states = {}
+    for alike in ("own", "fixed"):
+        tr = NRFTTracker(NRFTConfig(alike=alike))
+        for f in frames[: at + 1]:
+            tracks = tr.update(f)
+        (k,) = tracks
+        states[alike] = (k.state, k.box.iou(Box(*s.records[at][0]["amodal"])))
+    assert states["own"][0] == TrackState.STOPPED and states["own"][1] > 0.7
+    assert states["fixed"][0] == TrackState.OCCLUDED and states["fixed"][1] < 0.3

@@ -121,6 +121,15 @@ class NRFTConfig:
         **[switch]** a region larger than the model (step 5's merge suspicion) whose box
         still overlaps the prediction at this IoU is the object grown (an approaching car),
         not a merge; above 1 turns it off.
+    alike : {"own", "fixed"}, default "own" ("fixed" in :meth:`granular`)
+        **[decision]** when a track without a region has stopped (step 7, the tracker's
+        ``_unseen``): its last place must look like its model, ``RÕ`` at most
+        ``Th_O / 2`` there (``"fixed"``) — or, ``"own"``, at most the largest ``RÕ`` the track
+        had where it was seen in its last ``P`` frames when that is larger (up to ``Th_O``): on
+        compressed video the colour test of an object seen in full reads 0.15–0.4, not 0–0.1,
+        and a stopped walker coasted on (H.264 ``stop-go`` seed 2). The same tracks on every
+        rendered scene and real dev sequence; in :meth:`granular` ``"own"`` cost TUD-Campus
+        0.05 MOTA, so it keeps ``"fixed"`` (``docs/results/ch4.md``).
     drift : bool, default True
         **[decision]** step 5's colour test is made again at the region's own box when it fails
         at the prediction: a region of the model's size (neither ``partial`` nor grown) whose
@@ -176,6 +185,7 @@ class NRFTConfig:
     fill_share: float = 0.5
     grown_iou: float = 2.0
     drift: bool = True
+    alike: str = "own"
 
     @classmethod
     def granular(cls, **overrides) -> NRFTConfig:
@@ -196,6 +206,7 @@ class NRFTConfig:
             "min_area": 100,
             "stack_gap": 0.3,
             "fill_gap": 1.0,
+            "alike": "fixed",
             "grown_iou": 0.6,
             "straight": 0.5,
             "ThV_rel": 0.045,
@@ -233,6 +244,7 @@ class NRFTConfig:
         check_choice("complement", self.complement, ("recompute", "one-minus"))
         check_choice("cardinality", self.cardinality, ("pixels", "overlapping"))
         check_choice("colour_granules", self.colour_granules, ("grid", "eq3.5"))
+        check_choice("alike", self.alike, ("own", "fixed"))
         if not 0.0 <= self.upper_share <= 1.0:
             raise ParameterError(f"upper_share must be in [0, 1], got {self.upper_share}")
         if self.accel_min < 1:

@@ -97,6 +97,7 @@ class _Track:
     stop_pred: Box | None = None  # the box predicted at that stop, if it was a lone one
     diag: dict = field(default_factory=dict)
     path: list = field(default_factory=list)  # box centres while tentative (``straight``)
+    seen_ro: deque = field(default_factory=lambda: deque(maxlen=8))  # RÕ where it was seen
 
 
 def colour_roughness(model_px: np.ndarray, region_px: np.ndarray, thr_c: float = 5.0) -> float:
@@ -472,6 +473,7 @@ class NRFTTracker:
                 t.visible = vis
                 return
         self._remember(t, region, img)
+        t.seen_ro.append(ro)
         t.visible = region
         prev = np.array(t.corners)[-2] if len(t.corners) >= 2 else None
         moved = prev is not None and np.abs(t.corners[-1] - prev).max() > 0.5
@@ -541,21 +543,21 @@ class NRFTTracker:
 
     def _unseen(self, img: np.ndarray, t: _Track) -> None:
         """No region for this track. **[decision]** If its last location still looks like its
-        model (``RÕ ≤ Th_O / 2`` there, and no worse than at the prediction — strictly better
-        for a track that was moving) the object has stopped: it stays put (a motion-based filter
-        does not see still objects). Otherwise it is hidden and coasts along its prediction
-        (``occluded``). A track already coasting must pass that test on two frames in a row at
-        the same place, and then stops there: half behind an occluder its last box still looks
-        like the model for one frame, and a stop there slowed the coasting box (occlusion seed
-        2 drifted 10 px), while an object that stops as it is hidden stays alike frame after
-        frame."""
+        model (``RÕ`` at most :meth:`_alike` there, and no worse than at the prediction —
+        strictly better for a track that was moving) the object has stopped: it stays put (a
+        motion-based filter does not see still objects). Otherwise it is hidden and coasts
+        along its prediction (``occluded``). A track already coasting must pass that test on
+        two frames in a row at the same place, and then stops there: half behind an occluder
+        its last box still looks like the model for one frame, and a stop there slowed the
+        coasting box (occlusion seed 2 drifted 10 px), while an object that stops as it is
+        hidden stays alike frame after frame."""
         if not t.confirmed:
             t.missing += 1
             return
         held, t.held = t.held, None
         if t.state == TrackState.OCCLUDED and held and held[0] == self.frame_index - 1:
             r = self._roughness(img, t, held[1])
-            if r <= self.config.Th_O / 2:  # still there: it stopped where it was last frame
+            if r <= self._alike(t):  # still there: it stopped where it was last frame
                 self._retake_step(t, held[1])  # not the coasting step
                 self._stop(t, r)
                 return
@@ -564,12 +566,21 @@ class NRFTTracker:
         # a moving track needs its last place to match strictly better than the predicted one: a
         # tie (both windows hold the model's colours) is no evidence that it stopped
         better = stay < moved if t.state == TrackState.MOVING else stay <= moved
-        if stay <= self.config.Th_O / 2 and better:
+        if stay <= self._alike(t) and better:
             if t.state != TrackState.OCCLUDED:
                 self._stop(t, stay)
                 return
             t.held = (self.frame_index, t.box)
         self._coast(t)
+
+    def _alike(self, t: _Track) -> float:
+        """The ``RÕ`` up to which a place still looks like the track's model (``alike``):
+        ``Th_O / 2``, or with ``"own"`` the largest ``RÕ`` the track had where it was seen in
+        its last ``P`` frames when that is larger (up to ``Th_O``)."""
+        lim = self.config.Th_O / 2
+        if self.config.alike == "own" and t.seen_ro:
+            lim = min(self.config.Th_O, max(lim, max(list(t.seen_ro)[-self.P :])))
+        return lim
 
     def _undo_stop(self, t: _Track) -> None:
         """**[decision]** A moving track that stopped on the last frame and now coasts (hidden,
