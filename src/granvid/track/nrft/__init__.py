@@ -69,7 +69,10 @@ Per frame (Algorithm 3):
    followed for ``2P`` frames without confirmation is dropped.
 5. **Roughness of the location estimate** (Eq. 4.13)
    ``RÕ = 1 − |colorgran(L̃) ∩ colorgran(O_m)| / |colorgran(O_m)|`` over the colour granules
-   (Eq. 3.5) of the predicted region ``L̃`` and of the object model ``O_m``.
+   (Eq. 3.5) of the predicted region ``L̃`` and of the object model ``O_m``. **[decision]**
+   (``drift``) when the test fails at the prediction it is made again at the region's own box:
+   a region of the model's size and colours there is the object, the prediction having slid
+   off it.
 6. **Intuitionistic entropy** (Eq. 4.14–4.22) when ``RÕ > Th_O`` or several tracks claim one
    region: every granule of the region is resolved between the claiming tracks (and the
    background) by ``EI = (NRE + e^NPE)/(e + 1)`` (SPEC §4.6), with ``NRE = −e·RO·ln RO``,
@@ -83,7 +86,9 @@ Per frame (Algorithm 3):
    sight for up to 17 frames behind its pillar). **[decision]** A moving track that "stops"
    for one frame (no region, its last place still alike) and coasts on the next was missed
    going behind something: that stop's zero step is replaced by the step predicted at it
-   (:meth:`NRFTTracker._undo_stop`), so it coasts at its own speed. A stopped track inside a
+   (:meth:`NRFTTracker._undo_stop`), so it coasts at its own speed. "Still alike" is
+   ``RÕ ≤ Th_O / 2``, or up to the track's own ``RÕ`` where it was last seen (``alike="own"``,
+   default: compressed video's colour noise). A stopped track inside a
    confirmed track twice its size is a piece of that object and ends
    (:meth:`NRFTTracker._drop_fragments`).
 """
