@@ -53,7 +53,8 @@ def config(args) -> ConceptConfig:  # noqa: ANN001
         return ConceptConfig(reversal_axis=args.axis)
     return ConceptConfig.tracks(tracker=args.tracker, stable=args.stable, jitter=args.jitter,
                                 reversal_run=args.run, reversal_axis=args.axis,
-                                sign_tol=args.sign_tol, bridge=not args.no_bridge)  # fmt: skip
+                                sign_tol=args.sign_tol, bridge=not args.no_bridge,
+                                speed=args.speed)  # fmt: skip
 
 
 def highway(args) -> dict | None:  # noqa: ANN001
@@ -284,6 +285,8 @@ def main() -> int:
     ap.add_argument("--sign-tol", type=float, default=1.0, help="sign_tol (tracks)")
     ap.add_argument("--no-bridge", action="store_true",
                     help="bridge=False (tracks: keep the boxes a track coasted on)")  # fmt: skip
+    ap.add_argument("--speed", choices=("axis", "manhattan"), default="axis",
+                    help="track speed: along its larger axis or Manhattan")  # fmt: skip
     ap.add_argument("--only", choices=("highway", "synthetic", "lifecycle", "compression"))
     ap.add_argument("--trackers", default="nrft,granular-norfair,mog2-norfair,hog-norfair",
                     help="comma-separated, for --only lifecycle")  # fmt: skip

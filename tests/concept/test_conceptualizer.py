@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from granvid.concept import CONT_MOV, RND_MOV, SUDD_CHNG, Conceptualizer
+from granvid.concept import CONT_MOV, RND_MOV, SUDD_CHNG, ConceptConfig, Conceptualizer
 from granvid.errors import ParameterError
 from granvid.synth import make_scene
 from granvid.types import Box, Frame
@@ -205,6 +205,29 @@ def test_a_slow_track_is_sampled_at_a_spacing_that_spans_the_jitter():
     np.testing.assert_allclose(d[:, 1], 2.0)  # x shifts, the merged frame's replaced
     np.testing.assert_allclose(d[:, 0], 0.0)
     assert tm.shifts(99) == (None, 1)
+
+
+def test_a_track_s_speed_is_taken_along_its_larger_axis():
+    """A car driving down 1 px/frame whose box wobbles 1 px sideways every frame: along its
+    larger axis it moves 1 px/frame, so it is sampled every 2 frames (its 2-px steps down, the
+    wobble cancelled); the Manhattan shift (2 px/frame, the wobble counted as speed) sampled
+    it every frame."""
+    from granvid.concept.tracks import TrackMotion
+    from granvid.types import Track
+
+    got = {}
+    for speed in ("axis", "manhattan"):
+        tm = TrackMotion(P=6, jitter=2.0, stable=0.75, speed=speed)
+        for t in range(30):
+            tm.add(t, [Track(3, Box(100 + (t % 2), 20 + t, 20, 14))])
+        got[speed] = tm.shifts(3)
+    d, spacing = got["axis"]
+    assert spacing == 2
+    np.testing.assert_allclose(d, [[2.0, 0.0]] * 6)  # (dy, dx)
+    d, spacing = got["manhattan"]
+    assert spacing == 1 and set(np.abs(d[:, 1])) == {1.0}
+    with pytest.raises(ParameterError):
+        Conceptualizer(ConceptConfig.tracks(speed="euclid"))
 
 
 def test_the_boxes_a_track_coasted_on_are_corrected_once_it_is_seen_again():

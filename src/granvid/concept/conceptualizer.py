@@ -120,7 +120,10 @@ class ConceptConfig:
     default on): once a track is seen again, the boxes it coasted on (``occluded`` / ``lost``:
     the tracker's predictions) take a small miss of the prediction spread over them, so the
     correction is not read as one backward shift (:mod:`granvid.concept.tracks`). With tracks,
-    a sudden change is raised only from a track seen in that frame.
+    a sudden change is raised only from a track seen in that frame. ``speed`` (tracks,
+    **[decision]**): the track speed that sets the spacing, per frame along the centre's larger
+    axis (``"axis"``, default) or its Manhattan shift (``"manhattan"``, lateral jitter
+    included).
     ``lifecycle``: the objects' ``new`` / ``end`` events (label :data:`OBJECT`); ``None``
     (default): on with tracks, off with motion granules. **[decision]** They need tracks: a
     motion-granule object exists only while its pixels change, so it would "end" whenever its
@@ -163,6 +166,7 @@ class ConceptConfig:
     lifecycle: bool | None = None
     reversal_axis: str = "median"
     bridge: bool = True
+    speed: str = "axis"
 
     @classmethod
     def tracks(cls, **overrides: Any) -> ConceptConfig:
@@ -235,6 +239,7 @@ class Conceptualizer:
                 "object vanishes whenever it stands still"
             )
         check_choice("reversal_axis", c.reversal_axis, ("median", "sum"))
+        check_choice("speed", c.speed, ("axis", "manhattan"))
         if c.reversal_run < 1 or c.jitter <= 0 or not 0 <= c.stable < 1:
             raise ParameterError("need reversal_run >= 1, jitter > 0 and 0 <= stable < 1")
         self._tracker = self._motion = None
@@ -248,7 +253,7 @@ class Conceptualizer:
                                      "the unsupervised trackers")  # fmt: skip
             # the main job's tracker (its tracks come to update()), or one of our own
             self._tracker = tracks_from if tracks_from is not None else make_tracker(c.tracker)
-            self._motion = TrackMotion(c.P_max, c.jitter, c.stable, c.bridge)
+            self._motion = TrackMotion(c.P_max, c.jitter, c.stable, c.bridge, c.speed)
         self.config = c
         # the motion granules (objects="tracks" has none)
         self.granulator = (

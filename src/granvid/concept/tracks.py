@@ -22,8 +22,11 @@ displacements taken between the track's boxes:
 * **sampling** (the book's adaptive P, applied to the spacing of the ``P`` displacements): the
   boxes are taken every ``s`` frames, ``s`` the smallest of :data:`STRIDES` at which the track's
   speed *while it moved* spans ``jitter`` px, so that a slow object's shifts exceed the jitter
-  of its box. The speed is the median per-frame (Manhattan) shift of the centre over the last
-  ``2P`` frames — a box stepping one pixel every other frame moves 0.5 px/frame — taken while
+  of its box. The speed is the median per-frame shift of the centre over the last ``2P``
+  frames along its larger axis (``speed="axis"``, **[decision]**: a far car driving down at 1
+  px/frame whose box wobbles sideways by half a pixel has a Manhattan shift of 1.5–2 px, which
+  sampled it every frame, where its one-pixel steps read as random; ``"manhattan"`` is the
+  earlier reading) — a box stepping one pixel every other frame moves 0.5 px/frame — taken while
   it is above 0 and frozen while the object stands (its centre moved by less than half a pixel
   over its last spacing), so that its stop and its start are seen at the same spacing and a
   stop is not found again at a longer one; a track younger than ``P·s + 1`` frames uses the
@@ -50,8 +53,11 @@ class TrackMotion:
     ``P · max(STRIDES) + 1`` boxes per track, and tracks unseen for that many frames are
     forgotten."""
 
-    def __init__(self, P: int, jitter: float, stable: float, bridge: bool = True) -> None:
+    def __init__(
+        self, P: int, jitter: float, stable: float, bridge: bool = True, speed: str = "axis"
+    ) -> None:
         self.P, self.jitter, self.stable, self.bridge = P, float(jitter), float(stable), bridge
+        self.speed = speed
         self._coasted: dict[int, int] = {}  # per track: the boxes it coasted on since last seen
         self.keep = P * max(STRIDES) + 1
         self._boxes: dict[int, list[tuple[float, float, float, float]]] = {}
@@ -107,7 +113,8 @@ class TrackMotion:
         if len(h) > last:
             c = np.array([((b[0] + b[2]) / 2, (b[1] + b[3]) / 2) for b in h])
             standing = np.abs(c[-1] - c[-1 - last]).sum() < 0.5  # over its last spacing
-            m = float(np.median(np.abs(np.diff(c, axis=0)).sum(axis=1)))
+            step = np.abs(np.diff(c, axis=0))
+            m = float(np.median(step.max(axis=1) if self.speed == "axis" else step.sum(axis=1)))
             if m > 0 and not standing:  # it moves: its speed; standing, the last one stays
                 self._speed[tid] = m
         v = self._speed.get(tid)
