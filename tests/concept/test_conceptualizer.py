@@ -208,10 +208,10 @@ def test_a_slow_track_is_sampled_at_a_spacing_that_spans_the_jitter():
 
 
 def test_a_track_s_speed_is_taken_along_its_larger_axis():
-    """A car driving down 1 px/frame whose box wobbles 1 px sideways every frame: along its
-    larger axis it moves 1 px/frame, so it is sampled every 2 frames (its 2-px steps down, the
-    wobble cancelled); the Manhattan shift (2 px/frame, the wobble counted as speed) sampled
-    it every frame."""
+    """A car driving down 1 px/frame whose box wobbles 1 px sideways every frame: by the larger
+    component of each shift it moves 1 px/frame, so it is sampled every 2 frames (its 2-px
+    steps down, the wobble cancelled); the Manhattan shift (2 px/frame, the wobble counted as
+    speed) sampled it every frame."""
     from granvid.concept.tracks import TrackMotion
     from granvid.types import Track
 

@@ -121,9 +121,9 @@ class ConceptConfig:
     the tracker's predictions) take a small miss of the prediction spread over them, so the
     correction is not read as one backward shift (:mod:`granvid.concept.tracks`). With tracks,
     a sudden change is raised only from a track seen in that frame. ``speed`` (tracks,
-    **[decision]**): the track speed that sets the spacing, per frame along the centre's larger
-    axis (``"axis"``, default) or its Manhattan shift (``"manhattan"``, lateral jitter
-    included).
+    **[decision]**): the track speed that sets the spacing, each per-frame shift of the centre
+    measured by the larger of its two components (``"axis"``, default) or by their sum
+    (``"manhattan"``, a sideways wobble counted as speed).
     ``lifecycle``: the objects' ``new`` / ``end`` events (label :data:`OBJECT`); ``None``
     (default): on with tracks, off with motion granules. **[decision]** They need tracks: a
     motion-granule object exists only while its pixels change, so it would "end" whenever its

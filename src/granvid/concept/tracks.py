@@ -23,10 +23,11 @@ displacements taken between the track's boxes:
   boxes are taken every ``s`` frames, ``s`` the smallest of :data:`STRIDES` at which the track's
   speed *while it moved* spans ``jitter`` px, so that a slow object's shifts exceed the jitter
   of its box. The speed is the median per-frame shift of the centre over the last ``2P``
-  frames along its larger axis (``speed="axis"``, **[decision]**: a far car driving down at 1
-  px/frame whose box wobbles sideways by half a pixel has a Manhattan shift of 1.5–2 px, which
-  sampled it every frame, where its one-pixel steps read as random; ``"manhattan"`` is the
-  earlier reading) — a box stepping one pixel every other frame moves 0.5 px/frame — taken while
+  frames, each shift measured by the larger of its two components (``speed="axis"``,
+  **[decision]**: a far car driving down at 1 px/frame whose box wobbles a pixel sideways has
+  a Manhattan shift of about 2 px, which sampled it every frame, where its one-pixel steps read
+  as random; ``"manhattan"``, their sum, is the earlier reading) — a box stepping one pixel
+  every other frame moves 0.5 px/frame — taken while
   it is above 0 and frozen while the object stands (its centre moved by less than half a pixel
   over its last spacing), so that its stop and its start are seen at the same spacing and a
   stop is not found again at a longer one; a track younger than ``P·s + 1`` frames uses the
