@@ -12,7 +12,7 @@ the conceptualizer classes this run's own tracks (motion classes from their boxe
 track's ``new`` / ``end`` event; ``--objects motion``: the book's motion granules instead, as
 ``granvid conceptualize`` does by default). **[decision]** Tracks are the main job's default:
 on the demo scene they find both labelled changes (motion granules one), on CDnet highway they
-class 57 % of the vehicle object-frames ContMov (motion granules 4 %) with no false event
+class 60 % of the vehicle object-frames ContMov (motion granules 4 %) with no false event
 (5.6 per 1000 frames), on the synthetic sudden-change scenes they find as many or more at
 precision 1.00 (``docs/results/ch7.md``).
 """

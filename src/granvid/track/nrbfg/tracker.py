@@ -373,9 +373,10 @@ class RuleBaseTracker:
         vals = (("B", "O"), *[GRANULE_VALUES] * len(self.rules.attributes), ("wrong", "correct"))
         return names, tuple(v[:n] for v, n in zip(vals, (2, *self.rules.shape, 2)))
 
-    def _full_layers(self) -> list[list[tuple[str, str]]]:
-        """Every value of every layer of the flow graph, as its nodes (absent ones σ 0)."""
-        names, vals = self._graph_layers()
+    def _full_layers(self, layers=None) -> list[list[tuple[str, str]]]:  # noqa: ANN001
+        """Every value of every layer of the flow graph, as its nodes (absent ones σ 0);
+        ``layers``: :meth:`_graph_layers`' result, when already at hand."""
+        names, vals = layers or self._graph_layers()
         return [[(nm, v) for v in vs] for nm, vs in zip(names, vals)]
 
     def _adapt(self, codes: np.ndarray, labels: np.ndarray, dec: np.ndarray) -> list[str]:
@@ -395,7 +396,7 @@ class RuleBaseTracker:
         # σ of both graphs on the same nodes (every value of every layer; absent ones σ 0);
         # the test graph's straight from its count tensor (it is compared, not kept)
         names, vals = self._graph_layers()
-        full = self._full_layers()
+        full = self._full_layers((names, vals))
         t_nodes, t_branches = FlowGraph.count_strengths(self._counts(codes, labels, dec))
         g_nodes = self._trained_nodes
         if ((t_nodes[0] > 0) != (g_nodes[0] > 0)).any():  # one class only in one graph
