@@ -69,15 +69,19 @@ _DX = np.array([0, 0, -1, 1, -1, 1, -1, 1], np.int64)
 
 
 @njit(cache=True)
-def grow_color_crisp(img, H, W, thr, conn8, labels, qp, qi, seeds, plab):  # pragma: no cover
+def grow_color_crisp(img, H, W, thr, conn8, labels, qp, seeds, plab, imgp, ints):  # pragma: no cover
     """Non-overlapping spatio-color granules (Eq. 3.1, ``overlap=False``).
 
     ``img`` is ``(H·W) × C`` uint8 or float32; ``labels`` (H·W int32) receives the granule of
     every pixel. Seeds are taken in raster order among pixels in no granule; a granule grows
     through 4/8-connected pixels in no granule whose L∞ colour distance to the seed is < ``thr``.
-    ``plab`` ((H+2)·(W+2) int32) is scratch: the labels with a one-pixel border marked taken, so
-    the growth needs no bounds test; ``qp`` / ``qi`` (H·W int32) queue each pixel's index in it
-    and in ``img``.
+    Scratch: ``plab`` ((H+2)·(W+2) int32) holds the labels with a one-pixel border marked taken,
+    so the growth needs no bounds test, and ``imgp`` ((H+2)·(W+2) × C, ``img``'s dtype) the
+    image in the same padded layout, so one index serves both; ``qp`` (H·W int32) is the queue.
+    A pixel that fails the test against a granule's seed is marked so (``−2 − granule``) and is
+    not tested again by that granule's other pixels (the test depends on the seed alone).
+    ``ints`` (the caller's: ``img`` is 8-bit RGB) compares in integers, for which
+    ``|d| < thr ⇔ |d| < ⌈thr⌉``.
     """
     C = img.shape[1]
     nk = 8 if conn8 else 4
@@ -89,8 +93,10 @@ def grow_color_crisp(img, H, W, thr, conn8, labels, qp, qi, seeds, plab):  # pra
         row = (y + 1) * Wp + 1
         for x in range(W):
             plab[row + x] = -1
+            for c in range(C):
+                imgp[row + x, c] = img[y * W + x, c]
     offp = np.array([-Wp, Wp, -1, 1, -Wp - 1, -Wp + 1, Wp - 1, Wp + 1], np.int64)
-    offi = np.array([-W, W, -1, 1, -W - 1, -W + 1, W - 1, W + 1], np.int64)
+    ti = np.int32(np.ceil(thr))
     sv = np.empty(C, np.float32)
     n = 0
     for y in range(H):
@@ -99,41 +105,43 @@ def grow_color_crisp(img, H, W, thr, conn8, labels, qp, qi, seeds, plab):  # pra
             ps = row + x
             if plab[ps] >= 0:
                 continue
-            s = y * W + x
             plab[ps] = n
-            seeds[n] = s
+            seeds[n] = y * W + x
+            rej = np.int32(-2 - n)
             for c in range(C):
-                sv[c] = img[s, c]
+                sv[c] = imgp[ps, c]
+            s0 = np.int32(imgp[ps, 0])
+            s1 = np.int32(imgp[ps, 1 % C])
+            s2 = np.int32(imgp[ps, 2 % C])
             head = 0
             tail = 1
             qp[0] = ps
-            qi[0] = s
             while head < tail:
                 p = qp[head]
-                i = qi[head]
                 head += 1
                 for k in range(nk):
                     r = p + offp[k]
-                    if plab[r] >= 0:  # taken, or the border
+                    v = plab[r]
+                    if v >= 0 or v == rej:  # taken, the border, or failed this seed already
                         continue
-                    ri = i + offi[k]
                     ok = True
-                    if C == 3:
+                    if ints:
                         ok = (
-                            abs(img[ri, 0] - sv[0]) < thr
-                            and abs(img[ri, 1] - sv[1]) < thr
-                            and abs(img[ri, 2] - sv[2]) < thr
+                            abs(np.int32(imgp[r, 0]) - s0) < ti
+                            and abs(np.int32(imgp[r, 1]) - s1) < ti
+                            and abs(np.int32(imgp[r, 2]) - s2) < ti
                         )
                     else:
                         for c in range(C):
-                            if abs(img[ri, c] - sv[c]) >= thr:
+                            if abs(imgp[r, c] - sv[c]) >= thr:
                                 ok = False
                                 break
                     if ok:
                         plab[r] = n
                         qp[tail] = r
-                        qi[tail] = ri
                         tail += 1
+                    else:
+                        plab[r] = rej
             n += 1
     for y in range(H):
         row = (y + 1) * Wp + 1

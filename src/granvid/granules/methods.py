@@ -182,6 +182,7 @@ class SpatioColor:
             self._seeds = np.empty(H * W, np.int64)
             self._stamp = np.empty(H * W, np.int32)
             self._plab = np.empty((H + 2) * (W + 2), np.int32)
+            self._imgp: np.ndarray | None = None
             self._capacity = 4 * H * W
             self._indptr = np.empty(H * W + 1, np.int64)
 
@@ -197,8 +198,12 @@ class SpatioColor:
         conn8 = self.connectivity == 8
         params = {"thr": self.thr, "connectivity": self.connectivity, "overlap": self.overlap}
         if not self.overlap:
+            C = vals.shape[1]
+            if self._imgp is None or self._imgp.dtype != vals.dtype or self._imgp.shape[1] != C:
+                self._imgp = np.zeros(((H + 2) * (W + 2), C), vals.dtype)
             n = K.grow_color_crisp(vals, H, W, np.float32(self.thr), conn8, labels, self._qy,
-                                   self._qx, self._seeds, self._plab)  # fmt: skip
+                                   self._seeds, self._plab, self._imgp,
+                                   C == 3 and vals.dtype == np.uint8)  # fmt: skip
             return Granulation(
                 labels.reshape(H, W),
                 int(n),
