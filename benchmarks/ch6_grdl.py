@@ -9,6 +9,13 @@
   convolution (``torch.nn.Conv2d``) and of the granulated one over equal 3×3 windows, quadtree
   blocks and spatio-color granules (Thr 30). The granulation's own cost is a column of its own
   (MOG2 on the same frames in the same run for scale).
+* ``--inference``: the recognizer end to end (granulating each crop, the network, the softmax)
+  on the held-back crops of ``granvid train`` (synthetic seed 3, OTB Crossing, CDnet highway
+  760-900), for both networks (``small``, the shipped one: a 16 × 3×3 first layer;
+  ``alexnet``: the book's 96 × 11×11) at pixel level and over each granulation, one thread,
+  best of three: ms per crop and the speed-up over the same network at pixel level. With
+  ``--weights DIR`` (folders ``DIR/ARCH-GRANULES`` of ``granvid train -o``) each row also
+  prints that network's held-back accuracy from its ``evaluation.json``.
 * ``--tracking``: GrDLODT (``granvid track --method grdl``) with its defaults (the granular
   evidence, whose granules are spatio-color), with the book's frame-difference evidence over each
   granulation, without the variable precision (``beta=0``: the upper approximation) and with the
@@ -88,6 +95,39 @@ def table(name: str, frames: list[np.ndarray]) -> None:
                 n = np.mean([g.n for g in grans])
                 print(f"| {filters}×{k}×{k} | {g_name} | {n:.0f} | {ev:.0f} | {full / ev:.0f} "
                       f"| {g_ms:.2f} | {ms:.2f} | {ms / dense:.2f} |")  # fmt: skip
+
+
+def inference(weights: str | None) -> None:
+    import json
+    from pathlib import Path
+
+    from granvid.commands.train import held_back
+    from granvid.recognize.data import Crops, real_crops, synthetic_crops
+    from granvid.recognize.network import ARCHS, GRANULES, GrNet
+
+    parts = [synthetic_crops(seeds=(3,))]
+    if R.DATA.is_dir():
+        parts.append(real_crops(R.DATA))
+    crops = Crops.concat(parts)
+    crops = crops.select(np.array([held_back(s) for s in crops.source.astype(str)]))
+    print(f"\nthe recognizer end to end on {len(crops)} held-back crops (32×32), one thread")
+    print("| network | first layer | ms / crop | × faster than pixel level | held-back accuracy |")
+    print("|---|---|---:|---:|---:|")
+    for arch in ARCHS:
+        best = {g: np.inf for g in GRANULES}
+        for _ in range(3):
+            for g in GRANULES:
+                m = GrNet(g, arch=arch)
+                m.probabilities(crops.x[:64])
+                t0 = time.perf_counter()
+                m.probabilities(crops.x)
+                best[g] = min(best[g], 1000 * (time.perf_counter() - t0) / len(crops))
+        for g in GRANULES:
+            acc = "—"
+            ev = Path(weights or "") / f"{arch}-{g}" / "evaluation.json"
+            if weights and ev.is_file():
+                acc = f"{json.loads(ev.read_text())['accuracy']:.3f}"
+            print(f"| {arch} | {g} | {best[g]:.3f} | {best['pixels'] / best[g]:.2f} | {acc} |")
 
 
 SEQUENCES = {"TUD-Campus": R.tud, "CDnet highway": R.cdnet, "OTB Crossing": R.crossing}
@@ -195,9 +235,14 @@ def main() -> None:
     ap.add_argument("--frames", type=int, default=10)
     ap.add_argument("--tracking", action="store_true", help="GrDLODT on the real sequences")
     ap.add_argument("--clutter", action="store_true", help="the clutter filter's effect")
+    ap.add_argument("--inference", action="store_true", help="the recognizer end to end")
+    ap.add_argument("--weights", metavar="DIR", help="with --inference: DIR/ARCH-GRANULES runs")
     args = ap.parse_args()
     torch.set_num_threads(1)
     with single_thread():
+        if args.inference:
+            inference(args.weights)
+            return
         if args.tracking or args.clutter:
             if args.tracking:
                 tracking()

@@ -77,6 +77,32 @@ def test_n_granules_make_exactly_n_times_filters_evaluations(which, monkeypatch)
         assert torch.allclose(vals[:, 0], full[:, y, xx], atol=1e-12)
 
 
+@pytest.mark.parametrize("which", ["pixels", "quadtree", "spatio-color"])
+@pytest.mark.parametrize("k, pad", [(2, 1), (4, 5), (3, 0)])
+def test_pooling_on_granules_is_the_pooling_of_the_layer(which, k, pad):
+    # the pooled map taken on the granules equals max-pooling the full map, values and
+    # gradients, also where the output's rows and columns do not fill the last window
+    torch.manual_seed(0)
+    img, x = _frame(30, 43)
+    g = {"pixels": lambda: _pixels(30, 43), "quadtree": lambda: Quadtree(threshold=20.0)(
+        img.mean(axis=2)), "spatio-color": lambda: SpatioColor(30)(img)}[which]()  # fmt: skip
+    ks = 2 * pad + 1 if pad else 3
+    layer = GranulatedConv2d(torch.nn.Conv2d(3, 6, ks, padding=pad, dtype=torch.float64))
+    x1, x2 = x.clone().requires_grad_(), x.clone().requires_grad_()
+    want = F.max_pool2d(layer(x1, g), k)
+    got = layer(x2, g, pool=k)
+    assert got.shape == want.shape and torch.equal(got, want)
+    assert torch.equal(torch.relu(got), F.max_pool2d(torch.relu(layer(x, g)), k))  # commute
+    want.sum().backward()
+    gw = layer.conv.weight.grad.clone()
+    layer.conv.weight.grad = None
+    got.sum().backward()
+    assert torch.allclose(layer.conv.weight.grad, gw, atol=1e-12)
+    assert torch.allclose(x2.grad, x1.grad, atol=1e-12)
+    with pytest.raises(ParameterError, match="smaller than the 64×64 pooling"):
+        layer(x, g, pool=64)
+
+
 def test_spatio_color_granules_cut_the_evaluations_at_320x240():
     img = make_scene("multi", frames=20, seed=1).render(10)[0]
     g = SpatioColor(30)(img)

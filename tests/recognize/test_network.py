@@ -7,7 +7,7 @@ import pytest
 
 torch = pytest.importorskip("torch", reason="the dl extra (torch) is not installed")
 
-from granvid.errors import FormatError, SourceError  # noqa: E402
+from granvid.errors import FormatError, ParameterError, SourceError  # noqa: E402
 from granvid.recognize.data import CLASSES, crop, synthetic_crops  # noqa: E402
 from granvid.recognize.network import (  # noqa: E402
     GrNet,
@@ -66,6 +66,22 @@ def test_same_seed_same_weights_and_weights_round_trip(crops, tmp_path):
     assert load_weights(p, "pixels").granules == "pixels"  # the same layer, ungranulated
 
 
+def test_the_alexnet_first_layer_round_trips_and_pools_on_granules(crops, tmp_path):
+    a, b = crops
+    m = GrNet("spatio-color", arch="alexnet")
+    assert m.first.conv.weight.shape == (96, 3, 11, 11)  # AlexNet's first layer, stride 1
+    train(m, a.select(np.arange(len(a)) < 64), epochs=1, seed=0)
+    back = load_weights(save_weights(m, tmp_path / "a.pt"))
+    assert back.arch == "alexnet"
+    assert np.array_equal(back.probabilities(b.x[:20]), m.probabilities(b.x[:20]))
+    # the granulated path (first layer pooled on its granules) is the layer's full map pooled
+    x, g = m.tensor(b.x[:20]), m.granulate(b.x[:20])
+    with torch.no_grad():
+        assert torch.allclose(m(x, g), m.body(m.first(x, g)), atol=1e-5)
+    with pytest.raises(ParameterError, match="arch"):
+        GrNet(arch="vgg")
+
+
 def test_missing_corrupt_and_foreign_weights(tmp_path):
     with pytest.raises(SourceError, match="no such weights file"):
         load_weights(tmp_path / "none.pt")
@@ -79,6 +95,10 @@ def test_missing_corrupt_and_foreign_weights(tmp_path):
     torch.save({"format": "granvid-grnet-1", "classes": list(CLASSES), "granules": "pixels",
                 "state": {"first.conv.weight": torch.zeros(1)}}, bad)  # fmt: skip
     with pytest.raises(FormatError, match="do not fit"):
+        load_weights(bad)
+    torch.save({"format": "granvid-grnet-1", "classes": list(CLASSES), "granules": "pixels",
+                "arch": "vgg", "state": {}}, bad)  # fmt: skip
+    with pytest.raises(FormatError, match="unknown network 'vgg'"):
         load_weights(bad)
 
 

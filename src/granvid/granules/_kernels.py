@@ -69,7 +69,9 @@ _DX = np.array([0, 0, -1, 1, -1, 1, -1, 1], np.int64)
 
 
 @njit(cache=True)
-def grow_color_crisp(img, H, W, thr, conn8, labels, qp, seeds, plab, imgp, ints):  # pragma: no cover
+def grow_color_crisp(
+    img, H, W, thr, conn8, labels, qp, seeds, plab, imgp, ints
+):  # pragma: no cover - compiled
     """Non-overlapping spatio-color granules (Eq. 3.1, ``overlap=False``).
 
     ``img`` is ``(H·W) × C`` uint8 or float32; ``labels`` (H·W int32) receives the granule of

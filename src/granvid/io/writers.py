@@ -462,6 +462,7 @@ SUMMARY_KEYS: dict[str, str] = {
     "described_frames": "frames with at least one Z-number sentence (granvid describe)",
     "scenes": "frames per described scene, e.g. street, outdoor (granvid describe)",
     "granules": "the recognizer's first-layer granulation (granvid train)",
+    "arch": "the recognizer's network: small or alexnet (granvid train)",
     "epochs": "training epochs (granvid train)",
     "epochs_done": "whole epochs whose weights were saved before an interrupt (granvid train)",
     "augment": "extra crops per object from moved, rescaled boxes (granvid train --augment)",

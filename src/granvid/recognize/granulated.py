@@ -12,6 +12,13 @@ image when the output is larger than the input); a representative pixel is clamp
 output's anchor range (**[reconstruction]** SPEC §6.2). So with one-pixel granules the layer is
 exactly the wrapped convolution. Only the granules that own an output cell are evaluated.
 Overlapping granulations are taken by their ``labels`` (each pixel's first granule).
+
+**Pooled on granules** (``pool=k``): the layer's output is constant on each granule, so a
+``k × k`` max-pooling (stride ``k``, as :class:`torch.nn.MaxPool2d`) of it takes, in each
+window, the largest response of the granules that own a cell there. The layer then gives that
+pooled map directly — each (window, granule) pair once — instead of writing every response over
+its granule's cells and pooling those: the same numbers (a test pins it), without the
+full-resolution map. Since a max commutes with a ReLU, ``conv → ReLU → pool`` is ``pool → ReLU``.
 """
 
 from __future__ import annotations
@@ -110,7 +117,9 @@ class GranulatedConv2d(nn.Module):
         (kh, kw), (dh, dw), (ph, pw) = self.conv.kernel_size, self.conv.dilation, self.conv.padding
         return H + 2 * ph - dh * (kh - 1), W + 2 * pw - dw * (kw - 1)
 
-    def forward(self, x, granules):  # noqa: ANN001 - torch tensors
+    def forward(self, x, granules, pool: int = 0):  # noqa: ANN001 - torch tensors
+        """The granulated layer's output for ``x`` and its granulations; with ``pool`` ``k``
+        (> 1) its ``k × k`` max-pooled map (module docstring), ``N × F × H′//k × W′//k``."""
         if x.ndim != 4 or x.shape[1] != self.conv.in_channels:
             raise ParameterError(f"need N×{self.conv.in_channels}×H×W input, got {tuple(x.shape)}")
         N, C, H, W = x.shape
@@ -132,12 +141,17 @@ class GranulatedConv2d(nn.Module):
         # the whole batch at once: anchors index the images' padded planes laid end to end,
         # cells index the batch's granules laid end to end
         idx, cell_idx, m = [], [], 0
+        k = int(pool)
+        if k > 1 and (Ho < k or Wo < k):
+            raise ParameterError(f"a {Ho}×{Wo} output is smaller than the {k}×{k} pooling")
         for b, g in enumerate(per_image):
             labels = g.labels if isinstance(g, Granulation) else np.asarray(g)
             if labels.shape != (H, W):
                 raise ParameterError(f"granulation {labels.shape} does not match the {H}×{W} input")
             cells, anchors = granule_cells(g, (Ho, Wo))
             idx.append(b * Hp * Wp + (anchors[:, :1] * Wp + anchors[:, 1:]) + offsets[None, :])
+            if k > 1:
+                cells = _windows(cells, k)
             cell_idx.append(cells.ravel() + m)
             m += len(anchors)
         planes = x.permute(1, 0, 2, 3).reshape(C, -1)  # C × (N·Hp·Wp)
@@ -146,6 +160,35 @@ class GranulatedConv2d(nn.Module):
         weight = conv.weight.reshape(conv.out_channels, -1)
         resp = F.linear(patches, weight, conv.bias)  # m × filters: the evaluations
         self.evaluations += resp.shape[0] * resp.shape[1]
+        if k > 1:
+            return _pooled(resp, np.concatenate(cell_idx), k, N, Ho // k, Wo // k)
         # each filter's responses written over its granules' cells
         out = resp.t().contiguous().index_select(1, torch.from_numpy(np.concatenate(cell_idx)))
         return out.reshape(-1, N, Ho, Wo).permute(1, 0, 2, 3).contiguous()
+
+
+def _windows(cells: np.ndarray, k: int) -> np.ndarray:
+    """The cells' granules by ``k × k`` pooling window: ``(Ho//k · Wo//k) × k²`` (rows and
+    columns beyond the last whole window dropped, as max-pooling's floor mode does)."""
+    ho, wo = cells.shape[0] // k, cells.shape[1] // k
+    win = cells[: ho * k, : wo * k].reshape(ho, k, wo, k).transpose(0, 2, 1, 3)
+    return win.reshape(ho * wo, k * k)
+
+
+def _pooled(resp, windows: np.ndarray, k: int, N: int, ho: int, wo: int):  # noqa: ANN001, ANN202
+    """Each window's largest response over the distinct granules it holds (``windows``:
+    ``N·ho·wo·k²`` granule numbers, window-major) as ``N × F × ho × wo``."""
+    nwin = N * ho * wo
+    win = np.repeat(np.arange(nwin, dtype=np.int64), k * k)
+    m = resp.shape[0]
+    pairs = np.unique(win * m + windows)  # each (window, granule) once
+    w_of, g_of = np.divmod(pairs, m)
+    vals = resp.index_select(0, torch.from_numpy(g_of))  # pairs × filters
+    first = np.flatnonzero(np.r_[True, w_of[1:] != w_of[:-1]])  # windows are sorted
+    if first.size and (np.diff(first) == 1).all() and len(pairs) == nwin:
+        out = vals  # one granule in every window
+    else:
+        seg = torch.from_numpy(w_of).unsqueeze(1).expand(-1, resp.shape[1])
+        out = torch.full((nwin, resp.shape[1]), -torch.inf, dtype=resp.dtype)
+        out = out.scatter_reduce(0, seg, vals, reduce="amax", include_self=False)
+    return out.reshape(N, ho, wo, -1).permute(0, 3, 1, 2).contiguous()

@@ -2,9 +2,20 @@
 (:class:`~granvid.recognize.granulated.GranulatedConv2d`), trained here on CPU.
 
 **[reconstruction]** (SPEC §6.2: "then max-pooling, ReLU, the remaining layers and a fully
-connected classifier"): on ``32 × 32`` RGB crops, conv 3→16 (3×3, granulated) → ReLU → max-pool
-2 → conv 16→32 → ReLU → max-pool 2 → conv 32→64 → ReLU → global average → linear to the four
-classes of :data:`~granvid.recognize.data.CLASSES`. ``granules`` picks the first layer's
+connected classifier"), on ``32 × 32`` RGB crops, ``arch`` (**[switch]**):
+
+* ``"small"`` (default): conv 3→16 (3×3, granulated) → ReLU → max-pool 2 → conv 16→32 → ReLU
+  → max-pool 2 → conv 32→64 → ReLU → global average → linear to the four classes of
+  :data:`~granvid.recognize.data.CLASSES`;
+* ``"alexnet"``: the first layer of the network the book reuses (AlexNet, Krizhevsky et al.
+  2012: 96 filters 11×11; stride 1 with "same" padding, as the granulation sets the stride,
+  SPEC §6.2) → ReLU → max-pool 4 → conv 96→64 → ReLU → max-pool 2 → conv 64→64 → ReLU → global
+  average → linear. Its first layer is where the network's work is, which is where the book's
+  saving lies: granulated, it costs a fraction of the pixel-level network.
+
+Granulated, the first layer's max-pooling is taken on its granules
+(:class:`~granvid.recognize.granulated.GranulatedConv2d`, ``pool``; the same numbers).
+``granules`` picks the first layer's
 granulation: ``"pixels"`` (ungranulated: the ordinary convolution, the book's pixel-level
 baseline), ``"windows"`` (equal 3×3), ``"quadtree"`` or ``"spatio-color"`` (Eq. 3.1, ``Thr``
 30). Training is seeded and deterministic on one thread: Adam, cross-entropy weighted by the
@@ -30,6 +41,7 @@ torch = require_torch()
 nn = torch.nn
 
 __all__ = [
+    "ARCHS",
     "GRANULES",
     "SHIPPED",
     "GrNet",
@@ -41,6 +53,7 @@ __all__ = [
 ]
 
 GRANULES = ("pixels", "windows", "quadtree", "spatio-color")
+ARCHS = ("small", "alexnet")
 _FORMAT = "granvid-grnet-1"
 #: the weights shipped with the package (98 KB): ``make weights`` regenerates them, which runs
 #: ``granvid train --data ../shared/data`` with its defaults (spatio-color, 12 epochs, seed 0)
@@ -51,20 +64,28 @@ class GrNet(nn.Module):
     """The recognizer (module docstring). ``model(x, granulations)``: logits of ``x``
     (``N × 3 × 32 × 32`` float, :meth:`tensor`); :meth:`predict` takes uint8 crops."""
 
-    def __init__(self, granules: str = "spatio-color", thr: float = 30.0, seed: int = 0) -> None:
+    def __init__(
+        self, granules: str = "spatio-color", thr: float = 30.0, seed: int = 0, arch: str = "small"
+    ) -> None:
         super().__init__()
         check_choice("granules", granules, GRANULES)
-        self.granules, self.thr = granules, float(thr)
+        check_choice("arch", arch, ARCHS)
+        self.granules, self.thr, self.arch = granules, float(thr), arch
         with torch.random.fork_rng():  # the initial weights are the seed's, global state kept
             torch.manual_seed(seed)
             self._build()
 
     def _build(self) -> None:
-        self.first = GranulatedConv2d(nn.Conv2d(3, 16, 3, padding=1))
+        if self.arch == "small":
+            self.first, self.pool = GranulatedConv2d(nn.Conv2d(3, 16, 3, padding=1)), 2
+            rest = (nn.Conv2d(16, 32, 3, padding=1), nn.ReLU(), nn.MaxPool2d(2),
+                    nn.Conv2d(32, 64, 3, padding=1), nn.ReLU())  # fmt: skip
+        else:
+            self.first, self.pool = GranulatedConv2d(nn.Conv2d(3, 96, 11, padding=5)), 4
+            rest = (nn.Conv2d(96, 64, 3, padding=1), nn.ReLU(), nn.MaxPool2d(2),
+                    nn.Conv2d(64, 64, 3, padding=1), nn.ReLU())  # fmt: skip
         self.body = nn.Sequential(
-            nn.ReLU(), nn.MaxPool2d(2),
-            nn.Conv2d(16, 32, 3, padding=1), nn.ReLU(), nn.MaxPool2d(2),
-            nn.Conv2d(32, 64, 3, padding=1), nn.ReLU(),
+            nn.ReLU(), nn.MaxPool2d(self.pool), *rest,
             nn.AdaptiveAvgPool2d(1), nn.Flatten(), nn.Linear(64, len(CLASSES)),
         )  # fmt: skip
 
@@ -86,8 +107,12 @@ class GrNet(nn.Module):
         return [qt(c.mean(axis=2)) for c in crops]
 
     def forward(self, x, granulations: list[Granulation] | None = None):  # noqa: ANN001, ANN201
-        h = self.first.conv(x) if granulations is None else self.first(x, granulations)
-        return self.body(h)
+        if granulations is None:
+            return self.body(self.first.conv(x))
+        # the first layer max-pooled on its granules, then its ReLU (they commute): body[2:]
+        # is what follows the ReLU and the pooling of the pixel-level path
+        h = torch.relu(self.first(x, granulations, pool=self.pool))
+        return self.body[2:](h)
 
     def probabilities(self, crops: np.ndarray, batch: int = 256) -> np.ndarray:
         """Softmax class probabilities (``N × len(CLASSES)``) of uint8 crops."""
@@ -177,7 +202,8 @@ def save_weights(model: GrNet, path: str | Path) -> Path:
     p.parent.mkdir(parents=True, exist_ok=True)
     tmp = p.with_name(p.name + ".part")
     torch.save({"format": _FORMAT, "granules": model.granules, "thr": model.thr,
-                "classes": list(CLASSES), "state": model.state_dict()}, tmp)  # fmt: skip
+                "arch": model.arch, "classes": list(CLASSES), "state": model.state_dict()},
+               tmp)  # fmt: skip
     os.replace(tmp, p)
     return p
 
@@ -196,7 +222,10 @@ def load_weights(path: str | Path, granules: str | None = None) -> GrNet:
         raise FormatError(f"{p}: not a granvid weights file (format {_FORMAT} expected)")
     if list(doc.get("classes", [])) != list(CLASSES):
         raise FormatError(f"{p}: trained for classes {doc.get('classes')}, not {list(CLASSES)}")
-    model = GrNet(granules or doc["granules"], doc.get("thr", 30.0))
+    arch = doc.get("arch", "small")  # files written before the switch are the small network
+    if arch not in ARCHS:
+        raise FormatError(f"{p}: unknown network {arch!r} (known: {', '.join(ARCHS)})")
+    model = GrNet(granules or doc["granules"], doc.get("thr", 30.0), arch=arch)
     try:
         model.load_state_dict(doc["state"])
     except (RuntimeError, KeyError) as e:
