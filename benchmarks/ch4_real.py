@@ -3,7 +3,8 @@
     .venv/bin/python benchmarks/ch4_real.py [--heights 240,480,0] [--methods nrft,nrft:crowd,...]
         [--sequences ...] [--synthetic [--h264]] [--strip]
 
-Every unsupervised tracker of :mod:`granvid.track.registry` with its defaults, on the real
+Every unsupervised tracker of :mod:`granvid.track.registry` with its default preset (``nrft``:
+``granular``; ``nrft:book`` is the book's reading), on the real
 static-camera dev sequences of ``../shared/data`` (:mod:`realdata`: TUD-Campus with its
 MOTChallenge ground truth, CDnet highway dev with the MOT ground truth derived from its masks,
 OTB Crossing's one annotated walker), at each processing height (0: the source's own size;
@@ -43,7 +44,7 @@ def maker(spec: str):  # noqa: ANN201 - a tracker factory
     name, _, rest = spec.partition(":")
     preset, _, kv = rest.partition(":")
     params = parse_params(param_defaults(name), [x for x in kv.split("+") if x])
-    return lambda: make_tracker(name, preset or "book", params=params)
+    return lambda: make_tracker(name, preset or None, params=params)
 
 
 def _h264(frames: list) -> list:
@@ -165,7 +166,7 @@ def synthetic_seeds(methods: list[str], seeds=(0, 1, 2, 3), h264: bool = False) 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--heights", default="240,480,0")
-    ap.add_argument("--methods", default=",".join((*UNSUPERVISED, "nrft:crowd")))
+    ap.add_argument("--methods", default=",".join((*UNSUPERVISED, "nrft:book", "nrft:crowd")))
     ap.add_argument("--sequences", default=",".join(SEQUENCES),
                     help="comma separated, of: " + ", ".join(SEQUENCES))  # fmt: skip
     ap.add_argument("--strip", action="store_true", help="also write ch4_highway_strip.png")

@@ -417,13 +417,15 @@ def test_track_says_why_nrft_confirmed_nothing(tmp_path, capsys):
         img[y : y + 14, x : x + 14] = (40, 40, 220)
         cv2.imwrite(str(tmp_path / "jitter" / f"{t:04d}.png"), img)
     argv = ("track", str(tmp_path / "jitter"), "--method", "nrft", "-o", str(tmp_path / "a"))
-    rc, out, err = run(capsys, *argv)
+    rc, out, err = run(capsys, *argv)  # the default preset, granular
     assert rc == 0 and "0 track ids" in out
-    assert "moving regions in 18 of 20 frames but confirmed no track" in err
-    assert "--preset granular" in err and "--preset crowd" in err
-    for preset in ("crowd", "granular"):  # the jumping square is a noise mover for both
+    assert "moving regions in 16 of 20 frames but confirmed no track" in err
+    assert "try --preset crowd" in err
+    # the jumping square is a noise mover for every preset; each note names the next to try
+    for preset, hint in (("book", "try --preset granular (the default)"), ("crowd", None)):
         rc, _, err = run(capsys, *argv, "--preset", preset, "--force")
-        assert rc == 0 and "confirmed no track" in err and "try --preset" not in err
+        assert rc == 0 and "confirmed no track" in err
+        assert hint in err if hint else "try --preset" not in err
     # a real mover is confirmed: no note
     from granvid.synth import make_scene
 

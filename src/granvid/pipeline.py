@@ -115,7 +115,9 @@ class Scoring:
 
 
 class Analyzer:
-    """NRFT + Conceptualizer + TrustScorer on the same frames (see the module docstring)."""
+    """NRFT + Conceptualizer + TrustScorer on the same frames (see the module docstring); the
+    tracker is NRFT with its default preset (``make_tracker("nrft")``: ``granular``) unless
+    one is given."""
 
     def __init__(
         self,
@@ -125,9 +127,9 @@ class Analyzer:
         trust: TrustScorer | None = None,
         class_iou: float = 0.1,
     ) -> None:
-        from granvid.track.nrft import NRFTTracker
+        from granvid.track.registry import make_tracker
 
-        self.tracker = tracker if tracker is not None else NRFTTracker()
+        self.tracker = tracker if tracker is not None else make_tracker("nrft")
         if conceptualizer is None:  # the main job's default: its own tracks are the objects
             conceptualizer = Conceptualizer(ConceptConfig.tracks(), tracks_from=self.tracker)
         self.concept = conceptualizer

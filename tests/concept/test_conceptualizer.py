@@ -177,15 +177,17 @@ def test_objects_from_tracks_find_the_stop_and_the_start_and_nothing_else():
 @pytest.mark.slow
 def test_objects_from_tracks_find_both_changes_of_the_demo_scene():
     """``make demo``'s scene (``occlusion+sudden-change``, seed 0): the car stops at 51 behind
-    the pillar, where NRFT coasts it, and the walker turns at 76. Both are found (±2 frames)
-    and nothing else: the car's coasted boxes are corrected once it is seen again
-    (``bridge``); without that, its stop is lost."""
-    s, out = _run_tracks("occlusion+sudden-change", 0)
-    labelled = [e["frame"] for e in s.sudden_events]
-    changes = sorted(e.info["change_frame"] for e in _events(out))
-    assert labelled == [51, 76]
-    assert len(changes) == 2 and all(abs(c - f) <= 2 for c, f in zip(changes, labelled))
-    _, out = _run_tracks("occlusion+sudden-change", 0, bridge=False)
+    the pillar and the walker turns at 76. Both are found (±2 frames) and nothing else, with
+    NRFT's default preset (granular) and with the book's reading, which coasts the car there:
+    its coasted boxes are corrected once it is seen again (``bridge``); without that, its stop
+    is lost."""
+    for preset in (None, "book"):
+        s, out = _run_tracks("occlusion+sudden-change", 0, tracker_preset=preset)
+        labelled = [e["frame"] for e in s.sudden_events]
+        changes = sorted(e.info["change_frame"] for e in _events(out))
+        assert labelled == [51, 76]
+        assert len(changes) == 2 and all(abs(c - f) <= 2 for c, f in zip(changes, labelled))
+    _, out = _run_tracks("occlusion+sudden-change", 0, bridge=False, tracker_preset="book")
     assert not any(abs(e.info["change_frame"] - 51) <= 2 for e in _events(out))
 
 
@@ -269,7 +271,7 @@ def test_a_sudden_change_is_raised_from_seen_boxes_only(monkeypatch):
     def events(state):
         script = {t: [(1, 20 + 3 * min(t, 30), "moving" if t < 30 else state, 0)]
                   for t in range(50)}  # fmt: skip
-        monkeypatch.setattr(reg, "make_tracker", lambda name: _Scripted(script))
+        monkeypatch.setattr(reg, "make_tracker", lambda name, preset=None: _Scripted(script))
         cz = Conceptualizer(ConceptConfig.tracks(lifecycle=False))
         return [e for t in range(50)
                 for e in cz.update(Frame(t, t / 10, np.zeros((120, 320, 3), np.uint8))).events
@@ -327,7 +329,7 @@ def test_objects_come_and_go_as_new_and_end_events(monkeypatch):
         if t >= 30:  # id 3 appears inside the view and stays to the end
             rows.append((3, 200, "stopped", 30))
         script[t] = rows
-    monkeypatch.setattr(reg, "make_tracker", lambda name: _Scripted(script))
+    monkeypatch.setattr(reg, "make_tracker", lambda name, preset=None: _Scripted(script))
     cz = Conceptualizer(ConceptConfig.tracks())
     assert cz.config.lifecycle is True
     ev = [

@@ -122,12 +122,13 @@ def add_tracker_args(p: argparse.ArgumentParser, *, from_box: bool = False) -> N
     p.add_argument(
         "--preset",
         choices=sorted({name for names in PRESETS.values() for name in names}),
-        default="book",
-        help="book (default): every method's own settings (the book's method with the documented "
-        "decisions); granular: nrft's object evidence for real video (NRFTConfig.granular, "
-        "measured on every real dev sequence); crowd: nrft's setting for pedestrian crowds "
-        "(NRFTConfig.crowd, chosen on TUD-Campus); literal: re-sptmp's steps as printed "
-        "(RESpTmpConfig.literal)",
+        default=None,
+        help="default: granular for nrft, book for the others. granular: nrft's objects from "
+        "the granular segmenter, for real video (NRFTConfig.granular, measured on every real "
+        "dev sequence); book: the method's own settings (the book's method with the documented "
+        "decisions; for nrft NRFTConfig(), the book-literal reading); crowd: nrft's setting for "
+        "pedestrian crowds (NRFTConfig.crowd, chosen on TUD-Campus); literal: re-sptmp's steps "
+        "as printed (RESpTmpConfig.literal)",
     )
     add_clutter_arg(p)
     if not from_box:
@@ -168,12 +169,14 @@ def open_tracking(args: argparse.Namespace):  # noqa: ANN201 - (VideoSource, tra
     camera's motion and, with ``--stabilize``, registers the frames."""
     from granvid.io import open_source
     from granvid.segment.camera import Stabilized
-    from granvid.track.registry import make_tracker, needs_box, param_defaults
+    from granvid.track.registry import default_preset, make_tracker, needs_box, param_defaults
 
     box = getattr(args, "init_box", None) or getattr(args, "init_gt", None)
     if args.method is None:  # a box means one target from it; no box, every moving object
         args.method = "re-sptmp" if box else "nrft"
     params = parse_params(param_defaults(args.method), args.param)
+    if args.preset is None:  # summary.json and the notes name the preset that ran
+        args.preset = default_preset(args.method)
     start, stop = parse_frames(args.frames)
     height = args.height or None  # 0: the source's own size
     depth = getattr(args, "depth", None)
@@ -288,11 +291,10 @@ def track_notes(method: str, preset: str, frames: int, ids: int, moving: int, ne
         note = (f"{frames} frame(s) read; {method} needs at least {need} to label an object, "
                 "so no track could be made")  # fmt: skip
     elif method == "nrft" and not ids and moving:
-        hint = (
-            "; on real video try --preset granular (pedestrian crowds: --preset crowd)"
-            if preset == "book"
-            else ""
-        )
+        hint = {
+            "book": "; on real video try --preset granular (the default)",
+            "granular": "; for pedestrian crowds try --preset crowd",
+        }.get(preset, "")
         note = (
             f"nrft saw moving regions in {moving} of {frames} frames but confirmed no track "
             f"(no region moved consistently for P frames: see docs/results/ch4.md)"

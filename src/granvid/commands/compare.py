@@ -58,7 +58,7 @@ def run(args: argparse.Namespace) -> int:
     rows = []
     for method in methods:
         ns = argparse.Namespace(**{**vars(args), "method": method, "frames": None, "step": 1,
-                                   "param": None, "preset": "book"})  # fmt: skip
+                                   "param": None, "preset": None})  # fmt: skip
         if method not in FROM_BOX:
             ns.init_box = ns.init_gt = None
         src, tracker, _ = c.open_tracking(ns)

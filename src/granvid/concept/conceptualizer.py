@@ -11,8 +11,9 @@ stable id: ``new`` when an object is first classified ``SuddChng``, ``update`` w
 so, ``end`` after ``event_hold`` frames without (or when the object vanishes). With tracked
 objects (``objects="tracks"``) every object also has a life-cycle event (``label`` ``"object"``,
 ``lifecycle``): ``new`` on the first frame its tracker reports it, dated at the frame the tracker
-first saw it (its ``first_frame``, before the tracker confirmed it; ``cause`` ``entered`` at the
-frame's border, else ``appeared``), ``end`` when the tracker drops it for good, dated at the last
+first saw it (its ``first_frame``, before the tracker confirmed it; ``cause`` ``entered`` when
+its box there — NRFT's ``first_box`` — or its first reported box is at the frame's border, else
+``appeared``), ``end`` when the tracker drops it for good, dated at the last
 frame it was seen (``left`` / ``disappeared``; ``stream ended`` at :meth:`Conceptualizer.close`).
 The two kinds share one event-id counter. Highlight frames
 are those with an object of ``ME > 0.9``; the frames that need no further processing are the
@@ -112,7 +113,8 @@ class ConceptConfig:
     function picks the axis of motion (``"median"`` |component|, default, or ``"sum"``).
     ``objects``: what the moving objects are. ``"motion"`` (default): Algorithm 5's groups of
     motion granules. ``"tracks"`` (**[decision]**, :meth:`tracks` is the preset): the tracks of
-    ``tracker`` (any ``granvid track --method`` that needs no box), their displacements taken
+    ``tracker`` (any ``granvid track --method`` that needs no box) with ``tracker_preset``
+    (``None``: the method's default, ``granular`` for nrft), their displacements taken
     between the track's boxes, sampled at a spacing at which the track's speed spans ``jitter``
     px, a shift between boxes whose areas differ by more than ``1 / stable`` replaced by the
     window's median (:mod:`granvid.concept.tracks`); ``masks`` is ignored there, and the
@@ -161,6 +163,7 @@ class ConceptConfig:
     reversal_run: int | None = None
     objects: str = "motion"
     tracker: str = "nrft"
+    tracker_preset: str | None = None
     jitter: float = 2.0
     stable: float = 0.75
     lifecycle: bool | None = None
@@ -252,7 +255,8 @@ class Conceptualizer:
                 raise ParameterError(f"tracker {c.tracker!r} needs a first box; pick one of "
                                      "the unsupervised trackers")  # fmt: skip
             # the main job's tracker (its tracks come to update()), or one of our own
-            self._tracker = tracks_from if tracks_from is not None else make_tracker(c.tracker)
+            self._tracker = (tracks_from if tracks_from is not None
+                             else make_tracker(c.tracker, c.tracker_preset))  # fmt: skip
             self._motion = TrackMotion(c.P_max, c.jitter, c.stable, c.bridge, c.speed)
         self.config = c
         # the motion granules (objects="tracks" has none)
@@ -498,7 +502,13 @@ class Conceptualizer:
                     "change_frame": born, "last": fc.index, "box": t.box, "me": None,
                 }  # fmt: skip
                 self._next_event += 1
-                life["cause"] = "entered" if self._at_border(t.box, size) else "appeared"
+                # where the tracker first saw it (NRFT's first_box: before it was confirmed,
+                # a walker coming in is at the edge), else where it is reported first
+                first = t.diagnostics.get("first_box")
+                at = self._at_border(t.box, size) or (
+                    isinstance(first, Box) and self._at_border(first, size)
+                )
+                life["cause"] = "entered" if at else "appeared"
                 new.append(self._event(fc, t.id, life, "new", None))
             elif life is not None and seen:
                 life["last"], life["box"] = fc.index, t.box

@@ -61,7 +61,9 @@ class TrackFile:
                     "id": t.id,
                     "box": to_source(t.box, self.scale),
                     "state": t.state.value,
-                    **t.diagnostics,
+                    # a box among the diagnostics (NRFT's first_box) in the source's pixels too
+                    **{k: to_source(v, self.scale) if isinstance(v, Box) else v
+                       for k, v in t.diagnostics.items()},  # fmt: skip
                 }
             )
 

@@ -12,9 +12,13 @@ Whatever the method, the object returned has ``update(frame) -> list[Track]``:
 * from a first box (``init`` required): ``re-sptmp`` (book ch. 2), OpenCV's ``csrt`` and
   ``kcf``; the box starts the tracker on the first frame given (:class:`FromBox`).
 
-Presets: ``book`` (every method's defaults), ``granular`` (nrft: the granular object evidence
-for real video, :meth:`NRFTConfig.granular`), ``crowd`` (nrft: :meth:`NRFTConfig.crowd`),
-``literal`` (re-sptmp: :meth:`RESpTmpConfig.literal`). ``params`` are fields of the method's
+Presets: ``book`` (the method's config dataclass as it stands: the book's method with the
+documented decisions), ``granular`` (nrft: the granular object evidence for real video,
+:meth:`NRFTConfig.granular`), ``crowd`` (nrft: :meth:`NRFTConfig.crowd`), ``literal``
+(re-sptmp: :meth:`RESpTmpConfig.literal`). Without a preset each method takes its default one
+(:data:`DEFAULT_PRESETS`): ``granular`` for nrft (**[decision]**, since 2026-12-18: ahead of
+``book`` on every real dev sequence and after H.264, ``docs/results/ch4.md``), ``book`` for
+the others. ``params`` are fields of the method's
 config dataclass (nrft, re-sptmp, the rule bases, grdl) or keyword arguments of its
 constructor (the baselines), each named and typed by :func:`param_defaults`.
 """
@@ -35,6 +39,8 @@ __all__ = [
     "UNSUPERVISED",
     "RULE_BASES",
     "PRESETS",
+    "DEFAULT_PRESETS",
+    "default_preset",
     "FromBox",
     "make_tracker",
     "param_defaults",
@@ -46,11 +52,19 @@ RULE_BASES = ("prb", "ngrrb", "ru", "nrbfg")
 UNSUPERVISED = ("nrft", *RULE_BASES, "grdl", "mog2-norfair", "granular-norfair", "hog-norfair")
 FROM_BOX = ("re-sptmp", "csrt", "kcf")
 METHODS = UNSUPERVISED + FROM_BOX
-#: the presets each method has (``book`` is every method's defaults)
+#: the presets each method has (``book``: its config as it stands)
 PRESETS: dict[str, tuple[str, ...]] = {
     "nrft": ("book", "granular", "crowd"),
     "re-sptmp": ("book", "literal"),
 }
+#: the preset a method takes when none is named (module docstring); ``book`` elsewhere
+DEFAULT_PRESETS: dict[str, str] = {"nrft": "granular"}
+
+
+def default_preset(name: str) -> str:
+    """The preset ``name`` takes when none is given."""
+    check_choice("method", name, METHODS)
+    return DEFAULT_PRESETS.get(name, "book")
 
 
 def needs_box(name: str) -> bool:
@@ -129,19 +143,21 @@ class FromBox:
 
 def make_tracker(
     name: str,
-    preset: str = "book",
+    preset: str | None = None,
     params: Mapping[str, Any] | None = None,
     init: Box | None = None,
     *,
     self_correct: float | None = None,
     self_correct_index: str = "b",
 ) -> Any:
-    """Build the tracker ``name`` (module docstring). ``init`` is required by (and only taken
-    by) the from-box methods; ``self_correct`` (re-sptmp) re-tracks the frames whose b-index
-    exceeds it (book Fig. 5.3), or with ``self_correct_index="s"`` whose support index is below
-    it (:class:`~granvid.track.SelfCorrecting`)."""
+    """Build the tracker ``name`` (module docstring) with ``preset`` (``None``: the method's
+    :func:`default_preset`). ``init`` is required by (and only taken by) the from-box methods;
+    ``self_correct`` (re-sptmp) re-tracks the frames whose b-index exceeds it (book Fig. 5.3),
+    or with ``self_correct_index="s"`` whose support index is below it
+    (:class:`~granvid.track.SelfCorrecting`)."""
     check_choice("method", name, METHODS)
     presets = PRESETS.get(name, ("book",))
+    preset = default_preset(name) if preset is None else preset
     if preset not in presets:
         raise ParameterError(
             f"--preset {preset} does not apply to {name} (its presets: {', '.join(presets)})"

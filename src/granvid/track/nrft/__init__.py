@@ -5,6 +5,16 @@ and total occlusion.
 synthetic scenes, TUD-Campus, CDnet highway, OTB Crossing, the speed against MOG2, and the
 evidence behind each **[decision]** below — is in ``docs/results/ch4.md``.
 
+Two readings: :class:`NRFTConfig` as it stands (``NRFTConfig()``, the preset ``book``) is the
+book's method with the decisions below; :meth:`NRFTConfig.granular` (the preset ``granular``)
+takes the objects from the granular segmenter and joins an upright body's pieces. **[decision]**
+(2026-12-18) wherever NRFT is built by name — ``granvid track``, ``analyze``, ``watch``,
+``batch``, ``make_tracker("nrft")``, the conceptualizer's tracks — its default preset is
+``granular``: it is ahead of ``book`` on TUD-Campus, CDnet highway, OTB Crossing and the
+synthetic scenes after H.264, within 0.005 on the rendered synthetic scenes' mean, and it
+confirms walkers on TUD-Campus where ``book`` confirms none (``docs/results/ch4.md``).
+``NRFTTracker()`` with no config is the book's reading.
+
 The package: :mod:`~granvid.track.nrft.config` (every parameter), :mod:`~.filter` (steps 1–3),
 :mod:`~.motion` (step 4's granules), :mod:`~.entropy` (step 6), :mod:`~.tracker` (the
 per-frame algorithm and identities).
@@ -36,7 +46,8 @@ Per frame (Algorithm 3):
    (``κ ≥ beta``) lower approximation of the pixels off the long-horizon three-point
    background (:mod:`granvid.segment.granular`, the project's best foreground on CDnet),
    opened and closed as the foreground baselines do, the background then updated outside it
-   (not the default: ``docs/results/ch4.md`` has it on every dev sequence). **[decision]** (variable
+   (the default preset's, ``granular``; ``docs/results/ch4.md`` has it on every dev sequence).
+   **[decision]** (variable
    precision, ``upper_share``, default 0.7) a granule of ``U_c`` outside ``I_c`` stays in
    ``U_c`` only when at least that share of its pixels are off the background (the
    three-point band test, Eq. 2.8): a large ground or façade granule that a walker's legs

@@ -13,7 +13,9 @@ __all__ = ["NRFTConfig"]
 class NRFTConfig:
     """Every parameter of :class:`~granvid.track.nrft.NRFTTracker`; the steps named are those
     of the package docstring (:mod:`granvid.track.nrft`). Pixel values are at the processing
-    size (``granvid track`` and ``analyze`` process at 240 px height).
+    size (``granvid track`` and ``analyze`` process at 240 px height). The defaults below are
+    the book's reading (the preset ``book``); where NRFT is built by name (``granvid track``,
+    ``make_tracker("nrft")``) its default is :meth:`granular` (package docstring).
 
     Attributes
     ----------
@@ -199,7 +201,8 @@ class NRFTConfig:
         TUD-Campus, CDnet highway, OTB Crossing and the synthetic scenes (seeds 0–3): better
         than the defaults on all three real sequences; on the synthetic scenes 0.827 against
         the defaults' 0.832, two scenes (``multi``, ``sudden-change``) 0.03–0.04 behind, and
-        1.2–1.4× the defaults' time (``docs/results/ch4.md``), so not the default."""
+        1.2–1.4× the defaults' time; after H.264 0.726 against 0.704 (``docs/results/ch4.md``).
+        **[decision]** the default preset of NRFT built by name (package docstring)."""
         base = {
             "object_map": "granular",
             "join": 1,

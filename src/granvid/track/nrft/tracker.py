@@ -85,6 +85,7 @@ class _Track:
     model_px: np.ndarray | None = None  # the model's pixels (colour_granules="eq3.5")
     hits: int = 1
     born: int = 0  # frame it was spawned (a tentative track; confirmed later)
+    first_box: Box | None = None  # its box then
     missing: int = 0
     confirmed: bool = False
     state: TrackState = TrackState.MOVING
@@ -623,7 +624,7 @@ class NRFTTracker:
         box = Box.from_mask(region)
         if box is None:
             return
-        t = _Track(self._next_id, box, region, born=self.frame_index)
+        t = _Track(self._next_id, box, region, born=self.frame_index, first_box=box)
         self._next_id += 1
         t.corners.append(box.corners)
         t.path.append((box.x + box.w / 2, box.y + box.h / 2))
@@ -707,9 +708,9 @@ class NRFTTracker:
     def _public(self, t: _Track, low: np.ndarray, snr: float | None) -> Track:
         """The Track given out; its diagnostics: the frame's filter SNR (Eq. 4.7), the location
         roughness RÕ (Eq. 4.13) and, when step 6 ran, the mean ``EI_O``/``EI_B`` over the
-        region's granules and how many of them joined the object; ``first_frame``, the frame
-        it was spawned (before it was confirmed)."""
+        region's granules and how many of them joined the object; ``first_frame`` and
+        ``first_box``, the frame it was spawned (before it was confirmed) and its box there."""
         v = t.visible
         ap = Approximation(v & low, v) if v is not None and v.any() else None
-        diag = {"snr": snr, **t.diag, "first_frame": t.born}
+        diag = {"snr": snr, **t.diag, "first_frame": t.born, "first_box": t.first_box}
         return Track(t.id, t.box, t.state, ap, predicted_box=t.predicted, diagnostics=diag)
