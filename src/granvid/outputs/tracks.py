@@ -62,8 +62,10 @@ class TrackFile:
                     "box": to_source(t.box, self.scale),
                     "state": t.state.value,
                     # a box among the diagnostics (NRFT's first_box) in the source's pixels too
-                    **{k: to_source(v, self.scale) if isinstance(v, Box) else v
-                       for k, v in t.diagnostics.items()},  # fmt: skip
+                    **{
+                        k: to_source(v, self.scale) if isinstance(v, Box) else v
+                        for k, v in t.diagnostics.items()
+                    },  # fmt: skip
                 }
             )
 
