@@ -1,6 +1,7 @@
 """What holds on the real dev sequences (``docs/results/ch4.md``), so it cannot regress
-silently. The issue's goal — NRFT's defaults ahead of every baseline on TUD-Campus and the
-highway — is not met yet; these assert the measured standings instead."""
+silently. The issue's goal — NRFT's defaults (since 2026-12-18 the preset ``granular``) ahead of
+every baseline on TUD-Campus and the highway — is not met yet; these assert the measured
+standings instead."""
 
 import sys
 
@@ -45,33 +46,35 @@ def test_derived_highway_ground_truth_links_cars_over_frames(realdata):
 
 
 def test_highway_standings(realdata):
-    """At 240 px: granular-norfair 0.51 / 0.65, nrft 0.27 / 0.47, mog2-norfair 0.00 / 0.49."""
+    """At 240 px: granular-norfair 0.51 / 0.65, nrft (its default preset, granular) 0.44 /
+    0.60, mog2-norfair 0.00 / 0.49."""
     seq = realdata.cdnet(240)
     nrft, mog, gran = (_mota(seq, m) for m in ("nrft", "mog2-norfair", "granular-norfair"))
-    assert nrft[0] >= 0.25 and nrft[0] > mog[0] + 0.2
+    assert nrft[0] >= 0.40 and nrft[0] > mog[0] + 0.35
     assert gran[0] >= 0.45 and gran[1] >= 0.6  # the granular foreground's lead carries over
 
 
 def test_tud_campus_standings(realdata):
     """At 240 px: HOG people detector + Norfair −0.17 / 0.24 ahead of the blob trackers
-    (mog2 −0.88 / 0.18); nrft's defaults confirm no track (0 / 0)."""
+    (mog2 −0.88 / 0.18); nrft's default preset 0.003 / 0.148, its book reading no track."""
     seq = realdata.tud(240)
     hog, mog = _mota(seq, "hog-norfair"), _mota(seq, "mog2-norfair")
     assert hog[0] > mog[0] + 0.5 and hog[1] > mog[1]
 
 
 def test_granular_preset_holds_on_every_real_sequence(realdata):
-    """``--preset granular`` (NRFTConfig.granular) against the defaults, at 240 px, measured:
-    TUD-Campus 0.003 / 0.148 (defaults 0 / 0: no track), highway 0.441 / 0.601 (0.271 /
-    0.468), OTB Crossing found 0.133 (0.117). It is still below the best baseline on
-    TUD-Campus's IDF1 (hog-norfair 0.243) and on the highway (granular-norfair 0.508 / 0.653)."""
+    """NRFT's default preset, ``granular`` (NRFTConfig.granular), against the book's reading
+    (``--preset book``), at 240 px, measured: TUD-Campus 0.003 / 0.148 (book 0 / 0: no track),
+    highway 0.441 / 0.601 (0.271 / 0.468), OTB Crossing found 0.133 (0.117) — why it is the
+    default. It is still below the best baseline on TUD-Campus's IDF1 (hog-norfair 0.243) and
+    on the highway (granular-norfair 0.508 / 0.653)."""
     from ch4_real import score
 
     def run(seq, preset):
         return score(seq, lambda: make_tracker("nrft", preset))
 
     tud, hwy, cross = realdata.tud(240), realdata.cdnet(240), realdata.crossing(240)
-    t, h, c = run(tud, "granular"), run(hwy, "granular"), run(cross, "granular")
+    t, h, c = run(tud, None), run(hwy, None), run(cross, None)
     t0, h0, c0 = run(tud, "book"), run(hwy, "book"), run(cross, "book")
     assert t["IDF1"] >= 0.13 and t["MOTA"] > -0.167 and t["IDF1"] > t0["IDF1"] + 0.1
     assert h["MOTA"] >= 0.40 and h["IDF1"] >= 0.58 and h["MOTA"] > h0["MOTA"] + 0.1

@@ -164,6 +164,15 @@ class NRSFilter:
             self._share[need] = got[need]
         return self._share
 
+    def off_background(self) -> np.ndarray | None:
+        """Every granule's share of pixels off the three-point background (Eq. 2.8) on the last
+        frame — the inclusion degree ``κ`` of the granular segmenter's decision (its
+        variable-precision lower approximation is ``κ ≥ β``) — or ``None`` when the filter
+        keeps no background or the granules overlap."""
+        if self._share is None or self._fm is None or self._fm[0].indptr is not None:
+            return None
+        return self._shares(np.ones(self._share.size, np.bool_))
+
     @property
     def maps(self) -> list[tuple[np.ndarray, np.ndarray]]:
         """The ``P`` outputs ``(low(O_c), upp(O_c))``, ``c = 1..P``, of the last frame

@@ -290,8 +290,14 @@ class NRFTTracker:
         if self.config.object_map == "granular":
             # the granular segmenter's decision (segment/granular.py) on this frame's granules:
             # the variable-precision lower approximation of the pixels off the background
-            X = self._bg.changed(np.ascontiguousarray(img).reshape(-1, 3)).reshape(H, W)
-            gfg = self._gran.approximate(X, beta=self.config.beta)[0].lower
+            # (κ, each granule's share off the background: the filter's band shares, taken
+            # once for every granule; the same decision as approximating the changed pixels)
+            kappa = self.filter.off_background()
+            if kappa is not None:
+                gfg = (kappa >= self.config.beta)[self._gran.labels]
+            else:
+                X = self._bg.changed(np.ascontiguousarray(img).reshape(-1, 3)).reshape(H, W)
+                gfg = self._gran.approximate(X, beta=self.config.beta)[0].lower
             self._bg_pending = (img, gfg)  # selective update, as the segmenter's
             gfg = open_close(gfg) > 0
         elif self.config.background:
