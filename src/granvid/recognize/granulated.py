@@ -184,9 +184,8 @@ def _pooled(resp, windows: np.ndarray, k: int, N: int, ho: int, wo: int):  # noq
     pairs = np.unique(win * m + windows)  # each (window, granule) once
     w_of, g_of = np.divmod(pairs, m)
     vals = resp.index_select(0, torch.from_numpy(g_of))  # pairs × filters
-    first = np.flatnonzero(np.r_[True, w_of[1:] != w_of[:-1]])  # windows are sorted
-    if first.size and (np.diff(first) == 1).all() and len(pairs) == nwin:
-        out = vals  # one granule in every window
+    if len(pairs) == nwin:  # every window holds one granule: its response is the maximum
+        out = vals
     else:
         seg = torch.from_numpy(w_of).unsqueeze(1).expand(-1, resp.shape[1])
         out = torch.full((nwin, resp.shape[1]), -torch.inf, dtype=resp.dtype)
