@@ -772,7 +772,8 @@ def test_watch_cli_replays_a_file_and_rejects_bad_input(tmp_path, capsys):
 def test_watch_with_objects_from_tracks(tmp_path, capsys):
     """``watch --objects tracks --every-frame`` (the default objects): the live runner classes
     NRFT's tracks and raises the stop-go walker's stop and start (as ``conceptualize --objects
-    tracks`` does); ``--tracker`` with ``--objects motion`` is refused."""
+    tracks`` does), also with the book's reading (``--preset book``); ``--tracker`` or
+    ``--preset`` with ``--objects motion`` is refused."""
     from granvid.synth import make_scene
 
     scene = make_scene("stop-go", frames=110, seed=0)
@@ -786,10 +787,13 @@ def test_watch_with_objects_from_tracks(tmp_path, capsys):
     assert s["frames"] == 110 and s["events"] == 2, s
     assert all(any(abs(e - f) <= 2 for e in s["event_frames"]) for f in labelled), s
     assert s["object_events"] == {"new": 1, "end": 1}, s
-    rc, _, err = run(
-        capsys, "watch", str(tmp_path / "s"), "--objects", "motion", "--tracker", "nrft"
-    )
-    assert rc == 2 and "needs --objects tracks" in err
+    rc, _, err = run(capsys, "watch", str(tmp_path / "s"), "--speed", "8", "--every-frame",
+                     "--preset", "book", "-o", str(tmp_path / "wb"))  # fmt: skip
+    s = json.loads((tmp_path / "wb" / "summary.json").read_text())
+    assert rc == 0 and s["events"] == 2, (err, s)
+    for flag in (("--tracker", "nrft"), ("--preset", "book")):
+        rc, _, err = run(capsys, "watch", str(tmp_path / "s"), "--objects", "motion", *flag)
+        assert rc == 2 and "needs --objects tracks" in err
 
 
 def test_track_notices_a_moving_camera_and_stabilizes_on_request(tmp_path, capsys):

@@ -345,6 +345,8 @@ def test_mqtt_url_and_yaml_config(tmp_path):
         load_config(cfg)
     cfg.write_text("detect: {objects: tracks, tracker: granular-norfair}\n")
     assert load_config(cfg) == {"objects": "tracks", "tracker": "granular-norfair"}
+    cfg.write_text("detect: {tracker: nrft, preset: book}\n")
+    assert load_config(cfg) == {"tracker": "nrft", "preset": "book"}
     cfg.write_text("detect: {objects: pixels}\n")
     with pytest.raises(ParameterError, match="detect.objects"):
         load_config(cfg)

@@ -72,6 +72,12 @@ def configure(p: argparse.ArgumentParser) -> None:
         metavar="METHOD",
         help="with --objects tracks: a granvid track method without a box (nrft)",
     )
+    p.add_argument(
+        "--preset",
+        default=None,
+        help="with --objects tracks: the tracker's preset (default: its own, granular for "
+        "nrft; book: the book's reading), as granvid track --preset",
+    )
     p.add_argument("--db", help="SQLite event database: events, snapshots, live frames")
     p.add_argument("--db-max-age", type=float, metavar="DAYS", help="delete older events")
     p.add_argument("--db-max-mb", type=float, metavar="MB", help="keep the database this small")
@@ -100,7 +106,7 @@ def _settings(args: argparse.Namespace) -> dict:
         s.update(load_config(args.config))
     for k in ("source", "height", "fps", "gpio_pin", "led_ms", "mqtt", "mqtt_client_id",
               "webhook", "jsonl", "camera", "db", "db_max_age", "db_max_mb", "objects",
-              "tracker"):  # fmt: skip
+              "tracker", "preset"):  # fmt: skip
         v = getattr(args, k, None)
         if v is not None:
             s[k] = v
@@ -113,7 +119,7 @@ def _settings(args: argparse.Namespace) -> dict:
 
 def _concept(s: dict) -> dict:
     """The conceptualizer's settings (``ConceptConfig`` fields) from ``--objects`` /
-    ``--tracker`` or the YAML ``detect`` section."""
+    ``--tracker`` / ``--preset`` or the YAML ``detect`` section."""
     from granvid.errors import ParameterError
 
     # **[decision]** tracked objects by default, as ``granvid analyze``: their new / end events,
@@ -123,6 +129,10 @@ def _concept(s: dict) -> dict:
         if out["objects"] != "tracks":
             raise ParameterError("--tracker (detect.tracker) needs --objects tracks")
         out["tracker"] = s["tracker"]
+    if s.get("preset"):
+        if out["objects"] != "tracks":
+            raise ParameterError("--preset (detect.preset) needs --objects tracks")
+        out["tracker_preset"] = s["preset"]
     return out
 
 

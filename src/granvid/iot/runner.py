@@ -139,7 +139,7 @@ def load_config(path: str | Path) -> dict[str, Any]:
         webhook: {url: "http://hass.local:8123/api/webhook/granvid"}
         jsonl: {path: events.jsonl}
         database: {path: events.db, max_age_days: 30, max_mb: 500}   # granvid.store
-        detect: {height: 240, fps: 15, objects: tracks, tracker: nrft}   # objects: motion
+        detect: {height: 240, fps: 15, objects: tracks, tracker: nrft, preset: granular}
         cameras: {porch: {path: "rtsp://cam.local/stream1"}}   # one camera
 
     Returns the flat option names of ``granvid watch`` (command-line flags win over it).
@@ -171,7 +171,7 @@ def load_config(path: str | Path) -> dict[str, Any]:
         "webhook": {"url"},
         "jsonl": {"path"},
         "database": {"path", "max_age_days", "max_mb"},
-        "detect": {"height", "fps", "objects", "tracker"},
+        "detect": {"height", "fps", "objects", "tracker", "preset"},
     }
     known = {*fields, "cameras"}
     unknown = set(doc) - known
@@ -243,6 +243,8 @@ def load_config(path: str | Path) -> dict[str, Any]:
             out["objects"] = d["objects"]
         if "tracker" in d:
             out["tracker"] = text("detect", "tracker")
+        if "preset" in d:
+            out["preset"] = text("detect", "preset")
     if (c := doc.get("cameras")) is not None:
         if not isinstance(c, dict) or not c:
             raise ParameterError(f"{p}: cameras: expected a mapping name -> {{path: ...}}")
