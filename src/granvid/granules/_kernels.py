@@ -393,6 +393,53 @@ def off_band(x, a, b, c, i, E, sigma_min):  # pragma: no cover - compiled
 
 
 @njit(cache=True)
+def band_flags(x, a, b, c, E, sigma_min, flag):  # pragma: no cover - compiled
+    """``flag`` (``N·C`` bool) = each value of ``x`` (``N × C``) leaves its three-point band:
+    the test of :func:`off_band` a channel value at a time, in one flat loop the compiler
+    vectorizes (2× faster than a pixel at a time; a pixel is off when any of its ``C`` flags
+    is)."""
+    sixth = np.float32(1.0 / 6.0)
+    four = np.float32(4.0)
+    E = np.float32(E)
+    sigma_min = np.float32(sigma_min)
+    xf, af, bf, cf = x.ravel(), a.ravel(), b.ravel(), c.ravel()
+    for j in range(xf.size):
+        mu = (af[j] + four * bf[j] + cf[j]) * sixth
+        s = max((af[j] - cf[j]) * sixth, sigma_min)
+        flag[j] = abs(xf[j] - mu) - E * s > 0
+
+
+@njit(cache=True)
+def pixels_off(flag, C, out):  # pragma: no cover - compiled
+    """``out[i]`` (``N`` bool) = some of pixel ``i``'s ``C`` flags (:func:`band_flags`) is set."""
+    for i in range(out.size):
+        o = False
+        for k in range(C):
+            o |= flag[i * C + k]
+        out[i] = o
+
+
+@njit(cache=True)
+def granule_off_share(labels, n, flag, C):  # pragma: no cover - compiled
+    """Each of the ``n`` granules' share of pixels off the background from the flags of
+    :func:`band_flags` (``n`` float64): :func:`band_share` for every granule at once."""
+    off = np.zeros(n, np.int64)
+    cnt = np.zeros(n, np.int64)
+    for i in range(labels.size):
+        g = labels[i]
+        cnt[g] += 1
+        o = False
+        for k in range(C):
+            o |= flag[i * C + k]
+        off[g] += o
+    share = np.zeros(n, np.float64)
+    for g in range(n):
+        if cnt[g]:
+            share[g] = off[g] / cnt[g]
+    return share
+
+
+@njit(cache=True)
 def band_share(labels, want, x, a, b, c, E, sigma_min):  # pragma: no cover - compiled
     """For the granules flagged in ``want`` (``n`` bool) under flat ``labels``: the share of
     their pixels of ``x`` (``N × C``) off the three-point background (:func:`off_band`);

@@ -39,18 +39,20 @@ from numba import njit
 
 from granvid.errors import ParameterError
 from granvid.granules import SpatioColor
-from granvid.granules._kernels import off_band
+from granvid.granules._kernels import band_flags, pixels_off
 from granvid.types import Approximation, Frame, as_image, to_gray
 
 __all__ = ["GranularSegmenter", "ThreePointModel", "open_close"]
 
 
-@njit(cache=True)
-def _changed(x, a, b, c, E, sigma_min, out):  # pragma: no cover - compiled
+def _changed(x, a, b, c, E, sigma_min, out) -> None:
     """``out[i]`` = some channel of pixel ``i`` leaves its TPE band ``|x − μ| > E·σ`` (Eq. 2.8,
-    :func:`granvid.granules._kernels.off_band`)."""
-    for i in range(x.shape[0]):
-        out[i] = off_band(x, a, b, c, i, E, sigma_min)
+    :func:`granvid.granules._kernels.off_band`'s test, a channel value at a time:
+    :func:`~granvid.granules._kernels.band_flags`)."""
+    x = np.ascontiguousarray(x)
+    flag = np.empty(x.size, np.bool_)
+    band_flags(x, a, b, c, E, sigma_min, flag)
+    pixels_off(flag, x.shape[1], out)
 
 
 @njit(cache=True)

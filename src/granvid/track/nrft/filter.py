@@ -156,7 +156,12 @@ class NRSFilter:
             gran, frames = self._fm[0], self._fm[1]
             img = np.ascontiguousarray(frames[0]).reshape(-1, 3)
             bg = self.bg
-            if gran.indptr is None:
+            if gran.indptr is None and 2 * np.count_nonzero(need) > need.size:
+                # most granules: every value's test in one vectorized pass, then the counts
+                flag = np.empty(img.size, np.bool_)
+                K.band_flags(img, *bg.bands, bg.E, bg.sigma_min, flag)
+                got = K.granule_off_share(gran.labels.ravel(), gran.n, flag, img.shape[1])
+            elif gran.indptr is None:
                 got = K.band_share(gran.labels.ravel(), need, img, *bg.bands, bg.E, bg.sigma_min)
             else:  # overlapping granules: each granule's own pixels
                 off = bg.changed(img).reshape(gran.shape + (1,)).astype(np.float32)
