@@ -110,7 +110,7 @@ def test_quadtree_threshold_rules_and_reuse(real_frame):
     st.integers(0, 2**31 - 1),
     st.sampled_from([4, 8]),
     st.booleans(),
-    st.sampled_from([20.0, 60.0, 120.0]),
+    st.sampled_from([20.0, 60.0, 120.0, 12.5, 0.5]),
 )
 def test_spatio_color_matches_reference(h, w, seed, conn, overlap, thr):
     img = np.random.default_rng(seed).integers(0, 255, (h, w, 3)).astype(np.uint8)
@@ -120,6 +120,9 @@ def test_spatio_color_matches_reference(h, w, seed, conn, overlap, thr):
     np.testing.assert_array_equal(g.seeds, seeds)
     for k in range(g.n):
         assert set(np.flatnonzero(g.granule_mask(k))) == ref[k]
+    if not overlap:  # 8-bit RGB is compared in integers, float input in floats: the same
+        f = spatio_color(img.astype(np.float32), thr, connectivity=conn)
+        np.testing.assert_array_equal(f.labels, g.labels)
 
 
 def _connected_within(mask, seed_yx, conn):

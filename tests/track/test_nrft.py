@@ -415,6 +415,15 @@ def test_background_share_kernel_matches_the_band_test():
     assert 0.05 < off.mean() < 0.5 and 0 < ref[want].mean() < 1
     np.testing.assert_array_equal(share[want], ref[want])  # the same float32 test
     assert not share[~want].any()  # only the wanted granules are tested
+    # the vectorized form (a channel value at a time, then each pixel's flags ORed) is the
+    # per-pixel test of off_band exactly: the model's changed() and every granule's share
+    x = img.reshape(-1, 3)
+    per_pixel = np.array([K.off_band(x, *bg.bands, i, np.float32(bg.E), np.float32(bg.sigma_min))
+                          for i in range(H * W)])  # fmt: skip
+    np.testing.assert_array_equal(off, per_pixel)
+    flag = np.empty(x.size, np.bool_)
+    K.band_flags(x, *bg.bands, bg.E, bg.sigma_min, flag)
+    np.testing.assert_array_equal(K.granule_off_share(lab, g.n, flag, 3), ref)
 
 
 @pytest.mark.parametrize(
