@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 
 import cv2
 import numpy as np
+from numba import njit
 from scipy.optimize import linear_sum_assignment
 
 from granvid.errors import ParameterError
@@ -40,37 +41,81 @@ def stacked_groups(
     and ``filled(rows, cols)`` says the gap between them (those rows, the shared columns) is
     the object's too. ``stats`` is ``n × 5`` (x, y, w, h, area; a zero area is no region);
     returns each label's group label (``n``, the smallest label of its group), joined
-    transitively on the grown boxes."""
+    transitively on the grown boxes.
+
+    Greedy, in label order: the first pair ``(a, b)`` (``a < b`` among the regions still
+    apart) that is one object is joined into ``a``'s grown box, and the search starts again
+    (compiled, :func:`_stack_scan`). ``filled`` is asked at most once per pair of boxes: its
+    answer depends on them alone."""
     n = len(stats)
-    root = np.arange(n)
-    box = stats[:, :4].astype(np.float64).copy()
-    alive = [k for k in range(1, n) if stats[k, 4] > 0]
-    changed = True
-    while changed:
-        changed = False
-        for a in range(len(alive)):
-            for b in range(a + 1, len(alive)):
-                i, j = alive[a], alive[b]
-                x1, y1, w1, h1 = box[i]
-                x2, y2, w2, h2 = box[j]
+    root = np.arange(n, dtype=np.int64)
+    box = np.ascontiguousarray(stats[:, :4], np.float64)
+    alive = np.flatnonzero(stats[:, 4] > 0).astype(np.int64)
+    alive = alive[alive > 0]
+    m = len(alive)
+    # ``filled``'s answers per pair of regions (by their rank in ``alive``): −1 not asked
+    # since either box last grew
+    rank = np.zeros(n, np.int64)
+    rank[alive] = np.arange(m)
+    answer = np.full((m, m) if filled is not None else (1, 1), -1, np.int8)
+    ask = np.zeros(6, np.int64)
+    while True:
+        m = _stack_scan(box, alive, m, root, float(overlap), float(gap), float(fill_gap),
+                        filled is not None, rank, answer, ask)  # fmt: skip
+        if ask[0] < 0:
+            return root
+        i, j, r0, r1, c0, c1 = (int(v) for v in ask)
+        answer[rank[i], rank[j]] = bool(filled(slice(r0, r1), slice(c0, c1)))  # type: ignore[misc]
+
+
+@njit(cache=True)
+def _stack_scan(
+    box, alive, m, root, overlap, gap, fill_gap, fill, rank, answer, ask
+):  # pragma: no cover - compiled
+    """The greedy joins of :func:`stacked_groups` on ``alive[:m]`` (labels, in order) until
+    no pair joins (``ask[0] = −1``) or a pair needs ``filled``'s answer, not yet in ``answer``
+    (``ask`` = its labels, rows and columns); returns the new ``m``."""
+    while True:
+        joined = False
+        for a in range(m):
+            i = alive[a]
+            x1, y1, w1, h1 = box[i, 0], box[i, 1], box[i, 2], box[i, 3]
+            for b in range(a + 1, m):
+                j = alive[b]
+                x2, y2, w2, h2 = box[j, 0], box[j, 1], box[j, 2], box[j, 3]
                 c0, c1 = max(x1, x2), min(x1 + w1, x2 + w2)
                 if c1 - c0 < overlap * min(w1, w2):
                     continue
                 r0, r1 = min(y1 + h1, y2 + h2), max(y1, y2)  # the rows between them
                 if r1 - r0 > gap * max(h1, h2):
-                    if filled is None or r1 - r0 > fill_gap * max(h1, h2):
+                    if not fill or r1 - r0 > fill_gap * max(h1, h2):
                         continue
-                    if not filled(slice(int(r0), int(r1)), slice(int(c0), int(c1))):
+                    ans = answer[rank[i], rank[j]]
+                    if ans < 0:
+                        ask[0], ask[1] = i, j
+                        ask[2], ask[3], ask[4], ask[5] = int(r0), int(r1), int(c0), int(c1)
+                        return m
+                    if ans == 0:
                         continue
                 X, Y = min(x1, x2), min(y1, y2)
-                box[i] = (X, Y, max(x1 + w1, x2 + w2) - X, max(y1 + h1, y2 + h2) - Y)
-                root[root == j] = i
-                del alive[b]
-                changed = True
+                box[i, 0], box[i, 1] = X, Y
+                box[i, 2], box[i, 3] = max(x1 + w1, x2 + w2) - X, max(y1 + h1, y2 + h2) - Y
+                for k in range(root.size):
+                    if root[k] == j:
+                        root[k] = i
+                for k in range(b, m - 1):
+                    alive[k] = alive[k + 1]
+                m -= 1
+                if fill:  # the grown box's answers are stale
+                    answer[rank[i], :] = -1
+                    answer[:, rank[i]] = -1
+                joined = True
                 break
-            if changed:
+            if joined:
                 break
-    return root
+        if not joined:
+            ask[0] = -1
+            return m
 
 
 @dataclass
