@@ -189,6 +189,54 @@ def test_stacked_pieces_of_an_upright_body_are_one_object():
     assert got.tolist() == [0, 1, 2, 3, 4] and asked == []
 
 
+def _stacked_reference(stats, overlap, gap, fill_gap=0.0, filled=None):
+    """The greedy joins of ``stacked_groups`` as its docstring states them, pair by pair."""
+    root, box = np.arange(len(stats)), stats[:, :4].astype(float)
+    alive = [k for k in range(1, len(stats)) if stats[k, 4] > 0]
+    while True:
+        pairs = ((i, j) for a, i in enumerate(alive) for j in alive[a + 1 :])
+        for i, j in pairs:
+            (x1, y1, w1, h1), (x2, y2, w2, h2) = box[i], box[j]
+            c0, c1 = max(x1, x2), min(x1 + w1, x2 + w2)
+            r0, r1, tall = min(y1 + h1, y2 + h2), max(y1, y2), max(h1, h2)
+            if c1 - c0 < overlap * min(w1, w2):
+                continue
+            if r1 - r0 > gap * tall and (
+                filled is None
+                or r1 - r0 > fill_gap * tall
+                or not filled(slice(int(r0), int(r1)), slice(int(c0), int(c1)))
+            ):
+                continue
+            X, Y = min(x1, x2), min(y1, y2)
+            box[i] = (X, Y, max(x1 + w1, x2 + w2) - X, max(y1 + h1, y2 + h2) - Y)
+            root[root == j] = i
+            alive.remove(j)
+            break
+        else:
+            return root
+
+
+def test_stacked_groups_join_as_the_greedy_pairwise_rule():
+    from granvid.track.nrft.tracker import stacked_groups
+
+    rng = np.random.default_rng(7)
+    for _ in range(300):
+        n = int(rng.integers(1, 30))
+        stats = np.column_stack([rng.integers(0, 200, n), rng.integers(0, 150, n),
+                                 rng.integers(1, 30, n), rng.integers(1, 50, n),
+                                 rng.integers(0, 3, n) * 50])  # fmt: skip
+        stats[0] = 0
+        ov, gp, fg = rng.uniform(0.3, 1.0), rng.uniform(0.0, 0.5), rng.uniform(0.0, 1.5)
+
+        def filled(rows, cols):  # some gaps filled, a fixed answer per gap
+            return (rows.start * 7 + rows.stop * 3 + cols.start * 5 + cols.stop) % 3 == 0
+
+        want = _stacked_reference(stats, ov, gp)
+        assert stacked_groups(stats, ov, gp).tolist() == want.tolist()
+        want = _stacked_reference(stats, ov, gp, fg, filled)
+        assert stacked_groups(stats, ov, gp, fill_gap=fg, filled=filled).tolist() == want.tolist()
+
+
 def test_consistent_corners_count():
     # two corners move steadily by 2 px/frame, the other two jitter by ±6 px: |ℵ_V| reached by
     # all four corners is the jittering corners' (3 of 5 shifts match the latest), by two
