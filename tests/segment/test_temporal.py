@@ -144,6 +144,28 @@ def test_three_point_model_window_and_restart():
     assert not m.changed(img.reshape(-1, 3)).any()
 
 
+def test_three_point_step_is_the_quantile_rule_on_every_channel_count():
+    from granvid.segment.granular import ThreePointModel
+
+    rng = np.random.default_rng(5)
+    for C in (1, 3, 4):
+        m = ThreePointModel(warmup=0, eta=1.5)
+        x0 = rng.integers(0, 256, (500, C)).astype(np.uint8)
+        m.update(x0, np.zeros(500, bool))
+        for _ in range(5):  # the rule in numpy: x ← x + η(q − [v < x]), c ≤ b ≤ a, frozen kept
+            x = rng.integers(0, 256, (500, C)).astype(np.uint8)
+            frozen = rng.random(500) < 0.3
+            a, b, c = (v.copy() for v in m.bands)
+            eta, v = np.float32(1.5), x.astype(np.float32)
+            b2 = b + eta * (np.float32(0.5) - (v < b))
+            c2 = np.minimum(c + eta * (np.float32(m.q_lo) - (v < c)), b2)
+            a2 = np.maximum(a + eta * (np.float32(m.q_hi) - (v < a)), b2)
+            m.update(x, frozen)
+            for got, new, old in zip(m.bands, (a2, b2, c2), (a, b, c)):
+                np.testing.assert_array_equal(got[~frozen], new[~frozen].astype(np.float32))
+                np.testing.assert_array_equal(got[frozen], old[frozen])
+
+
 def test_tpe_window_equals_the_full_frame_test():
     rng = np.random.default_rng(3)
     frames = rng.integers(0, 256, (8, 30, 40), dtype=np.uint8)
