@@ -381,7 +381,7 @@ class NRFTTracker:
             root = stacked_groups(stats, c.stack_overlap, c.stack_gap, fill_gap=c.fill_gap,
                                   filled=filled if fill else None)  # fmt: skip
             if (root != np.arange(n)).any():
-                lab = root[lab].astype(lab.dtype)
+                lab = root.astype(lab.dtype)[lab]
                 stats = K.masked_label_stats(lab, omap, n)
         dets = [k for k in range(1, n) if stats[k, cv2.CC_STAT_AREA] >= self.config.min_area]
         dboxes = np.array(
@@ -554,9 +554,15 @@ class NRFTTracker:
         out = [np.zeros(H * W, bool) for _ in ts]
         if ri.size == 0:
             return [o.reshape(H, W) for o in out]
-        gids, inv, size = np.unique(
-            self._gran.labels.ravel()[ri], return_inverse=True, return_counts=True
-        )
+        # the region's granules (ascending), each pixel's index among them and their sizes in
+        # the region: ``np.unique(..., return_inverse, return_counts)`` by table, not by sort
+        gl = self._gran.labels.ravel()[ri]
+        rank = np.zeros(self._gran.n + 1, np.int64)
+        rank[gl + 1] = 1
+        gids = np.flatnonzero(rank[1:])
+        rank = np.cumsum(rank)
+        inv = rank[gl]
+        size = np.bincount(inv, minlength=gids.size)
         card = self.config.cardinality
         csr = self._gran.csr() if card == "overlapping" else None
         scores = np.empty((len(ts), size.size))
