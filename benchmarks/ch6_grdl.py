@@ -118,9 +118,9 @@ def inference(weights: str | None) -> None:
         for _ in range(3):
             for g in GRANULES:
                 m = GrNet(g, arch=arch)
-                m.probabilities(crops.x[:64])
+                m.probabilities(crops.x[:64], crops.aspect[:64])
                 t0 = time.perf_counter()
-                m.probabilities(crops.x)
+                m.probabilities(crops.x, crops.aspect)
                 best[g] = min(best[g], 1000 * (time.perf_counter() - t0) / len(crops))
         for g in GRANULES:
             acc = "—"

@@ -22,7 +22,8 @@ class Brightness:
     def __init__(self):
         self.crops = 0
 
-    def probabilities(self, crops):
+    def probabilities(self, crops, aspects):
+        assert len(aspects) == len(crops)  # each crop's box shape goes with it
         self.crops += len(crops)
         p = np.zeros((len(crops), len(CLASSES)), np.float32)
         bright = crops.reshape(len(crops), -1).mean(axis=1) > 128

@@ -40,7 +40,7 @@ def test_crops_have_exact_labels_and_sources(crops):
 
 def test_a_tiny_training_run_recognizes_held_back_scenes(crops):
     # trained on seeds 0-1 for 10 epochs, tested on seed 2 (measured: 0.850; pixel level 0.706,
-    # 3×3 windows 0.932, quadtree 0.779)
+    # 3×3 windows 0.932, quadtree 0.779; with the box shape, aspect=True, 0.626)
     a, b = crops
     model = GrNet("spatio-color")
     losses = train(model, a, epochs=10, seed=0)
@@ -54,7 +54,7 @@ def test_a_tiny_training_run_recognizes_held_back_scenes(crops):
 def test_same_seed_same_weights_and_weights_round_trip(crops, tmp_path):
     a, b = crops
     small = a.select(np.arange(len(a)) < 200)
-    m1, m2 = GrNet("windows"), GrNet("windows")
+    m1, m2 = GrNet("windows", aspect=True), GrNet("windows", aspect=True)
     train(m1, small, epochs=1, seed=5)
     train(m2, small, epochs=1, seed=5)
     for (k, v1), v2 in zip(m1.state_dict().items(), m2.state_dict().values()):
@@ -62,24 +62,54 @@ def test_same_seed_same_weights_and_weights_round_trip(crops, tmp_path):
     p = save_weights(m1, tmp_path / "w.pt")
     back = load_weights(p)
     assert back.granules == "windows"
-    assert (back.predict(b.x[:50])[0] == m1.predict(b.x[:50])[0]).all()
+    assert back.aspect
+    assert (
+        back.predict(b.x[:50], b.aspect[:50])[0] == m1.predict(b.x[:50], b.aspect[:50])[0]
+    ).all()
     assert load_weights(p, "pixels").granules == "pixels"  # the same layer, ungranulated
 
 
 def test_the_alexnet_first_layer_round_trips_and_pools_on_granules(crops, tmp_path):
     a, b = crops
-    m = GrNet("spatio-color", arch="alexnet")
+    m = GrNet("spatio-color", arch="alexnet", aspect=True)
     assert m.first.conv.weight.shape == (96, 3, 11, 11)  # AlexNet's first layer, stride 1
     train(m, a.select(np.arange(len(a)) < 64), epochs=1, seed=0)
     back = load_weights(save_weights(m, tmp_path / "a.pt"))
     assert back.arch == "alexnet"
-    assert np.array_equal(back.probabilities(b.x[:20]), m.probabilities(b.x[:20]))
+    a20 = b.aspect[:20]
+    assert np.array_equal(back.probabilities(b.x[:20], a20), m.probabilities(b.x[:20], a20))
     # the granulated path (first layer pooled on its granules) is the layer's full map pooled
     x, g = m.tensor(b.x[:20]), m.granulate(b.x[:20])
     with torch.no_grad():
-        assert torch.allclose(m(x, g), m.body(m.first(x, g)), atol=1e-5)
+        full = m.head(torch.cat([m.body(m.first(x, g)), torch.from_numpy(a20)[:, None]], 1))
+        assert torch.allclose(m(x, g, a20), full, atol=1e-5)
     with pytest.raises(ParameterError, match="arch"):
         GrNet(arch="vgg")
+
+
+def test_the_box_shape_input_is_what_tells_identical_crops_apart(tmp_path):
+    from granvid.recognize.data import Crops
+
+    rng = np.random.default_rng(0)
+    x = np.repeat(rng.integers(0, 256, (1, 32, 32, 3), dtype=np.uint8), 120, axis=0)
+    y = np.where(np.arange(120) % 2 == 0, 1, 2)  # persons tall, vehicles wide: same pixels
+    tall = Crops(x, y, np.full(120, "s", dtype=object), aspect=np.where(y == 1, 0.9, -0.7))
+    with_shape, image_only = GrNet("pixels", aspect=True), GrNet("pixels")
+    for m in (with_shape, image_only):
+        train(m, tall, epochs=15, seed=0)
+    assert evaluate(with_shape, tall)["accuracy"] == 1.0
+    assert evaluate(image_only, tall)["accuracy"] <= 0.5  # it cannot: the crops are the same
+    with pytest.raises(ParameterError, match="box aspect"):
+        with_shape.probabilities(x[:3])
+    # a weights file written before the switch (no "aspect", the classifier in the body) is
+    # the image-only network
+    old = {("body.9." + k[5:] if k.startswith("head.") else k): v
+           for k, v in image_only.state_dict().items()}  # fmt: skip
+    torch.save({"format": "granvid-grnet-1", "classes": list(CLASSES), "granules": "pixels",
+                "state": old}, tmp_path / "old.pt")  # fmt: skip
+    back = load_weights(tmp_path / "old.pt")
+    assert not back.aspect
+    assert np.array_equal(back.probabilities(x[:5]), image_only.probabilities(x[:5]))
 
 
 def test_missing_corrupt_and_foreign_weights(tmp_path):

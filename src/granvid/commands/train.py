@@ -41,6 +41,9 @@ def configure(p: argparse.ArgumentParser) -> None:
     p.add_argument("--arch", default="small", choices=("small", "alexnet"),
                    help="the network: small (3×3 first layer, the shipped one) or alexnet (the "
                    "book's 96 × 11×11 first layer)")  # fmt: skip
+    p.add_argument("--aspect", action="store_true",
+                   help="the network also takes each crop's box shape log(h/w) beside its pixels "
+                   "(default: the image only, as the shipped weights)")  # fmt: skip
     p.add_argument("--epochs", type=int, default=12, help="training epochs")
     p.add_argument("--lr", type=float, default=3e-3, help="Adam's learning rate")
     p.add_argument("--seed", type=int, default=0, help="random seed (same seed, same weights)")
@@ -88,8 +91,10 @@ def run(args: argparse.Namespace) -> int:
     crops = Crops.concat(parts)
     test = np.array([held_back(s) for s in crops.source.astype(str)])
     tr, te = crops.select(~test), crops.select(test & ~crops.augmented)
-    model = (load_weights(args.weights, args.granules) if args.weights
-             else GrNet(args.granules, seed=args.seed, arch=args.arch))  # fmt: skip
+    if args.weights:
+        model = load_weights(args.weights, args.granules)
+    else:
+        model = GrNet(args.granules, seed=args.seed, arch=args.arch, aspect=args.aspect)
     log = lambda m: print(f"train: {m}", file=sys.stderr)  # noqa: E731
     synthetic = np.char.startswith(tr.source.astype(str), "synthetic")
     weights = out / "weights.pt"
@@ -100,7 +105,8 @@ def run(args: argparse.Namespace) -> int:
         save_weights(model, weights)
 
     base = {"command": "train", "source": args.data or "synthetic", "output": str(out),
-            "granules": args.granules, "arch": model.arch, "epochs": args.epochs,
+            "granules": args.granules, "arch": model.arch, "aspect": model.aspect,
+            "epochs": args.epochs,
             "seed": args.seed,
             "augment": args.augment, "train_crops": len(tr), "test_crops": len(te)}  # fmt: skip
     try:

@@ -463,6 +463,7 @@ SUMMARY_KEYS: dict[str, str] = {
     "scenes": "frames per described scene, e.g. street, outdoor (granvid describe)",
     "granules": "the recognizer's first-layer granulation (granvid train)",
     "arch": "the recognizer's network: small or alexnet (granvid train)",
+    "aspect": "the recognizer also takes each crop's box shape log(h/w) (granvid train)",
     "epochs": "training epochs (granvid train)",
     "epochs_done": "whole epochs whose weights were saved before an interrupt (granvid train)",
     "augment": "extra crops per object from moved, rescaled boxes (granvid train --augment)",

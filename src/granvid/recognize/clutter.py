@@ -67,10 +67,10 @@ class TrackLabels:
 
     def update(self, img: np.ndarray, objects: Iterable[tuple[int, Box]], index: int) -> None:
         """Recognize the ``(id, box)`` objects that are due at frame ``index``."""
-        from granvid.recognize.data import crop
+        from granvid.recognize.data import aspect, crop
 
         H, W = img.shape[:2]
-        due, crops = [], []
+        due, crops, shapes = [], [], []
         for tid, box in objects:
             if tid in self._last and index - self._last[tid] < self.every:
                 continue
@@ -79,9 +79,10 @@ class TrackLabels:
                 continue
             due.append(tid)
             crops.append(crop(img, b.as_array()))
+            shapes.append(aspect(b.as_array()))
         if not due:
             return
-        p = self.model.probabilities(np.stack(crops))
+        p = self.model.probabilities(np.stack(crops), np.asarray(shapes, np.float32))
         for tid, pk in zip(due, p):
             self._sum[tid] = self._sum.get(tid, 0.0) + pk
             self._n[tid] = self._n.get(tid, 0) + 1

@@ -13,8 +13,9 @@ labels, each tagged with the sequence it comes from (to split by sequence, not b
   that touch no ground-truth box (any kind).
 
 Each crop is the box padded by ``pad`` of its size on every side, clipped to the frame and
-resized to ``size × size`` (``cv2.INTER_AREA``). Frames are read at 240 px height, as the
-trackers process them.
+resized to ``size × size`` (``cv2.INTER_AREA``), which loses the box's shape; each crop also
+keeps its box's :func:`aspect` (``log(h / w)``), which the network takes beside the pixels.
+Frames are read at 240 px height, as the trackers process them.
 """
 
 from __future__ import annotations
@@ -28,7 +29,7 @@ import numpy as np
 
 from granvid.errors import ParameterError, SourceError
 
-__all__ = ["CLASSES", "Crops", "crop", "synthetic_crops", "real_crops"]
+__all__ = ["CLASSES", "Crops", "aspect", "crop", "synthetic_crops", "real_crops"]
 
 #: the recognizer's classes, in output order
 CLASSES = ("background", "person", "vehicle", "clutter")
@@ -41,22 +42,30 @@ HIGHWAY_SPLIT = 760
 class Crops:
     """``x``: ``N × size × size × 3`` uint8 RGB; ``y``: class index (:data:`CLASSES`);
     ``source``: the sequence (or synthetic scene and seed) each crop comes from;
-    ``augmented``: the crop is one of the ``augment`` extras (never tested on)."""
+    ``augmented``: the crop is one of the ``augment`` extras (never tested on); ``aspect``:
+    each crop's box :func:`aspect` (0, a square, when not given)."""
 
     x: np.ndarray
     y: np.ndarray
     source: np.ndarray
     augmented: np.ndarray | None = None
+    aspect: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         if self.augmented is None:
             self.augmented = np.zeros(len(self.y), bool)
+        if self.aspect is None:
+            self.aspect = np.zeros(len(self.y), np.float32)
+        self.aspect = np.asarray(self.aspect, np.float32)
+        if len(self.aspect) != len(self.y):
+            raise ParameterError(f"{len(self.aspect)} aspects for {len(self.y)} crops")
 
     def __len__(self) -> int:
         return len(self.y)
 
     def select(self, mask: np.ndarray) -> Crops:
-        return Crops(self.x[mask], self.y[mask], self.source[mask], self.augmented[mask])
+        return Crops(self.x[mask], self.y[mask], self.source[mask], self.augmented[mask],
+                     self.aspect[mask])  # fmt: skip
 
     def counts(self) -> dict[str, int]:
         return {c: int((self.y == k).sum()) for k, c in enumerate(CLASSES)}
@@ -66,7 +75,7 @@ class Crops:
         ps = [p for p in parts if len(p)]
         if not ps:
             raise ParameterError("no crops to train or test on")
-        fields = ("x", "y", "source", "augmented")
+        fields = ("x", "y", "source", "augmented", "aspect")
         return Crops(*(np.concatenate([getattr(p, f) for p in ps]) for f in fields))
 
 
@@ -80,6 +89,12 @@ def crop(img: np.ndarray, box: Sequence[float], size: int = 32, pad: float = 0.1
         raise ParameterError(f"box {tuple(box)} has no pixels in a {W}×{H} frame")
     return cv2.resize(np.ascontiguousarray(img[y0:y1, x0:x1]), (size, size),
                       interpolation=cv2.INTER_AREA)  # fmt: skip
+
+
+def aspect(box: Sequence[float]) -> float:
+    """``log(h / w)`` of an ``x y w h`` box (sides below one pixel count as one): 0 for a
+    square, > 0 tall (a person), < 0 wide (a car seen from the side)."""
+    return float(np.log(max(float(box[3]), 1.0) / max(float(box[2]), 1.0)))
 
 
 def _backgrounds(rng, boxes: np.ndarray, W: int, H: int, k: int) -> list[np.ndarray]:
@@ -117,7 +132,7 @@ def _from_frames(frames, size, seed, source, min_side, augment=0) -> Crops:
     ``augment`` k, each object also gives k crops of jittered boxes (:func:`_jittered`, half
     of them mirrored) and each frame k more backgrounds."""
     rng = np.random.default_rng(seed)
-    xs, ys, aug = [], [], []
+    xs, ys, aug, asp = [], [], [], []
     for img, objects, every in frames:
         H, W = img.shape[:2]
         for box, cls in objects:
@@ -125,6 +140,7 @@ def _from_frames(frames, size, seed, source, min_side, augment=0) -> Crops:
                 xs.append(crop(img, box, size))
                 ys.append(cls)
                 aug.append(False)
+                asp.append(aspect(box))
                 for k in range(augment):
                     b = _jittered(rng, np.asarray(box, float), W, H)
                     if min(b[2], b[3]) < 2:
@@ -133,15 +149,17 @@ def _from_frames(frames, size, seed, source, min_side, augment=0) -> Crops:
                     xs.append(c[:, ::-1] if k % 2 == 0 else c)
                     ys.append(cls)
                     aug.append(True)
+                    asp.append(aspect(b))
         bgs = _backgrounds(rng, np.asarray(every, float).reshape(-1, 4), W, H, 1 + augment)
         for k, b in enumerate(bgs):
             xs.append(crop(img, b, size, pad=0.0))
             ys.append(0)
             aug.append(k > 0)
+            asp.append(aspect(b))
     n = len(ys)
     x = np.stack(xs) if xs else np.zeros((0, size, size, 3), np.uint8)
     return Crops(x, np.asarray(ys, np.int64), np.full(n, source, dtype=object),
-                 np.asarray(aug, bool))  # fmt: skip
+                 np.asarray(aug, bool), np.asarray(asp, np.float32))  # fmt: skip
 
 
 def synthetic_crops(

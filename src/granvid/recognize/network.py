@@ -13,6 +13,16 @@ connected classifier"), on ``32 × 32`` RGB crops, ``arch`` (**[switch]**):
   average → linear. Its first layer is where the network's work is, which is where the book's
   saving lies: granulated, it costs a fraction of the pixel-level network.
 
+``aspect`` (**[switch]**, beyond SPEC §6.2; off by default): the classifier also takes the
+box's shape, ``log(h / w)`` (:func:`~granvid.recognize.data.aspect`), beside the 64 pooled
+features — every crop is resized to a square, so without it a walker's tall box and a car's
+wide one reach the network with the same shape. Measured over seeds 0–2
+(``docs/results/ch6.md``): OTB Crossing's walker, the only real person sequence held back, is
+recognized in 0.34 of his crops on average against 0.17, overall held-back accuracy 0.933
+against 0.925, but background recall 0.906 against 0.943 and, with seed 0 (the shipped
+weights' seed), the walker in 0.17 of his crops against 0.27 — so the shipped network stays
+image-only and ``granvid train --aspect`` trains the other.
+
 Granulated, the first layer's max-pooling is taken on its granules
 (:class:`~granvid.recognize.granulated.GranulatedConv2d`, ``pool``; the same numbers).
 ``granules`` picks the first layer's
@@ -61,16 +71,23 @@ SHIPPED = Path(__file__).with_name("grnet.pt")
 
 
 class GrNet(nn.Module):
-    """The recognizer (module docstring). ``model(x, granulations)``: logits of ``x``
-    (``N × 3 × 32 × 32`` float, :meth:`tensor`); :meth:`predict` takes uint8 crops."""
+    """The recognizer (module docstring). ``model(x, granulations, aspect)``: logits of ``x``
+    (``N × 3 × 32 × 32`` float, :meth:`tensor`) whose boxes have ``aspect`` (``N`` floats,
+    :func:`~granvid.recognize.data.aspect`; read only with ``aspect=True``); :meth:`predict`
+    takes uint8 crops."""
 
     def __init__(
-        self, granules: str = "spatio-color", thr: float = 30.0, seed: int = 0, arch: str = "small"
+        self,
+        granules: str = "spatio-color",
+        thr: float = 30.0,
+        seed: int = 0,
+        arch: str = "small",
+        aspect: bool = False,
     ) -> None:
         super().__init__()
         check_choice("granules", granules, GRANULES)
         check_choice("arch", arch, ARCHS)
-        self.granules, self.thr, self.arch = granules, float(thr), arch
+        self.granules, self.thr, self.arch, self.aspect = granules, float(thr), arch, bool(aspect)
         with torch.random.fork_rng():  # the initial weights are the seed's, global state kept
             torch.manual_seed(seed)
             self._build()
@@ -85,9 +102,9 @@ class GrNet(nn.Module):
             rest = (nn.Conv2d(96, 64, 3, padding=1), nn.ReLU(), nn.MaxPool2d(2),
                     nn.Conv2d(64, 64, 3, padding=1), nn.ReLU())  # fmt: skip
         self.body = nn.Sequential(
-            nn.ReLU(), nn.MaxPool2d(self.pool), *rest,
-            nn.AdaptiveAvgPool2d(1), nn.Flatten(), nn.Linear(64, len(CLASSES)),
+            nn.ReLU(), nn.MaxPool2d(self.pool), *rest, nn.AdaptiveAvgPool2d(1), nn.Flatten(),
         )  # fmt: skip
+        self.head = nn.Linear(64 + self.aspect, len(CLASSES))
 
     @staticmethod
     def tensor(crops: np.ndarray):  # noqa: ANN205 - a torch tensor
@@ -106,27 +123,48 @@ class GrNet(nn.Module):
         qt = Quadtree()
         return [qt(c.mean(axis=2)) for c in crops]
 
-    def forward(self, x, granulations: list[Granulation] | None = None):  # noqa: ANN001, ANN201
+    def forward(  # noqa: ANN201 - a torch tensor
+        self,
+        x,
+        granulations: list[Granulation] | None = None,
+        aspect=None,  # noqa: ANN001
+    ):
         if granulations is None:
-            return self.body(self.first.conv(x))
-        # the first layer max-pooled on its granules, then its ReLU (they commute): body[2:]
-        # is what follows the ReLU and the pooling of the pixel-level path
-        h = torch.relu(self.first(x, granulations, pool=self.pool))
-        return self.body[2:](h)
+            h = self.body(self.first.conv(x))
+        else:
+            # the first layer max-pooled on its granules, then its ReLU (they commute):
+            # body[2:] is what follows the ReLU and the pooling of the pixel-level path
+            h = self.body[2:](torch.relu(self.first(x, granulations, pool=self.pool)))
+        if self.aspect:
+            if aspect is None:
+                raise ParameterError("this network also takes each crop's box aspect")
+            a = torch.as_tensor(np.asarray(aspect, np.float32)).reshape(-1, 1)
+            h = torch.cat([h, a], dim=1)
+        return self.head(h)
 
-    def probabilities(self, crops: np.ndarray, batch: int = 256) -> np.ndarray:
-        """Softmax class probabilities (``N × len(CLASSES)``) of uint8 crops."""
+    def probabilities(
+        self, crops: np.ndarray, aspects: np.ndarray | None = None, batch: int = 256
+    ) -> np.ndarray:
+        """Softmax class probabilities (``N × len(CLASSES)``) of uint8 crops whose boxes have
+        ``aspects`` (``N`` floats, :func:`~granvid.recognize.data.aspect`; needed when the
+        network takes them)."""
+        if self.aspect and (aspects is None or len(aspects) != len(crops)):
+            raise ParameterError("this network also takes each crop's box aspect: give aspects")
         self.eval()
         out = [np.zeros((0, len(CLASSES)), np.float32)]
         with torch.no_grad():
             for i in range(0, len(crops), batch):
                 c = crops[i : i + batch]
-                out.append(torch.softmax(self(self.tensor(c), self.granulate(c)), dim=1).numpy())
+                a = None if aspects is None else aspects[i : i + batch]
+                out.append(torch.softmax(self(self.tensor(c), self.granulate(c), a), dim=1).numpy())
         return np.concatenate(out)
 
-    def predict(self, crops: np.ndarray, batch: int = 256) -> tuple[np.ndarray, np.ndarray]:
-        """Class index and softmax score of each uint8 crop."""
-        p = self.probabilities(crops, batch)
+    def predict(
+        self, crops: np.ndarray, aspects: np.ndarray | None = None, batch: int = 256
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Class index and softmax score of each uint8 crop (``aspects`` as
+        :meth:`probabilities`)."""
+        p = self.probabilities(crops, aspects, batch)
         return p.argmax(axis=1), p.max(axis=1, initial=0.0)
 
 
@@ -151,6 +189,7 @@ def train(
     torch.manual_seed(seed)
     rng = np.random.default_rng(seed)
     x, y = model.tensor(crops.x), torch.from_numpy(crops.y)
+    asp = crops.aspect
     grans = model.granulate(crops.x)
     counts = np.bincount(crops.y, minlength=len(CLASSES)).astype(float)
     w = np.where(counts > 0, counts.sum() / np.maximum(counts, 1) / (counts > 0).sum(), 0.0)
@@ -165,7 +204,7 @@ def train(
             idx = order[i : i + batch]
             g = None if grans is None else [grans[j] for j in idx]
             opt.zero_grad()
-            loss = loss_fn(model(x[idx], g), y[idx])
+            loss = loss_fn(model(x[idx], g, asp[idx]), y[idx])
             loss.backward()
             opt.step()
             tot += float(loss.detach()) * len(idx)
@@ -183,7 +222,7 @@ def evaluate(model: GrNet, crops: Crops) -> dict:
     """Accuracy, each class's recall (``None`` when the class is absent) and the confusion
     matrix (rows: truth, columns: predicted) on ``crops``; ``ms_per_crop`` of inference."""
     t0 = time.perf_counter()
-    pred, _ = model.predict(crops.x)
+    pred, _ = model.predict(crops.x, crops.aspect)
     ms = 1000 * (time.perf_counter() - t0) / max(len(crops), 1)
     k = len(CLASSES)
     conf = np.bincount(crops.y * k + pred, minlength=k * k).reshape(k, k)
@@ -202,7 +241,8 @@ def save_weights(model: GrNet, path: str | Path) -> Path:
     p.parent.mkdir(parents=True, exist_ok=True)
     tmp = p.with_name(p.name + ".part")
     torch.save({"format": _FORMAT, "granules": model.granules, "thr": model.thr,
-                "arch": model.arch, "classes": list(CLASSES), "state": model.state_dict()},
+                "arch": model.arch, "aspect": model.aspect, "classes": list(CLASSES),
+                "state": model.state_dict()},
                tmp)  # fmt: skip
     os.replace(tmp, p)
     return p
@@ -225,9 +265,13 @@ def load_weights(path: str | Path, granules: str | None = None) -> GrNet:
     arch = doc.get("arch", "small")  # files written before the switch are the small network
     if arch not in ARCHS:
         raise FormatError(f"{p}: unknown network {arch!r} (known: {', '.join(ARCHS)})")
-    model = GrNet(granules or doc["granules"], doc.get("thr", 30.0), arch=arch)
+    aspect = bool(doc.get("aspect", False))  # files written before the switch: image only
+    model = GrNet(granules or doc["granules"], doc.get("thr", 30.0), arch=arch, aspect=aspect)
+    state = dict(doc["state"])
+    last = f"body.{len(model.body)}."  # there, before the switch, the classifier's layer
+    state = {("head." + k[len(last) :] if k.startswith(last) else k): v for k, v in state.items()}
     try:
-        model.load_state_dict(doc["state"])
+        model.load_state_dict(state)
     except (RuntimeError, KeyError) as e:
         raise FormatError(
             f"{p}: weights do not fit the network ({str(e).splitlines()[0]})"
