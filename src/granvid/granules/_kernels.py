@@ -89,14 +89,27 @@ def grow_color_crisp(
     nk = 8 if conn8 else 4
     Wp = W + 2
     taken = np.int32(2147483647)
-    for i in range(plab.size):
+    # the border taken, the inside free and the image copied in one pass (a pass that marks
+    # everything taken first, and a copy over a run-time channel count, took 3× as long)
+    for i in range(Wp):
         plab[i] = taken
+        plab[(H + 1) * Wp + i] = taken
     for y in range(H):
-        row = (y + 1) * Wp + 1
+        row = (y + 1) * Wp
+        plab[row] = taken
+        plab[row + W + 1] = taken
         for x in range(W):
-            plab[row + x] = -1
-            for c in range(C):
-                imgp[row + x, c] = img[y * W + x, c]
+            plab[row + 1 + x] = -1
+        base = y * W
+        if C == 3:
+            for x in range(W):
+                imgp[row + 1 + x, 0] = img[base + x, 0]
+                imgp[row + 1 + x, 1] = img[base + x, 1]
+                imgp[row + 1 + x, 2] = img[base + x, 2]
+        else:
+            for x in range(W):
+                for c in range(C):
+                    imgp[row + 1 + x, c] = img[base + x, c]
     offp = np.array([-Wp, Wp, -1, 1, -Wp - 1, -Wp + 1, Wp - 1, Wp + 1], np.int64)
     ti = np.int32(np.ceil(thr))
     sv = np.empty(C, np.float32)
