@@ -58,6 +58,24 @@ def test_stats_match_numpy(rng):
     assert sorted(pixels[indptr[k] : indptr[k + 1]]) == sorted(np.flatnonzero(g.labels == k))
 
 
+def test_granule_means_of_two_frames_and_the_background_in_one_pass(rng):
+    from granvid.granules._kernels import mean_labels_tpe
+
+    x, y = (rng.integers(0, 256, (30, 40, 3)).astype(np.uint8) for _ in range(2))
+    g = spatio_color(x, 30)
+    b = rng.uniform(0, 255, (1200, 3)).astype(np.float32)
+    a, c = b + rng.uniform(0, 9, b.shape).astype(np.float32), b - 3
+    flat = [v.reshape(-1, 3) for v in (x, y)]
+    got = mean_labels_tpe(g.labels.ravel(), g.n, *flat, a, b, c, True)  # 8-bit sums in ints
+    assert np.array_equal(got, mean_labels_tpe(g.labels.ravel(), g.n, *flat, a, b, c))
+    mu = (a + np.float32(4) * b + c).astype(np.float64)
+    for k in range(0, g.n, max(1, g.n // 25)):
+        m = g.labels.ravel() == k
+        np.testing.assert_array_equal(got[0, k], flat[0][m].mean(0))
+        np.testing.assert_array_equal(got[1, k], flat[1][m].mean(0))
+        np.testing.assert_allclose(got[2, k], mu[m].sum(0) / (6 * m.sum()), rtol=1e-12)
+
+
 @settings(max_examples=40, deadline=None)
 @given(
     st.integers(2, 12),

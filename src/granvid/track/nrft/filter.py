@@ -64,7 +64,8 @@ class NRSFilter:
         if bands is not None and P >= 1 and gran.indptr is None and img.shape[2] == 3:
             # the hot path: f_t, f_{t−1} and the background in one compiled pass
             flat = [np.ascontiguousarray(f).reshape(H * W, 3) for f in frames[:2]]
-            m0, m1, bmean = K.mean_labels_tpe(gran.labels.ravel(), gran.n, *flat, *bands)
+            ints = all(f.dtype == np.uint8 for f in flat)
+            m0, m1, bmean = K.mean_labels_tpe(gran.labels.ravel(), gran.n, *flat, *bands, ints)
             means = [m0, m1]
         else:
             means = gran.means(*frames[: min(self.config.object_maps + 1, P + 1)])
