@@ -239,7 +239,7 @@ class Approximation:
             raise ParameterError(
                 f"lower {self.lower.shape} and upper {self.upper.shape} masks differ in shape"
             )
-        if np.any(self.lower & ~self.upper):
+        if (self.lower > self.upper).any():  # lower ∧ ¬upper somewhere, in one pass
             raise ParameterError("lower approximation must be contained in the upper one")
 
     @property
