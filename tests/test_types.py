@@ -41,6 +41,25 @@ def test_iou_matrix_matches_scalar(rng):
             assert m[i, j] == pytest.approx(Box(*a[i]).iou(Box(*b[j])))
 
 
+def test_iou_matrix_is_the_clipped_overlap_over_the_union(rng):
+    # the compiled kernel against the expression it replaced, degenerate boxes included
+    def numpy_iou(a, b):
+        ax1, ay1 = a[:, :1] + a[:, 2:3], a[:, 1:2] + a[:, 3:4]
+        iw = np.clip(np.minimum(ax1, b[:, 0] + b[:, 2]) - np.maximum(a[:, :1], b[:, 0]), 0, None)
+        ih = np.clip(np.minimum(ay1, b[:, 1] + b[:, 3]) - np.maximum(a[:, 1:2], b[:, 1]), 0, None)
+        area_a = np.clip(a[:, 2:3], 0, None) * np.clip(a[:, 3:4], 0, None)
+        union = area_a + np.clip(b[:, 2], 0, None) * np.clip(b[:, 3], 0, None) - iw * ih
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return np.where(union > 0, iw * ih / union, 0.0)
+
+    for _ in range(200):
+        a, b = rng.uniform(-20, 80, (9, 4)), rng.uniform(-20, 80, (4, 4))
+        a[::3, 2], b[::2, 3] = 0.0, -5.0  # empty and negative sides
+        np.testing.assert_array_equal(iou_matrix(a, b), numpy_iou(a, b))
+    assert iou_matrix(np.zeros((0, 4)), b).shape == (0, 4)
+    assert iou_matrix([1, 2, 3, 4], [[1, 2, 3, 4]]).tolist() == [[1.0]]
+
+
 def test_approximation_roughness_and_boundary():
     low = np.zeros((4, 4), bool)
     up = np.zeros((4, 4), bool)

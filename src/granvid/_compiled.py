@@ -18,3 +18,22 @@ def gray_u8(img, out):  # pragma: no cover - compiled
             r = np.float32(img[y, x, 0]) * w0
             g = np.float32(img[y, x, 1]) * w1
             out[y, x] = (r + g) + np.float32(img[y, x, 2]) * w2
+
+
+@njit(cache=True)
+def iou_xywh(a, b, out):  # pragma: no cover - compiled
+    """``out[i, j]`` = IoU of boxes ``a[i]`` and ``b[j]`` (``x y w h`` float64 rows), in
+    :func:`granvid.types.iou_matrix`'s order of operations: the overlap's sides and the areas
+    clipped at 0, the union ``(area_a + area_b) − inter``, 0 where the union is not positive."""
+    for i in range(a.shape[0]):
+        ax0, ay0 = a[i, 0], a[i, 1]
+        ax1, ay1 = ax0 + a[i, 2], ay0 + a[i, 3]
+        area_a = max(a[i, 2], 0.0) * max(a[i, 3], 0.0)
+        for j in range(b.shape[0]):
+            bx0, by0 = b[j, 0], b[j, 1]
+            bx1, by1 = bx0 + b[j, 2], by0 + b[j, 3]
+            iw = max(min(ax1, bx1) - max(ax0, bx0), 0.0)
+            ih = max(min(ay1, by1) - max(ay0, by0), 0.0)
+            inter = iw * ih
+            union = area_a + max(b[j, 2], 0.0) * max(b[j, 3], 0.0) - inter
+            out[i, j] = inter / union if union > 0 else 0.0
