@@ -153,6 +153,10 @@ class NRSFilter:
         """Each granule's share of pixels off the background (the three-point band test,
         Eq. 2.8), computed for the granules of ``which`` not yet known; NaN for the others."""
         need = which & np.isnan(self._share)
+        if need.any() and self.config.object_map == "granular":
+            # the tracker takes every granule's share of this frame (:meth:`off_background`):
+            # all of them in one vectorized pass, not these first and the rest again
+            need = np.isnan(self._share)
         if need.any():
             gran, frames = self._fm[0], self._fm[1]
             img = np.ascontiguousarray(frames[0]).reshape(-1, 3)
