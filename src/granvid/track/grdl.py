@@ -213,13 +213,13 @@ class GrDLTracker:
         if t is None:
             return ob, np.ones((H, W), bool)
         changed_g = hi > t
-        still = ~changed_g[g.labels]
+        still = ~np.take(changed_g, g.labels)
         if self._seg is None:
             obj = changed_g & (size <= c.max_granule * H * W)
             if c.beta > 0:  # variable precision: the share of the granule's pixels that changed
                 hit = np.bincount(g.labels.ravel(), weights=(delta > t).ravel(), minlength=g.n)
                 obj &= hit > c.beta * size
-            ob = obj[g.labels]
+            ob = np.take(obj, g.labels)
         return ob, still
 
     def _background(self, img_gray: np.ndarray, still: np.ndarray) -> None:

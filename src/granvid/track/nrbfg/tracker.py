@@ -512,7 +512,7 @@ class RuleBaseTracker:
         dec, cer, cov = self.rules.apply(codes)
         # one gather: 0 background, 1 object, 2 object by a certain rule
         state = (dec & cov).view(np.uint8) + (dec & cov & (cer >= 1.0)).view(np.uint8)
-        px = state[labels]
+        px = np.take(state, labels)  # the same gather as state[labels], faster
         obj, certain = px > 0, px > 1
         info["coverage"] = float(cov.mean())
         if rec is None and c.variant != "ngrrb":
