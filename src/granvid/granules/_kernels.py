@@ -452,17 +452,35 @@ def pixels_off(flag, C, out):  # pragma: no cover - compiled
 @njit(cache=True)
 def granule_off_share(labels, n, flag, C):  # pragma: no cover - compiled
     """Each of the ``n`` granules' share of pixels off the background from the flags of
-    :func:`band_flags` (``n`` float64): :func:`band_share` for every granule at once."""
+    :func:`band_flags` (``n`` float64): :func:`band_share` for every granule at once. The
+    counts run in registers along a granule's pixel runs (as :func:`mean_labels_tpe`)."""
     off = np.zeros(n, np.int64)
     cnt = np.zeros(n, np.int64)
-    for i in range(labels.size):
-        g = labels[i]
-        cnt[g] += 1
-        o = False
-        for k in range(C):
-            o |= flag[i * C + k]
-        off[g] += o
     share = np.zeros(n, np.float64)
+    N = labels.size
+    if N == 0:
+        return share
+    g0 = labels[0]
+    r = 0
+    o_run = 0
+    for i in range(N + 1):
+        g = labels[i] if i < N else -1
+        if g != g0:
+            cnt[g0] += r
+            off[g0] += o_run
+            r = 0
+            o_run = 0
+            g0 = g
+            if i == N:
+                break
+        r += 1
+        if C == 3:
+            o_run += flag[3 * i] | flag[3 * i + 1] | flag[3 * i + 2]
+        else:
+            o = False
+            for k in range(C):
+                o |= flag[i * C + k]
+            o_run += o
     for g in range(n):
         if cnt[g]:
             share[g] = off[g] / cnt[g]
