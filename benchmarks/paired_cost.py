@@ -10,7 +10,8 @@ within the repetition; the median over the repetitions is reported, with the bes
 CDnet highway 470-589 and TUD-Campus, at 240 px, one thread (``granvid.bench.single_thread``).
 Methods: NRFT with its default preset (``granular``), ``--preset book``, and the main job's
 tracking and conceptualization (``ConceptConfig.tracks()``, what ``granvid analyze`` runs
-besides the trust indices).
+besides the trust indices), and chapter 7 on its own with the book's motion granules
+(``granvid conceptualize``'s default).
 """
 
 from __future__ import annotations
@@ -32,6 +33,7 @@ METHODS = {
     "nrft (default, granular)": lambda: make_tracker("nrft"),
     "nrft --preset book": lambda: make_tracker("nrft", "book"),
     "tracks + concept (analyze without trust)": lambda: Conceptualizer(ConceptConfig.tracks()),
+    "concept, motion granules (granvid conceptualize)": lambda: Conceptualizer(ConceptConfig()),
 }
 
 
