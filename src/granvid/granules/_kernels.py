@@ -335,6 +335,17 @@ def mean_labels(labels, vals, n):  # pragma: no cover - compiled
     return out
 
 
+@njit(cache=True, inline="always")
+def _add_run(s, g, s0, s1, s2, s3, s4, s5):  # pragma: no cover - compiled
+    """Add one pixel run's six sums to row ``g`` of ``s`` (:func:`mean_labels_tpe`)."""
+    s[g, 0] += s0
+    s[g, 1] += s1
+    s[g, 2] += s2
+    s[g, 3] += s3
+    s[g, 4] += s4
+    s[g, 5] += s5
+
+
 @njit(cache=True)
 def mean_labels_tpe(labels, n, x, y, a, b, c, ints=False):  # pragma: no cover - compiled
     """Per-granule means of two 3-channel images ``x``, ``y`` (``N × 3``, any real dtype) and
@@ -361,19 +372,9 @@ def mean_labels_tpe(labels, n, x, y, a, b, c, ints=False):  # pragma: no cover -
         if g != g0:
             cnt[g0] += r
             if ints:
-                si[g0, 0] += s0
-                si[g0, 1] += s1
-                si[g0, 2] += s2
-                si[g0, 3] += s3
-                si[g0, 4] += s4
-                si[g0, 5] += s5
+                _add_run(si, g0, s0, s1, s2, s3, s4, s5)
             else:
-                s[g0, 0] += s0
-                s[g0, 1] += s1
-                s[g0, 2] += s2
-                s[g0, 3] += s3
-                s[g0, 4] += s4
-                s[g0, 5] += s5
+                _add_run(s, g0, s0, s1, s2, s3, s4, s5)
             s[g0, 6] += s6
             s[g0, 7] += s7
             s[g0, 8] += s8
