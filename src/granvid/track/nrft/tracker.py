@@ -49,7 +49,7 @@ def stacked_groups(
     answer depends on them alone."""
     n = len(stats)
     root = np.arange(n, dtype=np.int64)
-    box = np.ascontiguousarray(stats[:, :4], np.float64)
+    box = np.array(stats[:, :4], np.float64)  # grown in place: the caller's stats stay
     alive = np.flatnonzero(stats[:, 4] > 0).astype(np.int64)
     alive = alive[alive > 0]
     m = len(alive)
