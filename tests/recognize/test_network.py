@@ -150,6 +150,10 @@ def test_train_command_on_the_real_dev_data(tmp_path, capsys):
     assert load_weights(out / "weights.pt").granules == "spatio-color"
     assert main(["train", "-o", str(tmp_path / "b"), "--weights", str(tmp_path / "x.pt")]) == 1
     assert "no such weights file" in capsys.readouterr().err
+    assert s["aspect"] is False
+    args = ["train", "-o", str(tmp_path / "c"), "--weights", str(out / "weights.pt"), "--aspect"]
+    assert main(args) == 2  # a bad parameter: the file's network takes no box shape
+    assert "image-only network" in capsys.readouterr().err
 
 
 def test_interrupted_training_keeps_the_last_whole_epoch(crops, tmp_path, monkeypatch):

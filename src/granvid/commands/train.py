@@ -81,6 +81,13 @@ def run(args: argparse.Namespace) -> int:
 
     torch.set_num_threads(1)  # reproducible: the same seed gives the same weights
     t0 = time.perf_counter()
+    if args.weights:  # before the crops: a wrong file is said at once
+        model = load_weights(args.weights, args.granules)
+        if args.aspect and not model.aspect:
+            raise ParameterError(f"--aspect: {args.weights} holds an image-only network; "
+                                 "train one with --aspect from scratch")  # fmt: skip
+    else:
+        model = GrNet(args.granules, seed=args.seed, arch=args.arch, aspect=args.aspect)
     out = c.output_folder(args)
     parts = [synthetic_crops(augment=args.augment)]
     if args.data:
@@ -91,10 +98,6 @@ def run(args: argparse.Namespace) -> int:
     crops = Crops.concat(parts)
     test = np.array([held_back(s) for s in crops.source.astype(str)])
     tr, te = crops.select(~test), crops.select(test & ~crops.augmented)
-    if args.weights:
-        model = load_weights(args.weights, args.granules)
-    else:
-        model = GrNet(args.granules, seed=args.seed, arch=args.arch, aspect=args.aspect)
     log = lambda m: print(f"train: {m}", file=sys.stderr)  # noqa: E731
     synthetic = np.char.startswith(tr.source.astype(str), "synthetic")
     weights = out / "weights.pt"
