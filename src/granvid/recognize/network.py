@@ -143,7 +143,7 @@ class GrNet(nn.Module):
         return self.head(h)
 
     def probabilities(
-        self, crops: np.ndarray, aspects: np.ndarray | None = None, batch: int = 256
+        self, crops: np.ndarray, aspects: np.ndarray | None = None, *, batch: int = 256
     ) -> np.ndarray:
         """Softmax class probabilities (``N × len(CLASSES)``) of uint8 crops whose boxes have
         ``aspects`` (``N`` floats, :func:`~granvid.recognize.data.aspect`; needed when the
@@ -160,11 +160,11 @@ class GrNet(nn.Module):
         return np.concatenate(out)
 
     def predict(
-        self, crops: np.ndarray, aspects: np.ndarray | None = None, batch: int = 256
+        self, crops: np.ndarray, aspects: np.ndarray | None = None, *, batch: int = 256
     ) -> tuple[np.ndarray, np.ndarray]:
         """Class index and softmax score of each uint8 crop (``aspects`` as
         :meth:`probabilities`)."""
-        p = self.probabilities(crops, aspects, batch)
+        p = self.probabilities(crops, aspects, batch=batch)
         return p.argmax(axis=1), p.max(axis=1, initial=0.0)
 
 
