@@ -14,7 +14,8 @@ labels, each tagged with the sequence it comes from (to split by sequence, not b
 
 Each crop is the box padded by ``pad`` of its size on every side, clipped to the frame and
 resized to ``size × size`` (``cv2.INTER_AREA``), which loses the box's shape; each crop also
-keeps its box's :func:`aspect` (``log(h / w)``), which the network takes beside the pixels.
+keeps its box's :func:`aspect` (``log(h / w)``), which the network can take beside the pixels
+(``GrNet(aspect=True)``, ``granvid train --aspect``).
 Frames are read at 240 px height, as the trackers process them.
 """
 
