@@ -90,6 +90,24 @@ def time_ms(fn: Callable[[], object], *, repeat: int = 3, per: int = 1) -> float
     return 1000.0 * best / per
 
 
+def paired_ms(
+    fn: Callable[[], object], frames: Sequence[np.ndarray], *, repeat: int = 5
+) -> tuple[float, float]:
+    """``fn()``'s and MOG2's cost per frame (ms) on ``frames``, measured in pairs: each of the
+    ``repeat`` rounds runs MOG2 (:func:`mog2_ms`, one pass) and then ``fn`` once, and the round
+    whose ratio is the median gives both numbers. On a shared host the speed drifts within
+    seconds (MOG2 ran at 1.2 and 2.2 ms a frame in two rows of one run), so the two taken a
+    minute apart, each as a best of N, can disagree by a third; a pair sees the same host."""
+    pairs = []
+    for _ in range(repeat):
+        mog = mog2_ms(frames, repeat=1)
+        t0 = time.perf_counter()
+        fn()
+        pairs.append((1000.0 * (time.perf_counter() - t0) / len(frames), mog))
+    pairs.sort(key=lambda p: p[0] / p[1])
+    return pairs[len(pairs) // 2]
+
+
 def mog2_ms(frames: Sequence[np.ndarray], *, repeat: int = 3) -> float:
     """MOG2's cost per frame (ms) on ``frames`` (RGB or gray), default OpenCV parameters with
     shadow detection off, a fresh model each repeat."""

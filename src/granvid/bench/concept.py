@@ -1,9 +1,10 @@
 """Per-frame cost of conceptualization (ch. 7) at 320×240 vs MOG2 on the same frames, and the
-pipeline of ``granvid analyze`` (NRFT + conceptualization + trust)."""
+pipeline of ``granvid analyze`` (NRFT + conceptualization + trust); each row paired with MOG2
+(:func:`granvid.bench.paired_ms`)."""
 
 from __future__ import annotations
 
-from granvid.bench import Row, mog2_ms, single_thread, suite, time_ms
+from granvid.bench import Row, paired_ms, single_thread, suite
 
 
 @suite("concept")
@@ -18,7 +19,6 @@ def bench_concept(n: int = 120) -> list[Row]:
         for scenario in ("sudden-change", "random-motion"):
             scene = make_scene(scenario, frames=n, seed=0)
             frames = [Frame(t, t / 15, scene.render(t)[0]) for t in range(n)]
-            mog = mog2_ms([f.image for f in frames])
 
             def concept(frames=frames) -> None:
                 cz = Conceptualizer()
@@ -26,13 +26,11 @@ def bench_concept(n: int = 120) -> list[Row]:
                     cz.update(f)
 
             concept()  # compile / load the numba cache
-            rows.append(
-                Row("concept", "conceptualizer", "320x240", n, time_ms(concept, repeat=3, per=n),
-                    mog, f"synthetic {scenario}")
-            )  # fmt: skip
+            ms, mog = paired_ms(concept, [f.image for f in frames])
+            rows.append(Row("concept", "conceptualizer", "320x240", n, ms, mog,
+                            f"synthetic {scenario}"))  # fmt: skip
         scene = make_scene("occlusion+sudden-change", frames=n, seed=6)
         frames = [Frame(t, t / 15, scene.render(t)[0]) for t in range(n)]
-        mog = mog2_ms([f.image for f in frames])
 
         def pipeline() -> None:
             a = Analyzer()
@@ -40,10 +38,9 @@ def bench_concept(n: int = 120) -> list[Row]:
                 a.update(f)
 
         pipeline()
-        rows.append(
-            Row("concept", "analyze (nrft+concept+trust)", "320x240", n,
-                time_ms(pipeline, repeat=2, per=n), mog, "synthetic occlusion+sudden-change")
-        )  # fmt: skip
+        ms, mog = paired_ms(pipeline, [f.image for f in frames])
+        rows.append(Row("concept", "analyze (nrft+concept+trust)", "320x240", n, ms, mog,
+                        "synthetic occlusion+sudden-change"))  # fmt: skip
         rows += _real_rows()
     return rows
 
@@ -62,7 +59,6 @@ def _real_rows() -> list[Row]:
         return []
     with open_source(root, height=240, start=469, stop=589) as src:
         frames = list(src)
-    mog = mog2_ms([f.image for f in frames])
     size = f"{frames[0].image.shape[1]}x{frames[0].image.shape[0]}"
     rows = []
     for what, make in (("analyze (nrft+concept+trust)", Analyzer),
@@ -75,6 +71,6 @@ def _real_rows() -> list[Row]:
                 a.update(f)
 
         pipeline()
-        ms = time_ms(pipeline, repeat=2, per=len(frames))
+        ms, mog = paired_ms(pipeline, [f.image for f in frames])
         rows.append(Row("concept", what, size, len(frames), ms, mog, "CDnet highway (real)"))
     return rows

@@ -1,16 +1,17 @@
 """Per-frame cost of the unsupervised trackers (NRFT, the rule bases of ch. 3) at 320×240 vs
-MOG2 on the same frames."""
+MOG2 on the same frames, each row paired with MOG2 (:func:`granvid.bench.paired_ms`)."""
 
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 
-from granvid.bench import Row, mog2_ms, single_thread, suite, time_ms
+from granvid.bench import Row, paired_ms, single_thread, suite
 
 
-def _ms(make: Callable[[], object], frames: Sequence) -> float:
-    """ms/frame of a fresh ``make()`` fed every frame (after one untimed pass, so numba's
-    compile or cache load is not counted)."""
+def _ms(make: Callable[[], object], frames: Sequence) -> tuple[float, float]:
+    """ms/frame of a fresh ``make()`` fed every frame and of MOG2 on the same frames, paired
+    (:func:`granvid.bench.paired_ms`; after one untimed pass, so numba's compile or cache load
+    is not counted)."""
 
     def go() -> None:
         stage = make()
@@ -18,7 +19,8 @@ def _ms(make: Callable[[], object], frames: Sequence) -> float:
             stage.update(f)  # type: ignore[attr-defined]
 
     go()
-    return time_ms(go, repeat=2, per=len(frames))
+    images = [getattr(f, "image", f) for f in frames]
+    return paired_ms(go, images)
 
 
 @suite("track")
@@ -32,19 +34,17 @@ def bench_track(n: int = 90) -> list[Row]:
     note = "synthetic occlusion+sudden-change"
     rows: list[Row] = []
     with single_thread():
-        mog = mog2_ms([f.image for f in frames])
-        rows.append(Row("track", "nrft", "320x240", n, _ms(lambda: make_tracker("nrft"), frames),
-                        mog, note))  # fmt: skip
+        rows.append(Row("track", "nrft", "320x240", n, *_ms(lambda: make_tracker("nrft"), frames),
+                        note))  # fmt: skip
         for m in RULE_BASES:  # book ch. 3
-            rows.append(Row("track", m, "320x240", n, _ms(lambda m=m: make_tracker(m), frames),
-                            mog, note))  # fmt: skip
+            rows.append(Row("track", m, "320x240", n, *_ms(lambda m=m: make_tracker(m), frames),
+                            note))  # fmt: skip
         try:
-            ms = _ms(lambda: make_tracker("mog2-norfair"), frames)
+            ms, mog = _ms(lambda: make_tracker("mog2-norfair"), frames)
             rows.append(Row("track", "mog2-norfair", "320x240", n, ms, mog, note))
         except Exception as exc:  # noqa: BLE001 - the baseline (Norfair) is optional
-            rows.append(
-                Row("track", "mog2-norfair", "320x240", 0, float("nan"), mog, f"not run: {exc}")
-            )
+            rows.append(Row("track", "mog2-norfair", "320x240", 0, float("nan"), float("nan"),
+                            f"not run: {exc}"))  # fmt: skip
         rows += _real_rows()
     return rows
 
@@ -69,14 +69,13 @@ def _real_rows() -> list[Row]:
             continue
         with open_source(root, height=240, **sel) as src:
             imgs = [f.image for f in src]
-        mog = mog2_ms(imgs)
         size = f"{imgs[0].shape[1]}x{imgs[0].shape[0]}"
-        rows.append(Row("track", "nrft", size, len(imgs), _ms(lambda: make_tracker("nrft"), imgs),
-                        mog, note))  # fmt: skip
+        rows.append(Row("track", "nrft", size, len(imgs), *_ms(lambda: make_tracker("nrft"), imgs),
+                        note))  # fmt: skip
         if "highway" in note:
             for m in RULE_BASES:
-                rows.append(Row("track", m, size, len(imgs), _ms(lambda m=m: make_tracker(m), imgs),
-                                mog, note))  # fmt: skip
+                rows.append(Row("track", m, size, len(imgs),
+                                *_ms(lambda m=m: make_tracker(m), imgs), note))  # fmt: skip
             rows.append(Row("track", "camera motion (--stabilize)", size, len(imgs),
-                            _ms(CameraMotion, imgs), mog, note))  # fmt: skip
+                            *_ms(CameraMotion, imgs), note))  # fmt: skip
     return rows
