@@ -13,9 +13,9 @@ track's ``new`` / ``end`` event; ``--objects motion``: the book's motion granule
 ``granvid conceptualize`` does by default). **[decision]** Tracks are the main job's default:
 on the demo scene they find both labelled changes (motion granules one), on CDnet highway they
 class 69 % of the vehicle object-frames ContMov (motion granules 4 %) with no false event
-(5.6 per 1000 frames), on the synthetic sudden-change scenes they find more (16/16 at
-precision 0.94 against 13/16 at 1.00; ``docs/results/ch7.md``). The tracker is NRFT with its
-default preset (``granular``; ``--preset book`` for the book's reading).
+(motion granules: 5.6 per 1000 frames), on the synthetic sudden-change scenes they find more
+(16/16 at precision 0.94 against 13/16 at 1.00; ``docs/results/ch7.md``). The tracker is
+NRFT with its default preset (``granular``; ``--preset book`` for the book's reading).
 """
 
 from __future__ import annotations

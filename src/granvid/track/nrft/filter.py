@@ -38,10 +38,14 @@ def _apart(a: np.ndarray, b: np.ndarray, thr: float) -> np.ndarray:
 class NRSFilter:
     """The neighborhood rough filter of one stream: ``low, upp, info = filter(img, history,
     index)``; :attr:`maps` gives the last frame's ``P`` maps, :attr:`gran` its granules and
-    :attr:`bg` the three-point background (updated by the tracker, outside the objects)."""
+    :attr:`bg` the three-point background (updated by the tracker, outside the objects).
+    ``every_share``: the caller takes every granule's band share of each frame
+    (:meth:`off_background`), so the first request computes all of them in one vectorized pass
+    instead of the ones asked for per pixel and the rest again."""
 
-    def __init__(self, config: NRFTConfig) -> None:
+    def __init__(self, config: NRFTConfig, *, every_share: bool = False) -> None:
         self.config = c = config
+        self.every_share = every_share
         self.granulator = SpatioColor(c.thr, overlap=c.overlap)
         self.bg = ThreePointModel()
         self.T1, self.T2, self.P = c.T1, c.T2, c.P
@@ -153,9 +157,7 @@ class NRSFilter:
         """Each granule's share of pixels off the background (the three-point band test,
         Eq. 2.8), computed for the granules of ``which`` not yet known; NaN for the others."""
         need = which & np.isnan(self._share)
-        if need.any() and self.config.object_map == "granular":
-            # the tracker takes every granule's share of this frame (:meth:`off_background`):
-            # all of them in one vectorized pass, not these first and the rest again
+        if need.any() and self.every_share:  # all of them now (class docstring)
             need = np.isnan(self._share)
         if need.any():
             gran, frames = self._fm[0], self._fm[1]

@@ -175,7 +175,8 @@ class NRFTTracker:
     def __init__(self, config: NRFTConfig | None = None) -> None:
         self.config = config or NRFTConfig()
         c = self.config
-        self.filter = NRSFilter(c)  # steps 1-3
+        # steps 1-3; the granular object map takes every granule's band share (step 2 below)
+        self.filter = NRSFilter(c, every_share=c.object_map == "granular")
         self._bg_pending: tuple[np.ndarray, np.ndarray] | None = None
         self._frames: deque[np.ndarray] = deque(maxlen=c.P_max + 1)
         self._step = max(1, int(c.thr_c))  # colour-granule bins (Eq. 3.5) and their scratch
@@ -558,11 +559,10 @@ class NRFTTracker:
         # the region's granules (ascending), each pixel's index among them and their sizes in
         # the region: ``np.unique(..., return_inverse, return_counts)`` by table, not by sort
         gl = self._gran.labels.ravel()[ri]
-        rank = np.zeros(self._gran.n + 1, np.int64)
-        rank[gl + 1] = 1
-        gids = np.flatnonzero(rank[1:])
-        rank = np.cumsum(rank)
-        inv = rank[gl]
+        present = np.zeros(self._gran.n + 1, np.int64)  # present[g + 1]: granule g is there
+        present[gl + 1] = 1
+        gids = np.flatnonzero(present[1:])
+        inv = np.cumsum(present)[gl]  # how many present granules have a smaller label
         size = np.bincount(inv, minlength=gids.size)
         card = self.config.cardinality
         csr = self._gran.csr() if card == "overlapping" else None
