@@ -4,9 +4,10 @@
 
 On a shared host the speed drifts within seconds (MOG2 ran at 1.2 and 2.2 ms a frame in two
 rows of one ``granvid bench`` run), so a best-of-N of the method and a best-of-N of MOG2 taken
-a minute apart can differ by a third. Here every repetition runs MOG2 (OpenCV's defaults,
-shadows off, a fresh model) and then each method on the same frames, and the ratio is taken
-within the repetition; the median over the repetitions is reported, with the best. Frames:
+a minute apart can differ by a third. Here each method is paired with MOG2 as ``granvid bench``
+pairs its rows (:func:`granvid.bench.paired_ms`): every round runs MOG2 (OpenCV's defaults,
+shadows off, a fresh model) and then the method on the same frames, and the round with the
+median ratio is reported. Frames:
 CDnet highway 470-589 and TUD-Campus, at 240 px, one thread (``granvid.bench.single_thread``).
 Methods: NRFT with its default preset (``granular``), ``--preset book``, and the main job's
 tracking and conceptualization (``ConceptConfig.tracks()``, what ``granvid analyze`` runs
@@ -17,15 +18,13 @@ besides the trust indices), and chapter 7 on its own with the book's motion gran
 from __future__ import annotations
 
 import argparse
-import statistics
 import sys
-import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import realdata as R  # noqa: E402
-from granvid.bench import mog2_ms, single_thread  # noqa: E402
+from granvid.bench import paired_ms, single_thread  # noqa: E402
 from granvid.concept import ConceptConfig, Conceptualizer  # noqa: E402
 from granvid.track.registry import make_tracker  # noqa: E402
 
@@ -37,22 +36,22 @@ METHODS = {
 }
 
 
-def paired(frames: list, reps: int) -> dict[str, list[float]]:
-    """Per method, the ratio to MOG2 of each repetition (module docstring)."""
-    out: dict[str, list[float]] = {k: [] for k in METHODS}
-    for make in METHODS.values():  # one untimed pass: numba's cache loads are not counted
-        stage = make()
-        for f in frames[:10]:
-            stage.update(f)
+def paired(frames: list, reps: int) -> dict[str, float]:
+    """Per method, its ratio to MOG2 (:func:`granvid.bench.paired_ms`: the median of ``reps``
+    rounds of MOG2 and the method on the same frames)."""
+    images = [f.image for f in frames]
+    out: dict[str, float] = {}
     with single_thread():
-        for _ in range(reps):
-            mog = mog2_ms([f.image for f in frames], repeat=1)
-            for name, make in METHODS.items():
+        for name, make in METHODS.items():
+
+            def go(make=make) -> None:
                 stage = make()
-                t0 = time.perf_counter()
                 for f in frames:
                     stage.update(f)
-                out[name].append(1000 * (time.perf_counter() - t0) / len(frames) / mog)
+
+            go()  # one untimed pass: numba's cache loads are not counted
+            ms, mog = paired_ms(go, images, repeat=reps)
+            out[name] = ms / mog
     return out
 
 
@@ -61,7 +60,7 @@ def main() -> int:
     ap.add_argument("--reps", type=int, default=7)
     args = ap.parse_args()
     seqs = {"CDnet highway 470-589": (R.cdnet, slice(469, 589)), "TUD-Campus": (R.tud, slice(None))}
-    print("| method | " + " | ".join(f"{s} × MOG2 (median; best)" for s in seqs) + " |")
+    print("| method | " + " | ".join(f"{s} × MOG2" for s in seqs) + " |")
     print("|---|" + "---:|" * len(seqs))
     res = {}
     for name, (load, sel) in seqs.items():
@@ -71,7 +70,7 @@ def main() -> int:
             continue
         res[name] = paired(seq.frames[sel], args.reps)
     for m in METHODS:
-        cells = [f"{statistics.median(r[m]):.2f}; {min(r[m]):.2f}" for r in res.values()]
+        cells = [f"{r[m]:.2f}" for r in res.values()]
         print(f"| {m} | " + " | ".join(cells) + " |")
     return 0
 
