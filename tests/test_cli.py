@@ -22,6 +22,34 @@ def test_version(capsys):
     assert "granvid 0." in capsys.readouterr().out
 
 
+def test_help_loads_no_method():
+    """``granvid --help`` (and every verb's parser, built at start-up) names the methods without
+    loading them: no numba kernels, SciPy or OpenCV, so the CLI and ``batch``'s front end start
+    fast. A fresh interpreter, since this one has them loaded already."""
+    code = (
+        "import sys\n"
+        "from granvid.cli import main\n"
+        "try:\n    main(['--help'])\nexcept SystemExit:\n    pass\n"
+        "print(sorted(m for m in ('numba', 'scipy', 'cv2', 'torch', 'granvid.granules._kernels')"
+        " if m in sys.modules))"
+    )
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert r.stdout.strip().splitlines()[-1] == "[]"
+
+
+def test_lazy_package_exports():
+    import granvid.granules as G
+    import granvid.track as T
+
+    assert "SpatioColor" in dir(G) and "RESpTmpTracker" in dir(T)
+    from granvid.granules import Granulation, SpatioColor
+    from granvid.granules.methods import SpatioColor as S2
+
+    assert SpatioColor is S2 and Granulation.__module__ == "granvid.granules.base"
+    with pytest.raises(AttributeError, match="no attribute 'nope'"):
+        G.nope  # noqa: B018
+
+
 def test_synth_then_info(tmp_path, capsys):
     out = tmp_path / "s"
     rc, _, err = run(

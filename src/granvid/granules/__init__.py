@@ -1,18 +1,9 @@
-"""Granulations of images and videos (SPEC §1.4); hot loops compiled in ``_kernels``."""
+"""Granulations of images and videos (SPEC §1.4); hot loops compiled in ``_kernels``.
 
-from granvid.granules.base import Granulation, GranuleStats
-from granvid.granules.methods import (
-    ColorGranules,
-    Quadtree,
-    SpatioColor,
-    SpatioTemporal,
-    color_granules,
-    quadtree,
-    quadtree_threshold,
-    spatio_color,
-    temporal_differences,
-    windows,
-)
+Exports are imported on first use (:mod:`granvid._lazy`), so importing a light submodule
+(``granvid.granules.draw``'s names) does not load the compiled kernels."""
+
+from granvid._lazy import lazy_exports
 
 __all__ = [
     "Granulation",
@@ -28,3 +19,6 @@ __all__ = [
     "color_granules",
     "ColorGranules",
 ]
+__getattr__, __dir__ = lazy_exports(
+    __name__, {n: "base" if n in ("Granulation", "GranuleStats") else "methods" for n in __all__}
+)

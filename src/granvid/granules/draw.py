@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
-import cv2
+from typing import TYPE_CHECKING
+
 import numpy as np
 
-from granvid.granules.base import Granulation
+if TYPE_CHECKING:  # the CLI reads METHODS at start-up: no kernels, no OpenCV until drawing
+    from granvid.granules.base import Granulation
 
 __all__ = ["draw_granules", "panel", "granulators", "GranulePanels", "METHODS"]
 
@@ -43,6 +45,8 @@ def draw_granules(
 
 def panel(images: list[np.ndarray], titles: list[str]) -> np.ndarray:
     """Images side by side with a title strip above each."""
+    import cv2
+
     h = max(im.shape[0] for im in images)
     cols = []
     for im, t in zip(images, titles):
