@@ -9,7 +9,5 @@ loading the renderer.
 from granvid._lazy import lazy_exports
 
 __all__ = ["SCENARIOS", "ObjectSpec", "Scene", "make_scene"]
-__getattr__, __dir__ = lazy_exports(
-    __name__, {"SCENARIOS": "scenarios", "ObjectSpec": "scenarios", "Scene": "scene",
-               "make_scene": "scene"}  # fmt: skip
-)
+_FROM = {"SCENARIOS": "scenarios", "ObjectSpec": "scenarios", "Scene": "scene", "make_scene": "scene"}
+__getattr__, __dir__ = lazy_exports(__name__, _FROM)
