@@ -689,3 +689,31 @@ def test_a_walker_who_stops_in_h264_video_is_stopped_not_coasted(tmp_path):
         states[alike] = (k.state, k.box.iou(Box(*s.records[at][0]["amodal"])))
     assert states["own"][0] == TrackState.STOPPED and states["own"][1] > 0.7
     assert states["fixed"][0] == TrackState.OCCLUDED and states["fixed"][1] < 0.3
+
+
+@pytest.mark.slow
+def test_a_stop_needs_the_object_still_off_the_background():
+    # sudden-change seed 3 (rendered): a piece of a car whose colour model also covers the road
+    # "stopped" where the car had been and stayed as a false track; with ``stop_off`` (the
+    # granular preset's 0.3) its place is background again, so it coasts and ends, and the
+    # car that really stops in that scene is still stopped (measured MOTA 0.443 -> 0.773)
+    s = make_scene("sudden-change", frames=150, seed=3)
+    runs = {}
+    for off in (0.0, 0.3):
+        tr = NRFTTracker(NRFTConfig.granular(stop_off=off))
+        ghosts = stopped_on_object = 0
+        for t in range(150):
+            tracks = tr.update(Frame(t, t / 15, s.render(t)[0]))
+            objs = [Box(*r["amodal"]) for r in s.records[t] if r["kind"] != "distractor"]
+            for k in tracks:
+                if k.state != TrackState.STOPPED:
+                    continue
+                if max((k.box.iou(o) for o in objs), default=0.0) < 0.1:
+                    ghosts += 1
+                else:
+                    stopped_on_object += 1
+        runs[off] = (ghosts, stopped_on_object)
+    assert runs[0.0][0] >= 60 and runs[0.3][0] <= 10, runs  # measured 114 and 6
+    assert runs[0.3][1] >= 0.9 * runs[0.0][1] > 0, runs  # the car's real stop (77 and 77)
+    with pytest.raises(ParameterError, match="stop_off"):
+        NRFTConfig(stop_off=1.5)

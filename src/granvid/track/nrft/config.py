@@ -132,6 +132,12 @@ class NRFTConfig:
         and a stopped walker coasted on (H.264 ``stop-go`` seed 2). The same tracks on every
         rendered scene and real dev sequence; in :meth:`granular` ``"own"`` cost TUD-Campus
         0.05 MOTA, so it keeps ``"fixed"`` (``docs/results/ch4.md``).
+    stop_off : float, default 0 (off; 0.3 in :meth:`granular`)
+        **[switch]** a track without a region stops only when at least this share of its
+        last region's pixels is still off the three-point background (``background``): an
+        object that stands is still there, a place it left is background again, whatever
+        the colour test says (:meth:`~granvid.track.nrft.tracker.NRFTTracker._still_there`).
+        0 is the colour test alone.
     drift : bool, default True
         **[decision]** step 5's colour test is made again at the region's own box when it fails
         at the prediction: a region of the model's size (neither ``partial`` nor grown) whose
@@ -188,6 +194,7 @@ class NRFTConfig:
     grown_iou: float = 2.0
     drift: bool = True
     alike: str = "own"
+    stop_off: float = 0.0
 
     @classmethod
     def granular(cls, **overrides) -> NRFTConfig:
@@ -216,6 +223,7 @@ class NRFTConfig:
             "pace": 0.1,
             "corners": 2,
             "noise_window": 0.0,
+            "stop_off": 0.3,
         }
         return cls(**{**base, **overrides})
 
@@ -271,6 +279,8 @@ class NRFTConfig:
                 f"need fill_gap >= 0 and 0 < fill_share <= 1, got {self.fill_gap}, "
                 f"{self.fill_share}"
             )
+        if not 0 <= self.stop_off <= 1:
+            raise ParameterError(f"stop_off must be in [0, 1], got {self.stop_off}")
         if not self.noise_window >= 0:
             raise ParameterError(f"noise_window must be >= 0, got {self.noise_window}")
         if self.object_maps < 1 or self.join < 0 or self.min_area < 1 or self.max_missing < 0:

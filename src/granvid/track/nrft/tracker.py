@@ -625,12 +625,31 @@ class NRFTTracker:
         # a moving track needs its last place to match strictly better than the predicted one: a
         # tie (both windows hold the model's colours) is no evidence that it stopped
         better = stay < moved if t.state == TrackState.MOVING else stay <= moved
-        if stay <= self._alike(t) and better:
+        if stay <= self._alike(t) and better and self._still_there(img, t):
             if t.state != TrackState.OCCLUDED:
                 self._stop(t, stay)
                 return
             t.held = (self.frame_index, t.box)
         self._coast(t)
+
+    def _still_there(self, img: np.ndarray, t: _Track) -> bool:
+        """**[switch]** (``stop_off``) a stop needs the object's last pixels (its region where
+        it was last seen, inside its box) still off the three-point background: at least
+        ``stop_off`` of them. The colour test alone cannot tell an object that stands from
+        the background it left when its model's colour granules cover the background's too:
+        a sliver of a walker entering at the frame's edge (H.264 ``occlusion`` seed 1) and a
+        piece of a car (``sudden-change`` seed 3) "stopped" on the empty place and stayed
+        there as false tracks. ``stop_off`` 0 is the colour test alone."""
+        c = self.config
+        if c.stop_off <= 0 or t.mask is None:
+            return True
+        H, W = img.shape[:2]
+        rows, cols = t.box.pixel_slices(W, H)
+        m = t.mask[rows, cols]
+        if not m.any():
+            return False
+        off = self._bg.changed_window(img, rows, cols)
+        return float(np.count_nonzero(off & m)) >= c.stop_off * float(np.count_nonzero(m))
 
     def _alike(self, t: _Track) -> float:
         """The ``RÕ`` up to which a place still looks like the track's model (``alike``):
