@@ -99,7 +99,9 @@ Per frame (Algorithm 3):
    going behind something: that stop's zero step is replaced by the step predicted at it
    (:meth:`NRFTTracker._undo_stop`), so it coasts at its own speed. "Still alike" is
    ``RÕ ≤ Th_O / 2``, or up to the track's own ``RÕ`` where it was last seen (``alike="own"``,
-   default: compressed video's colour noise). A stopped track inside a
+   default: compressed video's colour noise); with ``stop_off`` (the granular preset's 0.3)
+   also at least that share of its last region's pixels still off the background (a place
+   the object left is background again, whatever its colours). A stopped track inside a
    confirmed track twice its size is a piece of that object and ends
    (:meth:`NRFTTracker._drop_fragments`).
 """

@@ -202,9 +202,12 @@ class NRFTConfig:
         (``object_map="granular"``, touching regions only, ≥ 100 px), the stacked pieces of an
         upright body joined (``stack_gap`` 0.3, and up to a piece's height apart when what lies
         between them is off the background, ``fill_gap`` 1), a grown region that still
-        overlaps its prediction taken as the object (``grown_iou`` 0.6), and a confirmation
+        overlaps its prediction taken as the object (``grown_iou`` 0.6), a confirmation
         that asks for a path that goes somewhere (``straight`` 0.5) instead of four steady
-        corners (two corners, ``ThV_rel`` 0.045, ``pace`` 0.1, no noise window). Measured on
+        corners (two corners, ``ThV_rel`` 0.045, ``pace`` 0.1, no noise window), and a stop
+        only where the object is still off the background (``stop_off`` 0.3: synthetic 0.838
+        rendered / 0.771 after H.264 against 0.827 / 0.726 without it, no scene lower; the
+        highway 0.433 against 0.441 MOTA, TUD-Campus and Crossing the same). Measured on
         TUD-Campus, CDnet highway, OTB Crossing and the synthetic scenes (seeds 0–3): better
         than the defaults on all three real sequences; on the synthetic scenes 0.827 against
         the defaults' 0.832, two scenes (``multi``, ``sudden-change``) 0.03–0.04 behind, and
