@@ -9,6 +9,6 @@ loading the renderer.
 from granvid._lazy import lazy_exports
 
 __all__ = ["SCENARIOS", "ObjectSpec", "Scene", "make_scene"]
-_FROM = {"SCENARIOS": "scenarios", "ObjectSpec": "scenarios", "Scene": "scene"}
-_FROM["make_scene"] = "scene"
-__getattr__, __dir__ = lazy_exports(__name__, _FROM)
+__getattr__, __dir__ = lazy_exports(
+    __name__, {n: "scenarios" if n in ("SCENARIOS", "ObjectSpec") else "scene" for n in __all__}
+)

@@ -616,7 +616,7 @@ class NRFTTracker:
         held, t.held = t.held, None
         if t.state == TrackState.OCCLUDED and held and held[0] == self.frame_index - 1:
             r = self._roughness(img, t, held[1])
-            if r <= self._alike(t):  # still there: it stopped where it was last frame
+            if r <= self._alike(t) and self._still_there(img, t, held[1]):  # stopped there
                 self._retake_step(t, held[1])  # not the coasting step
                 self._stop(t, r)
                 return
@@ -625,17 +625,17 @@ class NRFTTracker:
         # a moving track needs its last place to match strictly better than the predicted one: a
         # tie (both windows hold the model's colours) is no evidence that it stopped
         better = stay < moved if t.state == TrackState.MOVING else stay <= moved
-        if stay <= self._alike(t) and better and self._still_there(img, t):
+        if stay <= self._alike(t) and better and self._still_there(img, t, t.box):
             if t.state != TrackState.OCCLUDED:
                 self._stop(t, stay)
                 return
             t.held = (self.frame_index, t.box)
         self._coast(t)
 
-    def _still_there(self, img: np.ndarray, t: _Track) -> bool:
-        """**[switch]** (``stop_off``) a stop needs the object's last pixels (its region where
-        it was last seen, inside its box) still off the three-point background: at least
-        ``stop_off`` of them. The colour test alone cannot tell an object that stands from
+    def _still_there(self, img: np.ndarray, t: _Track, box: Box) -> bool:
+        """**[switch]** (``stop_off``) a stop at ``box`` needs the object's last pixels (its
+        region where it was last seen, inside ``box``) still off the three-point background: at
+        least ``stop_off`` of them. The colour test alone cannot tell an object that stands from
         the background it left when its model's colour granules cover the background's too:
         a sliver of a walker entering at the frame's edge (H.264 ``occlusion`` seed 1) and a
         piece of a car (``sudden-change`` seed 3) "stopped" on the empty place and stayed
@@ -644,7 +644,7 @@ class NRFTTracker:
         if c.stop_off <= 0 or t.mask is None:
             return True
         H, W = img.shape[:2]
-        rows, cols = t.box.pixel_slices(W, H)
+        rows, cols = box.pixel_slices(W, H)
         m = t.mask[rows, cols]
         if not m.any():
             return False
