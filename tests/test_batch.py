@@ -206,3 +206,20 @@ def test_batch_bad_scheduler_and_options(scenes, tmp_path, capsys):
     assert main(["batch", str(scenes), "track"]) == 2  # no -o
     assert "needs -o" in capsys.readouterr().err
     assert main(["batch", str(scenes), "track", "-o", str(tmp_path / "y"), "--workers", "0"]) == 2
+
+
+def test_sources_are_handed_out_largest_first(tmp_path):
+    # the longest-processing-time rule: a big video started last would leave the other
+    # workers idle while it runs; ties and what is not on this machine keep source order
+    from granvid.batch import by_size
+
+    (tmp_path / "small.mp4").write_bytes(b"x" * 10)
+    (tmp_path / "big.mp4").write_bytes(b"x" * 1000)
+    seq = tmp_path / "seq"
+    seq.mkdir()
+    for k in range(3):
+        (seq / f"{k:03d}.png").write_bytes(b"x" * 200)  # a frame folder: 600 bytes in all
+    (tmp_path / "same.mp4").write_bytes(b"x" * 10)
+    srcs = [str(tmp_path / n) for n in ("small.mp4", "big.mp4", "seq", "same.mp4")]
+    srcs.append("rtsp://camera/stream")
+    assert by_size(srcs) == [1, 2, 0, 3, 4]

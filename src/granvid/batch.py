@@ -12,7 +12,9 @@
   one thread each) or on an existing cluster (``scheduler="tcp://HOST:PORT"``, started with
   Dask's own ``dask scheduler`` / ``dask worker``), ``resume`` skipping sources whose results
   are complete. Each finished source is appended to ``batch.csv`` at once, so an interrupted
-  batch keeps what it did.
+  batch keeps what it did. The sources are handed out largest first (:func:`by_size`: the
+  longest-processing-time rule), so a long video does not start last and leave the other
+  workers idle while it runs; ``batch.csv`` stays in source order.
 
 A worker that dies mid-task (killed, out of memory) is Dask's to handle: the scheduler runs the
 task again on another worker, up to ``distributed.scheduler.allowed-failures`` times (3), and
@@ -36,7 +38,8 @@ from typing import Any
 
 from granvid.errors import DependencyError, ParameterError, SourceError
 
-__all__ = ["VERBS", "COLUMNS", "expand_sources", "output_names", "run_source", "run_batch"]
+__all__ = ["VERBS", "COLUMNS", "expand_sources", "output_names", "by_size", "run_source",
+           "run_batch"]
 
 #: the verbs a batch runs: each takes one source and ``-o``
 VERBS = ("analyze", "track", "segment", "conceptualize", "describe", "granulate", "compare")
@@ -99,6 +102,28 @@ def output_names(sources: Sequence[str]) -> list[str]:
         seen[stem] = n
         out.append(stem if n == 1 else f"{stem}-{n}")
     return out
+
+
+def _size(source: str) -> int:
+    """Bytes of a source: a file's size, a folder's files' total (a frame sequence), 0 for
+    what is not on this machine (a camera, a URL: a remote worker may still open it)."""
+    p = Path(source)
+    try:
+        if p.is_file():
+            return p.stat().st_size
+        if p.is_dir():
+            return sum(f.stat().st_size for f in p.rglob("*") if f.is_file())
+    except OSError:
+        pass
+    return 0
+
+
+def by_size(sources: Sequence[str]) -> list[int]:
+    """The indices of ``sources``, largest first (ties in source order): the order a batch
+    hands them to its workers (the longest-processing-time rule: with the big ones started
+    first, the last to finish is a small one)."""
+    sizes = [_size(s) for s in sources]
+    return sorted(range(len(sources)), key=lambda i: (-sizes[i], i))
 
 
 def _headline(summary: dict[str, Any]) -> dict[str, Any]:
@@ -247,9 +272,14 @@ def _submit(
     try:
         index = {}
         futures = []
-        for i, src, dest in pending:
+        pending = list(pending)
+        order = by_size([src for _, src, _ in pending])
+        for rank, k in enumerate(order):
+            i, src, dest = pending[k]
+            # Dask runs higher priorities first: the largest source the highest
             f = client.submit(run_source, verb, src, dest, list(verb_args), force, pure=False,
-                              key=f"granvid-{verb}-{i}-{Path(dest).name}")  # fmt: skip
+                              key=f"granvid-{verb}-{i}-{Path(dest).name}",
+                              priority=len(order) - rank)  # fmt: skip
             index[f.key] = (i, src, dest)
             futures.append(f)
         for f in as_completed(futures):
