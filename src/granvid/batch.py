@@ -38,8 +38,15 @@ from typing import Any
 
 from granvid.errors import DependencyError, ParameterError, SourceError
 
-__all__ = ["VERBS", "COLUMNS", "expand_sources", "output_names", "by_size", "run_source",
-           "run_batch"]
+__all__ = [
+    "VERBS",
+    "COLUMNS",
+    "expand_sources",
+    "output_names",
+    "by_size",
+    "run_source",
+    "run_batch",
+]
 
 #: the verbs a batch runs: each takes one source and ``-o``
 VERBS = ("analyze", "track", "segment", "conceptualize", "describe", "granulate", "compare")
