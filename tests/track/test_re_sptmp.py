@@ -224,6 +224,28 @@ def test_a_target_that_leaves_is_lost_and_its_box_stays_in_the_frame():
     assert len({tk.box for t, tk in run if not s.records[t]}) <= 2  # held, not extrapolated
 
 
+def test_no_motion_test_while_lost(monkeypatch):
+    """While lost the target's motion is unknown (its held box's median flow is the
+    background's): the flow test is skipped, the frame still kept for the next flow — the
+    widened search box's flow cost 4× the rest of the frame. The walker of ``single`` leaves at
+    frame ~117 of 150."""
+    s = make_scene("single", frames=150, seed=0)
+    tr = RESpTmpTracker()
+    calls = []
+    flow = tr._flow_agree
+    monkeypatch.setattr(tr, "_flow_agree", lambda img, box: calls.append(1) or flow(img, box))
+    tr.init(Frame(100, 100 / 15, s.render(100)[0]), Box(*s.records[100][0]["visible"]))
+    states = []
+    for t in range(101, 150):
+        n = len(calls)
+        k = tr.update(Frame(t, t / 15, s.render(t)[0]))
+        states.append((k.state, len(calls) - n))
+    lost = [c for st, c in states if st == TrackState.LOST]
+    seen = [c for st, c in states if st == TrackState.MOVING]
+    assert len(lost) >= 20 and seen and all(c == 1 for c in seen)
+    assert sum(lost) <= 1  # the frame that finds it lost still ran the test
+
+
 def test_a_lost_target_is_reacquired_when_it_shows_again():
     """Behind ``occlusion``'s pillar the walker is mostly hidden for longer than ``max_lost``
     frames (frames 52-62 at seed 1): lost, then found again (moving, on him) once he steps

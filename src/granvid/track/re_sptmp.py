@@ -54,7 +54,8 @@ frames. **[decision]** A target is also ``lost`` at once when its coasting box l
 (less than half of it inside) or its evidence collapses (the box found is under ``collapse`` of
 the first box's area: the last pixels of a target walking out of view); a lost track stops
 extrapolating — its box stays where the target was last seen, inside the frame — and its search
-box widens by half the box's size each frame, so it is re-acquired (``moving`` again) when
+box widens by half the box's size each frame (without step 5's motion test: the target's motion
+is unknown then), so it is re-acquired (``moving`` again) when
 pixels in both segmentations of at least ``collapse`` of the first box's area show up near
 there. Every box given out is clipped to the frame.
 Each :class:`~granvid.types.Track` carries the object mask as a rough approximation: the lower
@@ -441,7 +442,14 @@ class RESpTmpTracker:
         sp = self._spatial(g, self._context(search, W, H), rs, cs)  # step 2
         tp, off = self._temporal_mask(img, g, search)  # step 3
         sub = img[rs, cs].astype(np.float32)
-        agree = self._flow_agree(img, search)
+        # **[decision]** no motion test while lost: the target's motion is unknown then (its
+        # held box's median flow is the background's), and the flow over the widened search
+        # box cost 4× the rest of the frame
+        if self._gone:
+            agree = None
+            np.copyto(self._prev_image, img)  # the next frame's flow starts from this one
+        else:
+            agree = self._flow_agree(img, search)
         if agree is not None:
             sp, tp = sp & agree, tp & agree
         both = sp & tp
