@@ -1,4 +1,5 @@
-"""Per-frame cost of every granulation, and of the rough-entropy threshold, vs MOG2."""
+"""Per-frame cost of every granulation, and of the rough-entropy threshold, vs MOG2 on the same
+frames, each row paired with MOG2 (:func:`granvid.bench.paired_ms`)."""
 
 from __future__ import annotations
 
@@ -6,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from granvid.bench import Row, mog2_ms, single_thread, suite, time_ms
+from granvid.bench import Row, paired_ms, single_thread, suite
 
 DATA = Path(__file__).resolve().parents[3] / ".." / "shared" / "data"
 
@@ -38,7 +39,6 @@ def _rows_for(size: tuple[int, int], n: int) -> list[Row]:
     from granvid.types import to_gray
 
     frames, origin = bench_frames(size, n)
-    mog = mog2_ms(frames)
     tag = f"{size[0]}x{size[1]}"
     rows: list[Row] = []
     qt = Quadtree()
@@ -50,7 +50,7 @@ def _rows_for(size: tuple[int, int], n: int) -> list[Row]:
         sco(f)
 
     def run(fn, name: str) -> None:
-        ms = time_ms(lambda: [fn(f) for f in frames], per=len(frames))
+        ms, mog = paired_ms(lambda: [fn(f) for f in frames], frames, repeat=3)
         rows.append(Row("granules", name, tag, len(frames), ms, mog, origin))
 
     prev = [128]

@@ -1,4 +1,5 @@
-"""Decode throughput: MP4 at 320×240 and 640×480 and a JPG folder, vs MOG2 on the same frames."""
+"""Decode throughput: MP4 at 320×240 and 640×480 and a JPG folder, vs MOG2 on the same frames,
+each row paired with MOG2 (:func:`granvid.bench.paired_ms`)."""
 
 from __future__ import annotations
 
@@ -8,7 +9,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from granvid.bench import Row, mog2_ms, single_thread, suite, time_ms
+from granvid.bench import Row, paired_ms, single_thread, suite
 
 
 def _clip(size: tuple[int, int], frames: int) -> list[np.ndarray]:
@@ -19,7 +20,8 @@ def _clip(size: tuple[int, int], frames: int) -> list[np.ndarray]:
 
 
 def _decode_row(name: str, size: tuple[int, int], spec: Path) -> Row:
-    """Time reading every frame of ``spec``; MOG2 runs on exactly the frames read."""
+    """Time reading every frame of ``spec``; MOG2 runs on exactly the frames read (one
+    untimed read first gives them), paired with each timed read."""
     from granvid.io import open_source
 
     decoded: list[np.ndarray] = []
@@ -29,10 +31,10 @@ def _decode_row(name: str, size: tuple[int, int], spec: Path) -> Row:
         with open_source(spec) as src:
             decoded.extend(f.image for f in src)
 
-    ms = time_ms(decode, per=1)
-    return Row(
-        "io", name, f"{size[0]}x{size[1]}", len(decoded), ms / len(decoded), mog2_ms(decoded)
-    )
+    decode()
+    frames = list(decoded)
+    ms, mog = paired_ms(decode, frames, repeat=3)
+    return Row("io", name, f"{size[0]}x{size[1]}", len(frames), ms, mog)
 
 
 @suite("io")
