@@ -54,7 +54,8 @@ def config(args) -> ConceptConfig:  # noqa: ANN001
     return ConceptConfig.tracks(tracker=args.tracker, stable=args.stable, jitter=args.jitter,
                                 reversal_run=args.run, reversal_axis=args.axis,
                                 sign_tol=args.sign_tol, bridge=not args.no_bridge,
-                                speed=args.speed)  # fmt: skip
+                                speed=args.speed, outlier_boxes=args.outlier_boxes,
+                                class_coasted=args.class_coasted)  # fmt: skip
 
 
 def highway(args) -> dict | None:  # noqa: ANN001
@@ -90,10 +91,11 @@ def highway(args) -> dict | None:  # noqa: ANN001
                 stat["vehicle" if sub.size and sub.mean() >= 0.3 else "other"][o.motion_class] += 1
     ms = 1000 * spent / n  # the conceptualizer's own time (its tracker included)
     for k, c in stat.items():
-        tot = sum(c.values()) or 1
+        tot = sum(v for x, v in c.items() if x is not None) or 1
         print(
-            f"highway {k}: {sum(c.values())} object-frames, "
+            f"highway {k}: {tot} classed object-frames, "
             + ", ".join(f"{x} {100 * c[x] / tot:.0f} %" for x in (CONT_MOV, RND_MOV, SUDD_CHNG))
+            + f"; {c[None]} coasted (no class)"
         )
     print(f"highway: {len(events)} sudden-change events in {n} frames "
           f"({1000 * len(events) / n:.1f} per 1000) at {events}; {ms:.1f} ms/frame")  # fmt: skip
@@ -287,6 +289,18 @@ def main() -> int:
                     help="bridge=False (tracks: keep the boxes a track coasted on)")  # fmt: skip
     ap.add_argument("--speed", choices=("axis", "manhattan"), default="axis",
                     help="track speed: along its larger axis or Manhattan")  # fmt: skip
+    ap.add_argument(
+        "--outlier-boxes",
+        type=int,
+        default=1,
+        choices=(0, 1),
+        help="outlier_boxes (tracks): 1 the default, 0 Algorithm 6 alone",
+    )
+    ap.add_argument(
+        "--class-coasted",
+        action="store_true",
+        help="class the coasted tracks' predicted boxes too (the reading before)",
+    )
     ap.add_argument("--only", choices=("highway", "synthetic", "lifecycle", "compression"))
     ap.add_argument("--trackers", default="nrft,granular-norfair,mog2-norfair,hog-norfair",
                     help="comma-separated, for --only lifecycle")  # fmt: skip

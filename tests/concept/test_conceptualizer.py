@@ -282,6 +282,48 @@ def test_a_sudden_change_is_raised_from_seen_boxes_only(monkeypatch):
     assert events("occluded") == []
 
 
+def _scripted_concept(monkeypatch, script, **cfg):
+    """The tracks-conceptualizer over a :class:`_Scripted` tracker: its frames' objects."""
+    import granvid.track.registry as reg
+
+    monkeypatch.setattr(reg, "make_tracker", lambda name, preset=None: _Scripted(script))
+    cz = Conceptualizer(ConceptConfig.tracks(lifecycle=False, **cfg))
+    img = np.zeros((120, 320, 3), np.uint8)
+    return [cz.update(Frame(t, t / 10, img)).objects for t in range(len(script))]
+
+
+def test_one_box_off_keeps_a_steady_mover_continuous(monkeypatch):
+    """``outlier_boxes`` (1 with tracks): a track driving right at 3 px/frame whose box is 8 px
+    ahead for one frame (it took in a neighbour) stays ``ContMov`` in every window; with 0
+    (Algorithm 6 alone) the windows that hold that box are ``RndMov``. No event either way."""
+    script = {t: [(1, 20 + 3 * t + (8 if t == 20 else 0), "moving", 0)] for t in range(40)}
+    got = {}
+    for ob in (1, 0):
+        frames = _scripted_concept(monkeypatch, script, outlier_boxes=ob)
+        got[ob] = [o.motion_class for objs in frames[8:] for o in objs]
+    assert got[1] == [CONT_MOV] * 32
+    assert got[0].count(RND_MOV) >= 3 and set(got[0]) == {CONT_MOV, RND_MOV}
+    with pytest.raises(ParameterError, match="outlier_boxes"):
+        Conceptualizer(ConceptConfig.tracks(outlier_boxes=2))
+    assert Conceptualizer().config.outlier_boxes == 0  # motion granules: Algorithm 6 alone
+
+
+def test_a_coasted_track_has_no_class(monkeypatch):
+    """``class_coasted=False`` (default): while the tracker coasts a track (``occluded``), the
+    object is reported with no class and no ME (its box is a prediction); what the predicted
+    boxes would give is in its diagnostics, and ``True`` classes them (the reading before)."""
+    script = {t: [(1, 20 + 3 * t, "occluded" if 20 <= t < 26 else "moving", 0)]
+              for t in range(30)}  # fmt: skip
+    frames = _scripted_concept(monkeypatch, script)
+    coasted = [o for objs in frames[20:26] for o in objs]
+    assert len(coasted) == 6 and all(o.motion_class is None for o in coasted)
+    assert all(o.motion_entropy is None and o.diagnostics["coasted"] for o in coasted)
+    assert {o.diagnostics["coasted_class"] for o in coasted} == {CONT_MOV}
+    assert [o.motion_class for o in frames[27]] == [CONT_MOV]
+    classed = _scripted_concept(monkeypatch, script, class_coasted=True)
+    assert [o.motion_class for objs in classed[20:26] for o in objs] == [CONT_MOV] * 6
+
+
 def test_objects_from_tracks_bad_config():
     from granvid.concept import ConceptConfig
 

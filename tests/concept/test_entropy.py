@@ -13,7 +13,7 @@ from granvid.concept import (
     reversal,
     signs_agree,
 )
-from granvid.concept.entropy import change_offset, static_transition
+from granvid.concept.entropy import change_offset, continuous_but_one, static_transition
 from granvid.errors import ParameterError
 
 
@@ -108,3 +108,30 @@ def test_algorithm_6_decisions():
     moving = membership(np.array([[1, 2], [-1, 2], [2, -1]]))  # no zero shift
     assert decide(moving, 0.95) == RND_MOV
     assert decide(moving, 0.95, strict=False) == SUDD_CHNG
+
+
+def test_continuous_but_one_position_left_out():
+    """One box off for one frame spoils two displacements (there and back): leaving that one
+    position out (its two shifts joined) gives ``low(O_t)``; so does leaving out the newest
+    or the oldest. A stop, a reversal and a jitter stay out."""
+    off = [[2, 1], [2, 1], [2, 6], [2, -4], [2, 1], [2, 1]]  # one box 5 px to the side
+    assert not membership(off).lower_object and continuous_but_one(off)
+    assert continuous_but_one([[2, 0]] * 6)
+    assert continuous_but_one([[0, 0]] + [[2, 0]] * 5)  # the newest position left out
+    assert continuous_but_one([[2, 0]] * 5 + [[-3, 0]])  # the oldest
+    assert not continuous_but_one([[0, 0], [0, 0]] + [[2, 0]] * 4)  # a stop
+    assert not continuous_but_one([[2, 0]] * 3 + [[-2, 0]] * 3)  # a reversal
+    assert not continuous_but_one([[2, 0], [-2, 0]] * 3)  # going nowhere
+    assert not continuous_but_one([[0, 0]] * 6)
+
+
+def test_steady_moves_random_to_continuous_and_nothing_else():
+    """``decide(steady=True)`` (``ConceptConfig.outlier_boxes``) turns ``RndMov`` into
+    ``ContMov``; both sudden-change rules are tested before it."""
+    off = membership([[2, 1], [2, 1], [2, 6], [2, -4], [2, 1], [2, 1]])
+    assert decide(off, 0.6) == RND_MOV
+    assert decide(off, 0.6, steady=True) == CONT_MOV
+    stop = membership([[0, 0], [0, 0], [0, 0], [2, 0], [2, 0], [2, 0]])
+    assert decide(stop, 0.95, steady=True) == SUDD_CHNG
+    turn = membership([[-2, 0]] * 3 + [[2, 0]] * 3)
+    assert decide(turn, 0.5, turned=True, steady=True) == SUDD_CHNG

@@ -38,6 +38,7 @@ from granvid.concept.entropy import (
     RND_MOV,
     SUDD_CHNG,
     change_offset,
+    continuous_but_one,
     decide,
     membership,
     motion_entropy,
@@ -125,7 +126,21 @@ class ConceptConfig:
     a sudden change is raised only from a track seen in that frame. ``speed`` (tracks,
     **[decision]**): the track speed that sets the spacing, each per-frame shift of the centre
     measured by the larger of its two components (``"axis"``, default) or by their sum
-    (``"manhattan"``, a sideways wobble counted as speed).
+    (``"manhattan"``, a sideways wobble counted as speed). ``outlier_boxes``: **[decision,
+    beyond Algorithm 6]** ``1``: an object that would be in ``low(O_t)`` but for one of its
+    ``P + 1`` positions is ``ContMov`` rather than ``RndMov`` (a tracker's box taking in a
+    neighbour for one frame spoils two displacements; :func:`~granvid.concept.entropy.
+    continuous_but_one`; never changes a ``SuddChng`` or an event); ``0``: Algorithm 6 alone;
+    ``None`` (default): 1 with tracks, 0 with motion granules (a granule tube's extent has no
+    such one-frame outliers, and on the highway 1 would class 13 % of the trees ``ContMov``).
+    ``class_coasted`` (tracks): **[decision]** ``False`` (default): a track the tracker coasts
+    (``occluded`` / ``lost``) is an object of the frame without a class (``motion_class`` and
+    ``motion_entropy`` None, ``diagnostics["coasted"]``; what its predicted boxes would have
+    given is ``diagnostics["coasted_class"]``): its box is the tracker's prediction, so its
+    "motion" is the tracker's motion model — constant velocity, ``ContMov`` by construction,
+    also for a prediction that has drifted off its car — not an observation. Its boxes still
+    enter its history (``bridge``), and whether it moved continuously before a stop is still
+    judged over them. ``True`` classes the predicted boxes (the reading before).
     ``lifecycle``: the objects' ``new`` / ``end`` events (label :data:`OBJECT`); ``None``
     (default): on with tracks, off with motion granules. **[decision]** They need tracks: a
     motion-granule object exists only while its pixels change, so it would "end" whenever its
@@ -170,6 +185,8 @@ class ConceptConfig:
     reversal_axis: str = "median"
     bridge: bool = True
     speed: str = "axis"
+    outlier_boxes: int | None = None
+    class_coasted: bool = False
 
     @classmethod
     def tracks(cls, **overrides: Any) -> ConceptConfig:
@@ -209,7 +226,8 @@ class FrameConcept:
     def counts(self) -> dict[str, int]:
         out = {CONT_MOV: 0, RND_MOV: 0, SUDD_CHNG: 0}
         for o in self.objects:
-            out[o.motion_class] += 1
+            if o.motion_class is not None:  # a coasted track has none
+                out[o.motion_class] += 1
         return out
 
 
@@ -234,6 +252,9 @@ class Conceptualizer:
             raise ParameterError(f"objects must be 'motion' or 'tracks', got {c.objects!r}")
         if c.reversal_run is None:
             c = replace(c, reversal_run=3 if c.objects == "tracks" else 2)
+        if c.outlier_boxes is None:
+            c = replace(c, outlier_boxes=int(c.objects == "tracks"))
+        check_choice("outlier_boxes", c.outlier_boxes, (0, 1))
         if c.lifecycle is None:
             c = replace(c, lifecycle=c.objects == "tracks")
         elif c.lifecycle and c.objects != "tracks":
@@ -472,11 +493,17 @@ class Conceptualizer:
             b = t.box
             xyxy = (b.x, b.y, b.x + b.w, b.y + b.h)
             cls, me, mem, info = self._classify(t.id, d, index, xyxy, (H, W), spacing=spacing)
-            for k in sets:
-                if getattr(mem, k):
-                    sets[k].append(t.id)
             diag = {**info, "displacements": d.tolist(), "spacing": spacing,
                     "highlight": me > c.sudden_min, "track_state": t.state.value}  # fmt: skip
+            if t.state.value in COASTING and not c.class_coasted:
+                # its box is the tracker's prediction: its history goes on (the window above
+                # keeps the object's continuity for a later stop), but it has no class
+                diag.update(coasted=True, highlight=False, coasted_class=cls)
+                cls, me = None, None
+            else:
+                for k in sets:
+                    if getattr(mem, k):
+                        sets[k].append(t.id)
             fc.objects.append(Track(t.id, b, t.state, t.approx, motion_class=cls,
                                     motion_entropy=me, diagnostics=diag))  # fmt: skip
         fc.sets = sets
@@ -550,6 +577,7 @@ class Conceptualizer:
         cls = decide(
             mem, me, cont_max=c.cont_max, sudden_min=c.sudden_min, strict=c.strict,
             consistent=consistent or not c.consistent, turned=turned,
+            steady=c.outlier_boxes == 1 and not mem.lower_object and continuous_but_one(d),
         )  # fmt: skip
         at_border = _near_edge(box, size, c.border)
         if at_border and cls == SUDD_CHNG:

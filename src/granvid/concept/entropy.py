@@ -21,6 +21,7 @@ __all__ = [
     "SUDD_CHNG",
     "RoughMembership",
     "membership",
+    "continuous_but_one",
     "signs_agree",
     "motion_entropy",
     "decide",
@@ -79,6 +80,41 @@ def membership(d: np.ndarray) -> RoughMembership:
         upper_object=bool(nz) and share,
         lower_background=not nz,
         upper_background=len(nz) < len(r),
+    )
+
+
+def continuous_but_one(d: np.ndarray) -> bool:
+    """The object lies in ``low(O_t)`` (Eq. 7.5) once at most one of the window's ``P + 1``
+    positions is left out — **[decision, beyond Eq. 7.5]**, for tracked objects
+    (``ConceptConfig.outlier_boxes``).
+
+    A tracker's box is a measurement: for one frame it may take in a neighbour or lose a part,
+    which moves its centre without the object moving. One such box spoils *two* consecutive
+    displacements (``d_j`` too far one way, ``d_{j+1}`` back), so a car driving steadily with
+    one box off leaves ``low(O_t)`` for ``P`` frames. Leaving the newest or the oldest position
+    out drops ``d_0`` or ``d_{P−1}``; leaving an inner one out joins its two displacements into
+    one (``d_{j−1} + d_j``, the shift across it). A stop (two or more zero shifts) or a reversal
+    stays out: no single position explains it.
+
+    >>> continuous_but_one([[2, 0], [2, 0], [-5, 0], [7, 0], [2, 0], [2, 0]])  # one box off
+    True
+    >>> continuous_but_one([[0, 0], [0, 0], [2, 0], [2, 0], [2, 0], [2, 0]])  # a stop
+    False
+    """
+    r = _rows(d)
+    if len(r) < 3:  # nothing to leave out of a window of two shifts or fewer
+        return membership(r).lower_object if r else False
+
+    def low(rows: list[tuple[float, float]]) -> bool:  # every shift moving, no two opposed
+        return all(_moving(v) for v in rows) and not any(
+            any(v[k] > 0 for v in rows) and any(v[k] < 0 for v in rows) for k in (0, 1)
+        )
+
+    if low(r) or low(r[1:]) or low(r[:-1]):
+        return True
+    return any(
+        low([*r[: j - 1], (r[j - 1][0] + r[j][0], r[j - 1][1] + r[j][1]), *r[j + 1 :]])
+        for j in range(1, len(r))
     )
 
 
@@ -199,7 +235,7 @@ def change_offset(d: np.ndarray) -> int:
 
 def decide(
     m: RoughMembership, me: float, *, cont_max: float = 0.2, sudden_min: float = 0.9,
-    strict: bool = True, consistent: bool = True, turned: bool = False,
+    strict: bool = True, consistent: bool = True, turned: bool = False, steady: bool = False,
 ) -> str:  # fmt: skip
     """Algorithm 6: ``ContMov`` if in ``low(O_t)`` or ``ME ≤ 0.2``; ``SuddChng`` if in
     ``upp(B_t) − low(B_t)`` and ``ME > 0.9``; ``RndMov`` (noise / newly appeared) otherwise.
@@ -220,6 +256,11 @@ def decide(
     constant speed keeps every shift's magnitude, so VR = 0 and ME ≤ 0.82 whatever the reading;
     an object-boundary object whose displacements form two opposite consistent runs is
     ``SuddChng`` too (the conceptualizer's ``reversals`` switch; off gives Algorithm 6 alone).
+
+    ``steady`` (from :func:`continuous_but_one`): **[decision, beyond Algorithm 6]** an object
+    that is not ``SuddChng`` and would be in ``low(O_t)`` but for one outlying position is
+    ``ContMov`` (a tracked box off for one frame). It is tested after both ``SuddChng`` rules,
+    so it moves objects from ``RndMov`` to ``ContMov`` only and never changes an event.
     """
     if m.lower_object:
         return CONT_MOV
@@ -227,6 +268,6 @@ def decide(
         return SUDD_CHNG
     if turned and m.object_boundary:
         return SUDD_CHNG
-    if me <= cont_max:
+    if me <= cont_max or steady:
         return CONT_MOV
     return RND_MOV

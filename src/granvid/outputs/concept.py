@@ -9,7 +9,8 @@ result, or its ``concept``) and writes, flushed per frame so a killed run keeps 
   ``cause``);
 * ``frames.csv`` — per frame ``P`` (used and the book's rule), ``Thr_t``, object count, class
   counts, the largest ME, highlight flag and the time the conceptualizer took;
-* ``objects.csv`` — per frame and object: id, class, ME, VR, AR, box;
+* ``objects.csv`` — per frame and object: id, class, ME, VR, AR, box (class and ME empty for
+  a track its tracker coasts: ``ConceptConfig.class_coasted``);
 * ``highlights/`` — JPEG of every highlight frame (ME > 0.9) and ``highlights.csv`` with
   timecodes (HH:MM:SS.mmm);
 * at ``close`` the ``end`` messages of the events still open (``end``: the conceptualizer's
