@@ -49,6 +49,12 @@ def _moving(v: tuple[float, float]) -> bool:
     return v[0] != 0 or v[1] != 0
 
 
+def _no_two_opposed(rows: list[tuple[float, float]]) -> bool:
+    """Every pair of the vectors agrees in sign (:func:`signs_agree`): per component, none is
+    positive where another is negative."""
+    return not any(any(v[k] > 0 for v in rows) and any(v[k] < 0 for v in rows) for k in (0, 1))
+
+
 @dataclass(frozen=True)
 class RoughMembership:
     """Where an object's motion granule lies among the four rough sets of Eq. 7.5."""
@@ -68,7 +74,17 @@ class RoughMembership:
 
 
 def membership(d: np.ndarray) -> RoughMembership:
-    """The four memberships of Eq. 7.5 from the displacements ``d`` (``n × 2``)."""
+    """The four memberships of Eq. 7.5 from the displacements ``d`` (``n × 2``).
+
+    **[decision]** "every ``d_p`` has the same sign" is read as every moving ``d_p`` agreeing
+    with the most recent moving one (zero components agree with anything, so ``(2, 0)``,
+    ``(2, 3)``, ``(2, −3)`` is in ``low(O_t)``). Every pair agreeing — the stricter reading,
+    which :func:`continuous_but_one` uses — was measured on 2026-12-18 (seventh session) for
+    this function and :func:`static_transition`: with motion granules CDnet highway's false
+    sudden changes 5.6 → 2.2 per 1000 frames but `sudden-change` 13/16 → 12/16 found (seeds
+    0–7); with tracks no event changed and the highway's vehicles ``ContMov`` 83 → 82 %. Not
+    adopted: it loses a labelled change the goal keeps.
+    """
     r = _rows(d)
     if not r:
         raise ParameterError("at least one displacement is needed")
@@ -105,10 +121,8 @@ def continuous_but_one(d: np.ndarray) -> bool:
     if len(r) < 3:  # nothing to leave out of a window of two shifts or fewer
         return membership(r).lower_object if r else False
 
-    def low(rows: list[tuple[float, float]]) -> bool:  # every shift moving, no two opposed
-        return all(_moving(v) for v in rows) and not any(
-            any(v[k] > 0 for v in rows) and any(v[k] < 0 for v in rows) for k in (0, 1)
-        )
+    def low(rows: list[tuple[float, float]]) -> bool:
+        return all(_moving(v) for v in rows) and _no_two_opposed(rows)
 
     if low(r) or low(r[1:]) or low(r[:-1]):
         return True
