@@ -1,7 +1,11 @@
 """Chapter 4 on real video: NRFT against the trackers a user would pick instead, one run.
 
     .venv/bin/python benchmarks/ch4_real.py [--heights 240,480,0] [--methods nrft,nrft:crowd,...]
-        [--sequences ...] [--synthetic [--h264]] [--strip]
+        [--sequences ...] [--synthetic [--h264]] [--strip] [--prime K]
+
+Every tracker's background model starts from the median of the sequence's first ``--prime``
+frames (default: ``granvid track``'s, 60), as the CLI starts it on a file; ``--prime 0``
+starts it from the first frame.
 
 Every unsupervised tracker of :mod:`granvid.track.registry` with its default preset (``nrft``:
 ``granular``; ``nrft:book`` is the book's reading), on the real
@@ -67,9 +71,10 @@ def _h264(frames: list) -> list:
             return [Frame(f.index, f.timestamp, f.image) for f in src]
 
 
-def score(seq: R.Sequence, make) -> dict:
-    """Run one tracker over a sequence and measure it (module docstring)."""
-    tr = make()
+def score(seq: R.Sequence, make, prime: int | None = None) -> dict:
+    """Run one tracker over a sequence and measure it (module docstring); its background
+    primed by the first ``prime`` frames (:func:`realdata.primed`; default the CLI's)."""
+    tr = R.primed(make(), seq.frames, prime)
     acc, hota, cover = MOTAccumulator(), HOTAAccumulator(), []
     t0 = time.perf_counter()
     for f in seq.frames:
@@ -110,7 +115,7 @@ def highway_strip(at=(520, 640, 760, 880), out="docs/results/ch4_highway_strip.p
     if seq is None:
         return
     names = ("nrft", "granular-norfair")
-    live = {n: make_tracker(n) for n in names}
+    live = {n: R.primed(make_tracker(n), seq.frames) for n in names}
     cols = []
     for f in seq.frames[: max(at) + 1]:
         got = {n: tr.update(f) for n, tr in live.items()}
@@ -125,7 +130,9 @@ def highway_strip(at=(520, 640, 760, 880), out="docs/results/ch4_highway_strip.p
     print(f"\nstrip: {out}")
 
 
-def synthetic_seeds(methods: list[str], seeds=(0, 1, 2, 3), h264: bool = False) -> None:
+def synthetic_seeds(
+    methods: list[str], seeds=(0, 1, 2, 3), h264: bool = False, prime: int | None = None
+) -> None:
     """MOTA (and identity switches) of each method on the synthetic scenes of
     ``ch4_tracking.py`` and the demo's ``occlusion+sudden-change``, 150 frames, per seed: a
     setting must hold on every seed, not on the one it was looked at on. ``h264``: each cell
@@ -148,8 +155,9 @@ def synthetic_seeds(methods: list[str], seeds=(0, 1, 2, 3), h264: bool = False) 
                 s = make_scene(sc, frames=150, seed=seed)
                 frames = [Frame(t, t / 15, s.render(t)[0]) for t in range(150)]
                 with single_thread():
-                    r, _ = _run(make, frames, _synthetic_gt(s))
-                    r2 = _run(make, _h264(frames), _synthetic_gt(s))[0] if h264 else None
+                    r, _ = _run(make, frames, _synthetic_gt(s), prime=prime)
+                    r2 = (_run(make, _h264(frames), _synthetic_gt(s), prime=prime)[0]
+                          if h264 else None)  # fmt: skip
                 vals.append((r["MOTA"], r2["MOTA"] if r2 else float("nan")))
                 after = f" · {r2['MOTA']:.3f}" if r2 else ""
                 cells.append(f"{r['MOTA']:.3f}/{r['IDSW']}{after}")
@@ -174,6 +182,9 @@ def main() -> None:
                     help="also the synthetic scenes on seeds 0-3 (no hog-norfair)")  # fmt: skip
     ap.add_argument("--h264", action="store_true",
                     help="with --synthetic: each seed also after an H.264 round trip")  # fmt: skip
+    ap.add_argument("--prime", type=int, default=None,
+                    help="frames that prime the background models (default: the CLI's "
+                    "--prime; 0: from the first frame)")  # fmt: skip
     args = ap.parse_args()
     unknown = [n for n in args.sequences.split(",") if n not in SEQUENCES]
     if unknown:
@@ -182,7 +193,8 @@ def main() -> None:
         highway_strip()
     methods = [m for m in args.methods.split(",") if m]
     if args.synthetic:
-        synthetic_seeds([m for m in methods if m != "hog-norfair"], h264=args.h264)
+        synthetic_seeds([m for m in methods if m != "hog-norfair"], h264=args.h264,
+                        prime=args.prime)  # fmt: skip
     for h in (int(v) for v in args.heights.split(",")):
         for name in args.sequences.split(","):
             seq = SEQUENCES[name](h or None)
@@ -198,7 +210,7 @@ def main() -> None:
                 if m == "hog-norfair" and (name == "CDnet highway" or h not in (240,)):
                     continue
                 with single_thread():
-                    r = score(seq, maker(m))
+                    r = score(seq, maker(m), args.prime)
                 print(f"| {m} | {_cell(r)} | {r['ms']:.1f} |", flush=True)
 
 

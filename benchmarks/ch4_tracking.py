@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
+import realdata as R
 from granvid.io import open_source
 from granvid.io.groundtruth import read_mot
 from granvid.metrics.mot import MOTAccumulator
@@ -54,11 +55,15 @@ def _isolated(gt: np.ndarray, gap: float) -> np.ndarray:
     return ~near.any(axis=1)
 
 
-def _run(make, frames, gt_at, det_quality: list | None = None) -> tuple[dict, float]:
-    """Run a tracker; with ``det_quality`` (a list) also append, per frame, the ground-truth
-    boxes, how many detections the tracker had (its object map's regions), and which
-    ground-truth boxes a detection and a reported track match one to one at IoU ≥ 0.5."""
-    tr = make()
+def _run(
+    make, frames, gt_at, det_quality: list | None = None, prime: int | None = None
+) -> tuple[dict, float]:
+    """Run a tracker, its background primed by the first ``prime`` frames as ``granvid
+    track`` primes it (:func:`realdata.primed`); with ``det_quality`` (a list) also append,
+    per frame, the ground-truth boxes, how many detections the tracker had (its object map's
+    regions), and which ground-truth boxes a detection and a reported track match one to one
+    at IoU ≥ 0.5."""
+    tr = R.primed(make(), frames, prime)
     acc = MOTAccumulator()
     t0 = time.perf_counter()
     for f in frames:

@@ -30,6 +30,7 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 import cv2  # noqa: E402
 import numpy as np  # noqa: E402
 
+import realdata as R  # noqa: E402
 from granvid.concept import CONT_MOV, RND_MOV, Conceptualizer  # noqa: E402
 from granvid.synth import make_scene  # noqa: E402
 from granvid.types import Box, Frame  # noqa: E402
@@ -52,9 +53,11 @@ def sudden(config) -> dict[str, tuple[int, int, int, int]]:  # noqa: ANN001
             s = make_scene(sc, frames=150, seed=seed)
             cz = Conceptualizer(config) if isinstance(config, ConceptConfig) else (
                 Conceptualizer(**config))  # fmt: skip
+            frames = [Frame(t, t / 15, s.render(t)[0]) for t in range(150)]
+            R.primed(cz, frames)  # as granvid analyze / conceptualize start on a file
             found = []
-            for t in range(150):
-                fc = cz.update(Frame(t, t / 15, s.render(t)[0]))
+            for f in frames:
+                fc = cz.update(f)
                 found += [
                     e.info["change_frame"]
                     for e in fc.events

@@ -68,7 +68,7 @@ def highway(args) -> dict | None:  # noqa: ANN001
         return None
     cd = CDnetGroundTruth(root)
     a, b = cd.temporal_roi
-    cz = Conceptualizer(config(args))
+    cz = R.primed_from(Conceptualizer(config(args)), root / "input", 240)  # as analyze does
     stat = {"vehicle": collections.Counter(), "other": collections.Counter()}
     events, n, spent = [], 0, 0.0
     with open_source(root / "input", height=240) as src:
@@ -120,7 +120,9 @@ def labelled_lifecycle(per_frame: list[dict[int, tuple]]) -> list[tuple[str, int
 
 def lifecycle_events(cz, frames) -> list[tuple[str, int, tuple, int]]:  # noqa: ANN001
     """The conceptualizer's object events ``(type, change frame, box, frame)`` that can be
-    scored (``box``: the event's, seen at ``frame``, the one it was raised at)."""
+    scored (``box``: the event's, seen at ``frame``, the one it was raised at); its tracker's
+    background primed by the first frames, as ``granvid analyze`` primes it."""
+    R.primed(cz, frames)
     out = []
     for f in frames:
         out += [e for e in cz.update(f).events if e.label == "object"]
@@ -207,7 +209,7 @@ def _events_of(source, cfg, height) -> dict[str, list[int]]:  # noqa: ANN001
     frames of a conceptualizer's events over a source."""
     from granvid.io import open_source
 
-    cz, out = Conceptualizer(cfg), collections.defaultdict(list)
+    cz, out = R.primed_from(Conceptualizer(cfg), source, height), collections.defaultdict(list)
     with open_source(source, height=height) as src:
         for f in src:
             for e in cz.update(f).events:

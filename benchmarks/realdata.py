@@ -126,6 +126,30 @@ def crossing(height: int | None = 240) -> Sequence | None:
     )
 
 
+def primed(obj, frames: list[Frame], k: int | None = None):  # noqa: ANN001, ANN201
+    """``obj`` (a tracker, conceptualizer or segmenter) with its background started from the
+    first ``k`` frames (default: the CLI's ``--prime``, :data:`granvid.run.PRIME_FRAMES`), as
+    ``granvid track`` / ``analyze`` on a file start it; ``k = 0`` leaves it as it is."""
+    from granvid.run import PRIME_FRAMES, prime
+
+    k = PRIME_FRAMES if k is None else k
+    if k > 0 and frames:
+        prime(obj, [f.image for f in frames[:k]])
+    return obj
+
+
+def primed_from(obj, source, height: int | None = None, k: int | None = None):  # noqa: ANN001, ANN201
+    """``obj`` primed (:func:`primed`) by the first ``k`` frames of the file or folder
+    ``source`` read at ``height``, for a loop that reads the source as it goes."""
+    from granvid.run import PRIME_FRAMES
+
+    k = PRIME_FRAMES if k is None else k
+    if k > 0:
+        with open_source(source, height=height, stop=k) as src:
+            primed(obj, list(src), k)
+    return obj
+
+
 def covering(per_frame: list[tuple[np.ndarray, list[int], np.ndarray]]) -> dict:
     """OTB Crossing's score from ``(gt_box, track_ids, track_boxes)`` per frame: ``found`` the
     share of frames a track covers the walker at IoU ≥ 0.5, ``iou`` the mean IoU of the best

@@ -344,6 +344,12 @@ def test_track_unsupervised_with_mot_ground_truth(tmp_path, capsys, method):
     s = json.loads((out / "summary.json").read_text())
     assert {"MOTA", "IDF1", "IDSW", "HOTA", "tracks", "fps"} <= set(s)
     assert s["tracks"] >= 1 and s["MOTA"] > 0.3
+    assert s["primed_frames"] == 60  # the background models start from the first 60 frames
+    rc, _, err = track("--prime", "0", to=tmp_path / "unprimed")
+    assert rc == 0, err
+    assert json.loads((tmp_path / "unprimed" / "summary.json").read_text())["primed_frames"] == 0
+    rc, _, err = track("--prime", "-3", to=tmp_path / "bad")
+    assert rc == 2 and "--prime" in err
     m = json.loads((out / "mot.json").read_text())
     assert m["GT"] > 0
     rc, _, err = track("--init-box", "1,2,3,4")
@@ -447,7 +453,8 @@ def test_track_says_why_nrft_confirmed_nothing(tmp_path, capsys):
     argv = ("track", str(tmp_path / "jitter"), "--method", "nrft", "-o", str(tmp_path / "a"))
     rc, out, err = run(capsys, *argv)  # the default preset, granular
     assert rc == 0 and "0 track ids" in out
-    assert "moving regions in 16 of 20 frames but confirmed no track" in err
+    # (19 of 20 with the background started from the 20 frames' median, ``--prime``)
+    assert "moving regions in 19 of 20 frames but confirmed no track" in err
     assert "try --preset crowd" in err
     # the jumping square is a noise mover for every preset; each note names the next to try
     for preset, hint in (("book", "try --preset granular (the default)"), ("crowd", None)):

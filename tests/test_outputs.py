@@ -278,6 +278,47 @@ def test_run_marks_a_truncated_source_and_reports_speed_apart_from_the_first_fra
     assert s["fps"] > 0 and s["method_fps"] > 0 and s["first_frame_s"] >= 0
 
 
+def test_run_primes_the_stage_with_a_file_s_first_frames_and_then_runs_them_all(tmp_path):
+    """``prime_frames``: the first K frames go to the stage's ``prime`` once, before the
+    first frame is processed, and then through the stage like every other; a live source,
+    or a stage with nothing to prime, is not primed."""
+    calls = []
+
+    class Stage:
+        def prime(self, images):
+            calls.append(("prime", len(images), float(images[0].mean())))
+            return True
+
+        def __call__(self, f):
+            calls.append(("frame", f.index))
+
+    s = run(_Source(6), Stage(), [], command="track", out=tmp_path / "a", prime_frames=4)
+    assert calls[0] == ("prime", 4, float(_frame(0).image.mean()))
+    assert calls[1:] == [("frame", i) for i in range(6)]
+    assert s["primed_frames"] == 4 and s["frames"] == 6
+    calls.clear()
+    s = run(_Source(3), Stage(), [], command="track", out=tmp_path / "b", prime_frames=60)
+    assert calls[0][:2] == ("prime", 3) and s["primed_frames"] == 3 and s["frames"] == 3
+    live = _Source(3)
+    live.live = True
+    calls.clear()
+    s = run(live, Stage(), [], command="track", out=tmp_path / "c", prime_frames=4)
+    assert s["primed_frames"] == 0 and calls[0] == ("frame", 0)
+    s = run(_Source(2), Stage(), [], command="trust", out=tmp_path / "f")
+    assert "primed_frames" not in s
+    s = run(_Source(3), lambda f: None, [], command="track", out=tmp_path / "d", prime_frames=2)
+    assert s["primed_frames"] == 0 and s["frames"] == 3
+    with pytest.raises(ParameterError, match="prime"):
+        run(_Source(3), Stage(), [], command="track", out=tmp_path / "e", prime_frames=-1)
+    calls.clear()  # a corrupt frame within the first K: the frames before it still count
+    with pytest.raises(RuntimeError, match="bad packet"):
+        run(_Source(6, fail_at=3), Stage(), [], command="track", out=tmp_path / "g",
+            prime_frames=5)  # fmt: skip
+    s = json.loads((tmp_path / "g" / "summary.json").read_text())
+    assert calls == [("prime", 3, calls[0][2]), ("frame", 0), ("frame", 1), ("frame", 2)]
+    assert s["frames"] == 3 and s["primed_frames"] == 3 and "bad packet" in s["error"]
+
+
 def test_prepare_output_refuses_another_runs_folder_unless_forced(tmp_path):
     out = tmp_path / "o"
     prepare_output(out)

@@ -21,7 +21,7 @@ granules.
 from __future__ import annotations
 
 import time
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -29,6 +29,7 @@ import numpy as np
 
 from granvid.concept import ConceptConfig, Conceptualizer, FrameConcept
 from granvid.metrics.trust import TrustScorer
+from granvid.run import prime
 from granvid.types import Frame, FrameResult, Track, iou_matrix
 
 __all__ = ["Analyzer", "AnalysisFrame", "Scoring", "Tracking", "analyze"]
@@ -51,6 +52,10 @@ class Tracking:
 
     def __init__(self, tracker: Any, trust: TrustScorer | None = None) -> None:
         self.tracker, self.trust = tracker, trust
+
+    def prime(self, images: Sequence[np.ndarray]) -> bool:
+        """The tracker's background starts from ``images`` (:func:`granvid.run.prime`)."""
+        return prime(self.tracker, images)
 
     def __call__(self, frame: Frame) -> AnalysisFrame:
         t0 = time.perf_counter()
@@ -139,6 +144,12 @@ class Analyzer:
         self._give_tracks = (
             getattr(getattr(self.concept, "config", None), "objects", "") == "tracks"
         )
+
+    def prime(self, images: Sequence[np.ndarray]) -> bool:
+        """The tracker's background, and the conceptualizer's own tracker's when it has one,
+        start from ``images`` (:func:`granvid.run.prime`)."""
+        done = prime(self.tracker, images)
+        return prime(self.concept, images) or done
 
     def __call__(self, frame: Frame) -> AnalysisFrame:
         return self.update(frame)

@@ -44,7 +44,12 @@ from typing import Any, Protocol, TypeVar
 from granvid.errors import ParameterError
 from granvid.types import Frame
 
-__all__ = ["Step", "Output", "RunStats", "run", "run_frames", "prepare_output", "progress"]
+__all__ = [
+    "Step", "Output", "RunStats", "run", "run_frames", "prepare_output", "progress", "prime",
+]  # fmt: skip
+
+#: frames of a file that prime the background models by default (``--prime``)
+PRIME_FRAMES = 60
 
 T = TypeVar("T")
 
@@ -152,6 +157,15 @@ def run_frames(
     return stats
 
 
+def prime(target: Any, images: Sequence[Any]) -> bool:
+    """Hand ``images`` — the first frames of a file — to ``target.prime`` when it has one (a
+    tracker, segmenter or stage whose background model starts from them; see
+    :meth:`granvid.segment.GranularSegmenter.prime`); True when something was primed. Wrappers
+    (a stage around a tracker, a filter around a tracker) pass them on with this function."""
+    fn = getattr(target, "prime", None)
+    return bool(fn(images)) if callable(fn) else False
+
+
 def run(
     source: Any,
     stage: Callable[[Frame], Any],
@@ -162,6 +176,8 @@ def run(
     name: str | None = None,
     extra: Callable[[], dict[str, Any]] | None = None,
     desc: str | None = None,
+    prime_frames: int | None = None,
+    primer: Any = None,
 ) -> dict[str, Any]:
     """Run ``stage`` over an opened :class:`~granvid.io.VideoSource` with ``outputs``, then
     write ``out/summary.json`` (also after an interrupt or an error) and return it.
@@ -173,15 +189,30 @@ def run(
     ``method_fps`` (the stage alone), ``seconds`` (whole run), ``size``, ``files``,
     ``interrupted`` / ``error`` / ``truncated`` + ``frames_expected`` when they apply.
     A :class:`KeyboardInterrupt` is re-raised once the summary is written.
+
+    ``prime_frames``: **[decision]** the first that many frames of a file (not of a live
+    camera or stream) are read ahead and given to :func:`prime` with ``primer`` (default: the
+    stage), so background models start from their median rather than from the first frame;
+    then every frame, those included, goes through the stage as usual. ``primed_frames`` in
+    ``summary.json`` says how many primed a model (0: off, a live source, or nothing to
+    prime); ``None`` (a verb without ``--prime``): no priming and no such key.
     """
     from granvid.io.writers import write_summary
 
+    if prime_frames is not None and prime_frames < 0:
+        raise ParameterError(f"prime_frames (--prime) must be >= 0, got {prime_frames}")
     t0 = time.perf_counter()
     stats = RunStats()
     try:
         with source:
+            frames: Iterable[Frame] = source
+            if prime_frames is not None:
+                stats.keys["primed_frames"] = 0
+                if prime_frames > 0 and not getattr(source, "live", False):
+                    target = stage if primer is None else primer
+                    frames = _primed(source, prime_frames, target, stats)
             run_frames(
-                source, stage, outputs, total=source.frame_count, desc=desc or command,
+                frames, stage, outputs, total=source.frame_count, desc=desc or command,
                 stats=stats,
             )  # fmt: skip
     except BaseException as exc:  # run_frames names its own; this is closing the source's
@@ -199,6 +230,29 @@ def run(
     if stats.interrupted:
         raise KeyboardInterrupt
     return summary
+
+
+def _primed(frames: Iterable[Frame], n: int, target: Any, stats: RunStats) -> Iterator[Frame]:
+    """``frames`` with the first ``n`` read ahead and given to :func:`prime` first (inside
+    :func:`run_frames`' loop, so an interrupt there is handled as any other). A source that
+    fails within those ``n`` (a corrupt frame) primes with the frames read before it, which
+    are then processed as they would have been, before its error goes on."""
+    it = iter(frames)
+    ahead: list[Frame] = []
+    failed: Exception | None = None
+    try:
+        while len(ahead) < n:
+            ahead.append(next(it))
+    except StopIteration:
+        pass
+    except Exception as exc:  # the frames before it are still results to keep
+        failed = exc
+    done = bool(ahead) and prime(target, [f.image for f in ahead])
+    stats.keys["primed_frames"] = len(ahead) if done else 0
+    yield from ahead
+    if failed is not None:
+        raise failed
+    yield from it
 
 
 def _summary(command: str, name: str, source: Any, stats: RunStats, t0: float) -> dict:

@@ -144,6 +144,80 @@ def test_three_point_model_window_and_restart():
     assert not m.changed(img.reshape(-1, 3)).any()
 
 
+def _square_leaves(n=40, at=5):
+    """Noisy gray background 120; a dark square (30) stands at A on frames 0..at-1, then is
+    gone; frames ``n``."""
+    rng = np.random.default_rng(2)
+    out = []
+    for t in range(n):
+        img = np.clip(120 + rng.normal(0, 2, (30, 40, 3)), 0, 255).astype(np.uint8)
+        if t < at:
+            img[5:15, 5:15] = 30
+        out.append(img)
+    return out
+
+
+def test_prime_starts_the_three_points_at_the_first_frames_median():
+    """Started from frame 0, the square's place keeps a wide band long after it left (the
+    optimistic point rises by η·q_lo a frame), so a dark object there again is missed; primed
+    with the median of the first frames, the background there is the road's and it is seen."""
+    from granvid.segment.granular import ThreePointModel
+
+    frames = _square_leaves()
+    x = [f.reshape(-1, 3) for f in frames]
+    models = {"first frame": ThreePointModel(), "primed": ThreePointModel()}
+    models["primed"].prime(np.stack(x[:20]))
+    for m in models.values():
+        for v in x:
+            m.update(v, np.zeros(v.shape[0], bool))
+    again = frames[-1].copy()
+    again[5:15, 5:15] = 70  # a dark object where the square stood
+    place = np.zeros((30, 40), bool)
+    place[5:15, 5:15] = True
+    seen = {k: m.changed(again.reshape(-1, 3)).reshape(30, 40) for k, m in models.items()}
+    width = {k: (m.bands[0] - m.bands[2]).reshape(30, 40, 3) for k, m in models.items()}
+    assert seen["primed"][place].all() and not seen["first frame"][place].any()
+    # (the warm-up still takes the square's first frames in, so the band there stays wider
+    # than the noise's own, but no longer spans the square's colour)
+    assert width["first frame"][place].mean() > 60 > 2 * width["primed"][place].mean()
+    np.testing.assert_allclose(models["primed"].mu.reshape(30, 40, 3)[place], 120, atol=6)
+    with pytest.raises(ParameterError, match="before its first update"):
+        models["primed"].prime(np.stack(x[:3]))
+    with pytest.raises(ParameterError, match="K × N × C"):
+        ThreePointModel().prime(np.zeros((4, 5)))
+
+
+def test_the_segmenters_and_nrft_take_the_first_frames():
+    """``prime`` on the granular segmenter, OpenCV's MOG2 and NRFT, a square standing at A on
+    the first five frames and then gone: started from frame 0, the granular segmenter takes
+    the square for background (it never finds it) and MOG2 sees a ghost where it stood as it
+    leaves; primed with the first frames, the segmenter finds it from frame 0 and MOG2 sees
+    no ghost."""
+    from granvid.track.nrft import NRFTConfig, NRFTTracker
+
+    frames = _square_leaves(n=12, at=5)
+    place = (slice(5, 15), slice(5, 15))
+    got = {}
+    for name, make in (("granular", GranularSegmenter), ("mog2", lambda: OpenCVSubtractor())):
+        for primed in (False, True):
+            seg = make()
+            if primed:
+                assert seg.prime(frames) is True
+            got[name, primed] = [seg.apply(f)[place].mean() for f in frames]
+    assert max(got["granular", False]) == 0
+    assert min(got["granular", True][:5]) > 0.9 and max(got["granular", True][5:]) == 0
+    assert got["mog2", False][5] > 0.9 and max(got["mog2", True][1:]) == 0
+    with pytest.raises(ParameterError, match="RGB"):
+        GranularSegmenter().prime([f[..., 0] for f in frames])
+    assert NRFTTracker().prime(frames) is False  # the book's reading starts from frame 0
+    tr = NRFTTracker(NRFTConfig.granular())
+    assert tr.prime(frames) is True
+    np.testing.assert_allclose(tr.filter.bg.mu.reshape(30, 40, 3)[place], 120, atol=6)
+    tr.update(frames[0])
+    with pytest.raises(ParameterError, match="before its first frame"):
+        tr.prime(frames)
+
+
 def test_three_point_step_is_the_quantile_rule_on_every_channel_count():
     from granvid.segment.granular import ThreePointModel
 

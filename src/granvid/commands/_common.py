@@ -80,6 +80,7 @@ def add_source_args(p: argparse.ArgumentParser, *, height: int | None = None) ->
         "empty: 100: from frame 100 on)"
     )  # fmt: skip
     p.add_argument("--step", type=int, default=1, help="use every STEP-th frame")
+    add_prime_arg(p)
     if height is None:
         p.add_argument("--height", type=int, help="processing height in pixels (keeps aspect)")
     else:  # Frigate's "detect" size habit: the methods' pixel parameters are set for it
@@ -91,6 +92,19 @@ def add_source_args(p: argparse.ArgumentParser, *, height: int | None = None) ->
             "methods' pixel parameters are set for it, so any input size gives the same result; "
             "0 = the source's own size); files are written in the source's pixels",
         )
+
+
+def add_prime_arg(p: argparse.ArgumentParser) -> None:
+    """``--prime K``: the first K frames of a file start the background models
+    (:func:`granvid.run.run`'s ``prime_frames``)."""
+    from granvid.run import PRIME_FRAMES
+
+    p.add_argument(
+        "--prime", type=int, default=PRIME_FRAMES, metavar="K",
+        help=f"a file's first K frames are read ahead and the background models start from "
+        f"their median, not from the first frame (default {PRIME_FRAMES}; 0: from the first "
+        "frame; cameras and streams never are)",
+    )  # fmt: skip
 
 
 def add_tracker_args(p: argparse.ArgumentParser, *, from_box: bool = False) -> None:

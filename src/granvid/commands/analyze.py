@@ -100,7 +100,7 @@ def run(args: argparse.Namespace) -> int:
         outs.append(o.Report(out / "report.html", title, [lives, trust, concept, stages],
                              footer=f"Source: {args.source}"))  # fmt: skip
     s = run_loop(src, analyzer, outs, command="analyze", out=out, name=args.source,
-                 extra=lambda: {"source_fps": src.fps})  # fmt: skip
+                 extra=lambda: {"source_fps": src.fps}, prime_frames=args.prime)  # fmt: skip
     line = (
         f"analyze: {s['frames']} frames, {s['tracks']} tracks, {s['events']} events, "
         f"{s['highlights']} highlight frames, {len(s['flagged_frames'])} frames flagged"

@@ -31,6 +31,7 @@ def configure(p: argparse.ArgumentParser) -> None:
     p.add_argument("--init-box", help="from-box methods: x,y,w,h of the target, first frame")
     p.add_argument("--height", type=int, default=240,
                    help="processing height (0: the source's own size)")  # fmt: skip
+    c.add_prime_arg(p)
     p.add_argument("--support", action="store_true",
                    help="add s, the share of each box the granular foreground finds moving "
                    "(not the book's index; it ranks a tracker that sits on the wrong thing "
@@ -69,7 +70,7 @@ def run(args: argparse.Namespace) -> int:
             outs.append(o.MOTMeasures(args.gt, src.scale, sub))
         scorer = TrustScorer(support=args.support)
         s = run_loop(src, Tracking(tracker, scorer), outs, command="compare", out=sub,
-                     name=args.source, desc=method)  # fmt: skip
+                     name=args.source, desc=method, prime_frames=args.prime)  # fmt: skip
         rows.append({"method": method, "frames": s["frames"], "tracks": s["tracks"],
                      **trust.means(), "ms_per_frame": 1000 / s["method_fps"]
                      if s["method_fps"] else float("nan"),

@@ -71,7 +71,8 @@ def run(args: argparse.Namespace) -> int:
         title = f"granvid conceptualize — {Path(str(args.source)).name}"
         outs.append(o.Report(out / "report.html", title, [concept],
                              footer=f"Source: {args.source}"))  # fmt: skip
-    s = run_loop(src, cz.update, outs, command="conceptualize", out=out, name=args.source)
+    s = run_loop(src, cz.update, outs, command="conceptualize", out=out, name=args.source,
+                 prime_frames=args.prime, primer=cz)  # fmt: skip
     if s["frames"] < 4:
         print(f"granvid conceptualize: note: {s['frames']} frame(s) read; motion granules need "
               "at least 4, so nothing could be classified", file=sys.stderr)  # fmt: skip

@@ -68,7 +68,7 @@ def run(args: argparse.Namespace) -> int:
         title = f"granvid describe — {Path(str(args.source)).name}"
         outs.append(o.Report(out / "report.html", title, [desc], footer=f"Source: {args.source}"))
     s = run_loop(src, Tracking(tracker), outs, command="describe", out=out, name=args.source,
-                 desc=args.method)  # fmt: skip
+                 desc=args.method, prime_frames=args.prime)  # fmt: skip
     scenes = ", ".join(f"{k} {v}" for k, v in sorted(s["scenes"].items(), key=lambda kv: -kv[1]))
     print(f"describe: {s['frames']} frames, {s['described_frames']} described "
           f"(scenes: {scenes or 'none'}) -> {out}")  # fmt: skip

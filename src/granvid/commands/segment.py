@@ -50,6 +50,6 @@ def run(args: argparse.Namespace) -> int:
         if args.save_video:
             outs.append(o.AnnotatedVideo(out / "segmentation.mp4", src.fps, overlay(args.method)))
         s = run_loop(src, seg.apply, outs, command="segment", out=out, name=args.source,
-                     desc=args.method)  # fmt: skip
+                     desc=args.method, prime_frames=args.prime, primer=seg)  # fmt: skip
     print(c.headline(f"{args.method}: {s['frames']} frames -> {out}", s, ("F", "Re", "Pr", "PWC")))
     return 0

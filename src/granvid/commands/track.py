@@ -78,7 +78,8 @@ def run(args: argparse.Namespace) -> int:
         )
     summary = run_loop(src, Tracking(tracker), outs, command="track", out=out,
                        name=args.source, desc=args.method,
-                       extra=lambda: {"stabilized": bool(args.stabilize)})  # fmt: skip
+                       extra=lambda: {"stabilized": bool(args.stabilize)},
+                       prime_frames=args.prime)  # fmt: skip
     n, ids = summary["frames"], summary["tracks"]
     if not args.stabilize:
         c.camera_note("track", tracker.camera_motion_frames, n, "rerun with --stabilize")

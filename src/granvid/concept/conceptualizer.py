@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import time
 import warnings
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field, replace
 from typing import Any
 
@@ -267,6 +268,7 @@ class Conceptualizer:
         if c.reversal_run < 1 or c.jitter <= 0 or not 0 <= c.stable < 1:
             raise ParameterError("need reversal_run >= 1, jitter > 0 and 0 <= stable < 1")
         self._tracker = self._motion = None
+        self._own_tracker = False
         if tracks_from is not None and c.objects != "tracks":
             raise ParameterError("tracks_from is given but objects is not 'tracks'")
         if c.objects == "tracks":
@@ -278,6 +280,7 @@ class Conceptualizer:
             # the main job's tracker (its tracks come to update()), or one of our own
             self._tracker = (tracks_from if tracks_from is not None
                              else make_tracker(c.tracker, c.tracker_preset))  # fmt: skip
+            self._own_tracker = tracks_from is None
             self._motion = TrackMotion(c.P_max, c.jitter, c.stable, c.bridge, c.speed)
         self.config = c
         # the motion granules (objects="tracks" has none)
@@ -373,6 +376,16 @@ class Conceptualizer:
         return ids
 
     # -- per frame -------------------------------------------------------------------------------
+    def prime(self, images: Sequence[np.ndarray]) -> bool:
+        """With tracks from its own tracker, that tracker's background starts from ``images``
+        (the first frames of a file; :func:`granvid.run.prime`); the motion granules and a
+        tracker given (``tracks_from``, primed by its owner) have nothing to prime here."""
+        if self._tracker is None or not self._own_tracker:
+            return False
+        from granvid.run import prime
+
+        return prime(self._tracker, images)
+
     def update(self, frame: Frame | np.ndarray, tracks: list[Track] | None = None) -> FrameConcept:
         """Conceptualize the next frame (RGB or gray, or a :class:`Frame`). ``tracks``
         (``objects="tracks"``): the frame's tracks, already computed by the tracker given

@@ -127,6 +127,8 @@ class VideoSource(abc.ABC):
         Number of frames it will yield, ``None`` when unknown (cameras, streams, some files).
     description : str
         What it reads (path, camera index or URL) and, for files, the codec.
+    live : bool
+        A camera or a network stream (its frames cannot be read ahead and read again).
     """
 
     fps: float
@@ -135,6 +137,7 @@ class VideoSource(abc.ABC):
     frame_count: int | None
     description: str
     codec: str | None = None
+    live: bool = False
 
     def __init__(self) -> None:
         self._closed = False
@@ -319,6 +322,7 @@ class CaptureSource(VideoSource):
         self, target: str | int, description: str, *, is_file: bool, sel: _Selection
     ) -> None:
         super().__init__()
+        self.live = not is_file
         self._cap = cv2.VideoCapture(target)
         self._grayscale = sel.grayscale
         fps = sel.fps

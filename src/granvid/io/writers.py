@@ -444,6 +444,8 @@ SUMMARY_KEYS: dict[str, str] = {
     "seed": "random seed",
     "truncated": "the source gave fewer frames than its container announces (corrupt file)",
     "frames_expected": "the frames the source's container announces (with truncated)",
+    "primed_frames": "the first frames of a file read ahead to start the background models "
+    "(--prime; 0: none was primed)",
     "interrupted": "true when the run stopped early (partial results)",
     "error": "the error that ended the run, one line (partial results kept)",
     "evaluated_frames": "frames with a ground-truth box that were evaluated (OTB)",

@@ -26,6 +26,7 @@ on ``single+pan`` (90 frames, seed 1) RE-SpTmp's mean IoU is 0.04 without the sm
 from __future__ import annotations
 
 from collections import deque
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -222,6 +223,13 @@ class Stabilized:
     @property
     def detections(self) -> Any:
         return getattr(self.tracker, "detections", ())
+
+    def prime(self, images: Sequence[np.ndarray]) -> bool:
+        """Priming (:func:`granvid.run.prime`) goes to the tracker when the frames are not
+        registered; registered, the first frames would have to be registered first: none."""
+        from granvid.run import prime
+
+        return False if self.register else prime(self.tracker, images)
 
     def update(self, frame: Frame) -> list[Track]:
         img = as_image(frame)

@@ -22,6 +22,14 @@ frames) it finds only the moving edges of objects and fires on sensor noise (F �
 3. **Selective update.** Only pixels decided background update the three points, so objects
    that pass do not pollute the model; during the first ``warmup`` frames everything updates
    with a larger step so the model settles from the first frame (no look-ahead).
+4. **Where the three points start** (:meth:`GranularSegmenter.prime`, **[decision]**). Online,
+   they start at the first frame's values, and where an object stood then, the outer points
+   stay near its colour long after it has gone: the optimistic point ``c`` rises (and ``a``
+   falls) by ``η·q_lo`` = 0.02 grey levels a frame, so a dark car of frame 0 on a bright road
+   widens that pixel's band for thousands of frames. Given the first frames of a file
+   (``prime``, 60 by default in the CLI, ``--prime``), the three points start at their
+   per-pixel median instead — the background wherever objects moved on within it; the
+   warm-up then runs as before from the first frame. A live source is not primed.
 
 The last frame's rough approximation is :attr:`GranularSegmenter.approximation`.
 
@@ -33,6 +41,8 @@ and System Sciences 46 (1993). Stochastic quantile tracking: Robbins–Monro app
 """
 
 from __future__ import annotations
+
+from collections.abc import Sequence
 
 import numpy as np
 from numba import njit
@@ -158,6 +168,20 @@ class ThreePointModel:
                 f"channels, model has {self._a.shape[0]} × {self._a.shape[1]}"
             )
 
+    def prime(self, xs: np.ndarray) -> None:
+        """Start the three points at the per-pixel (and channel) median of the frames ``xs``
+        (``K × N × C``) instead of the first frame's values (module docstring, step 4);
+        the warm-up is not skipped. Only before the first :meth:`update`."""
+        xs = np.asarray(xs)
+        if xs.ndim != 3 or xs.shape[0] < 1:
+            raise ParameterError(f"prime needs K × N × C frames, got shape {xs.shape}")
+        if self.updates:
+            raise ParameterError("prime the model before its first update")
+        self._init(np.ascontiguousarray(xs[0]))
+        med = np.median(xs, axis=0).astype(np.float32)
+        for arr in (self._a, self._b, self._c):
+            arr[:] = med
+
     def changed(self, x: np.ndarray) -> np.ndarray:
         self._init(x)
         out = np.empty(x.shape[0], np.bool_)
@@ -276,6 +300,27 @@ class GranularSegmenter:
         mu = self.model.mu
         return None if mu is None or self._shape is None else mu.reshape(*self._shape, -1)
 
+    def _pixels(self, img: np.ndarray) -> np.ndarray:
+        """The model's ``N × C`` values of an RGB frame (its channels, or the book's gray)."""
+        if self.channels == "rgb":  # the kernels read the uint8 pixels directly
+            return np.ascontiguousarray(img).reshape(-1, 3)
+        return np.ascontiguousarray(to_gray(img), dtype=np.float32).reshape(-1, 1)
+
+    def prime(self, images: Sequence[np.ndarray]) -> bool:
+        """Start the background at the median of ``images`` (the first frames of a file, RGB,
+        this segmenter's size; module docstring, step 4), before the first :meth:`apply`;
+        True (it primed)."""
+        imgs = [as_image(i) for i in images]
+        if not imgs:
+            raise ParameterError("prime needs at least one frame")
+        if any(i.ndim != 3 or i.shape != imgs[0].shape for i in imgs):
+            raise ParameterError("prime needs RGB frames (H×W×3) of one size")
+        if self._shape is not None and imgs[0].shape[:2] != self._shape:
+            raise ParameterError(f"frame size changed from {self._shape} to {imgs[0].shape[:2]}")
+        self.model.prime(np.stack([self._pixels(i) for i in imgs]))
+        self._shape = imgs[0].shape[:2]
+        return True
+
     def apply(self, frame: Frame | np.ndarray) -> np.ndarray:
         img = as_image(frame)
         if img.ndim != 3:
@@ -283,10 +328,7 @@ class GranularSegmenter:
         if self._shape is not None and img.shape[:2] != self._shape:
             raise ParameterError(f"frame size changed from {self._shape} to {img.shape[:2]}")
         self._shape = img.shape[:2]
-        if self.channels == "rgb":  # the kernels read the uint8 pixels directly
-            g = np.ascontiguousarray(img).reshape(-1, 3)
-        else:
-            g = np.ascontiguousarray(to_gray(img), dtype=np.float32).reshape(-1, 1)
+        g = self._pixels(img)
         self.changed = self.model.changed(g).reshape(self._shape)
         self.granulation = self._granulator(img)
         self.approximation, self.kappa = self.granulation.approximate(self.changed, beta=self.beta)

@@ -4,6 +4,7 @@ detection (LDD) and OpenCV's MOG2/KNN behind the same ``apply(frame) -> mask`` p
 from __future__ import annotations
 
 from collections import deque
+from collections.abc import Sequence
 
 import cv2
 import numpy as np
@@ -151,3 +152,14 @@ class OpenCVSubtractor:
 
     def apply(self, frame: Frame | np.ndarray) -> np.ndarray:
         return self._bs.apply(as_image(frame)) == 255
+
+    def prime(self, images: Sequence[np.ndarray]) -> bool:
+        """Start the model from the per-pixel median of ``images`` (the first frames of a file;
+        ``learningRate=1`` makes that image the whole model), as
+        :meth:`~granvid.segment.granular.GranularSegmenter.prime` starts its three points:
+        the same start for every background model (:func:`granvid.run.prime`)."""
+        imgs = [as_image(i) for i in images]
+        if not imgs or any(i.shape != imgs[0].shape for i in imgs):
+            raise ParameterError("prime needs frames of one size")
+        self._bs.apply(np.median(np.stack(imgs), axis=0).astype(np.uint8), learningRate=1.0)
+        return True

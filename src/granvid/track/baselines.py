@@ -20,6 +20,7 @@ RE-SpTmp): OpenCV's ``csrt`` and ``kcf`` (:class:`OpenCVSingleTracker`).
 from __future__ import annotations
 
 import abc
+from collections.abc import Sequence
 
 import cv2
 import numpy as np
@@ -123,11 +124,19 @@ class MOG2NorfairTracker(_ForegroundNorfair):
     """MOG2 (shadows off) + morphology + connected components (``min_area``) + Norfair."""
 
     def __init__(self, **kw: float) -> None:
+        from granvid.segment.temporal import OpenCVSubtractor
+
         super().__init__(**kw)
-        self._bs = cv2.createBackgroundSubtractorMOG2(detectShadows=False)
+        self._bs = OpenCVSubtractor("mog2")
 
     def foreground(self, img: np.ndarray) -> np.ndarray:
-        return self._bs.apply(img) == 255
+        return self._bs.apply(img)
+
+    def prime(self, images: Sequence[np.ndarray]) -> bool:
+        """MOG2 starts from the median of ``images`` (:meth:`~granvid.segment.temporal.
+        OpenCVSubtractor.prime`), as the granular models do: the same start for every
+        background baseline."""
+        return self._bs.prime(images)
 
 
 class GranularNorfairTracker(_ForegroundNorfair):
@@ -142,6 +151,12 @@ class GranularNorfairTracker(_ForegroundNorfair):
 
     def foreground(self, img: np.ndarray) -> np.ndarray:
         return self._seg.apply(img)
+
+    def prime(self, images: Sequence[np.ndarray]) -> bool:
+        """The segmenter's background starts at the median of ``images`` (the first frames of
+        a file; :meth:`~granvid.segment.granular.GranularSegmenter.prime`)."""
+        self._seg.prime(images)
+        return True
 
 
 class HOGNorfairTracker(NorfairTracker):

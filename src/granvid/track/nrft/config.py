@@ -146,6 +146,15 @@ class NRFTConfig:
         kept failing the test at every frame (``RÕ`` high because the box is off) and coasted on
         beside the object it should have taken (an H.264 copy of the demo scene: a walker
         coasted 50 frames backwards beside himself). False is the literal step 5.
+    prime : bool, default False (True in :meth:`granular`)
+        **[switch]** :meth:`~granvid.track.nrft.tracker.NRFTTracker.prime` (the first frames
+        of a file, ``granvid track --prime``) starts the three-point background at their
+        median instead of the first frame's values (:mod:`granvid.segment.granular`, step 4).
+        Measured with 60 frames (``docs/results/ch4.md``): with :meth:`granular` TUD-Campus
+        MOTA / IDF1 0.003 / 0.148 → 0.089 / 0.285, CDnet highway 0.433 / 0.594 → 0.475 /
+        0.620, the synthetic scenes 0.838 / 0.771 → 0.849 / 0.805 (rendered / H.264); with
+        the book's reading, whose background update absorbs whatever stands still (the first
+        frame's objects included), the highway 0.271 / 0.468 → 0.238 / 0.451: off there.
 
     :meth:`granular` is the granular object evidence for real video, measured on every dev
     sequence; :meth:`crowd` the setting measured on TUD-Campus (``docs/results/ch4.md``). String
@@ -195,6 +204,7 @@ class NRFTConfig:
     drift: bool = True
     alike: str = "own"
     stop_off: float = 0.0
+    prime: bool = False
 
     @classmethod
     def granular(cls, **overrides) -> NRFTConfig:
@@ -207,7 +217,8 @@ class NRFTConfig:
         corners (two corners, ``ThV_rel`` 0.045, ``pace`` 0.1, no noise window), and a stop
         only where the object is still off the background (``stop_off`` 0.3: synthetic 0.838
         rendered / 0.771 after H.264 against 0.827 / 0.726 without it, no scene lower; the
-        highway 0.433 against 0.441 MOTA, TUD-Campus and Crossing the same). Measured on
+        highway 0.433 against 0.441 MOTA, TUD-Campus and Crossing the same), and a
+        background that starts from the median of a file's first frames (``prime``). Measured on
         TUD-Campus, CDnet highway, OTB Crossing and the synthetic scenes (seeds 0–3): better
         than the defaults on all three real sequences; on the synthetic scenes 0.827 against
         the defaults' 0.832, two scenes (``multi``, ``sudden-change``) 0.03–0.04 behind, and
@@ -227,6 +238,7 @@ class NRFTConfig:
             "corners": 2,
             "noise_window": 0.0,
             "stop_off": 0.3,
+            "prime": True,
         }
         return cls(**{**base, **overrides})
 

@@ -7,7 +7,7 @@ from __future__ import annotations
 import math
 import statistics
 from collections import deque
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import cv2
@@ -189,6 +189,26 @@ class NRFTTracker:
         self.frame_index = -1
         #: boxes (k × 4, x y w h) of the object map's regions in the last frame (step 4's input)
         self.detections = np.zeros((0, 4))
+
+    def prime(self, images: Sequence[np.ndarray]) -> bool:
+        """Start the three-point background (the filter's ``bg``: the granular object map's
+        and the book's background) at the per-pixel median of ``images`` — the first frames
+        of a file, RGB, the size the tracker will see — instead of the first frame's values
+        (:mod:`granvid.segment.granular`, step 4), when ``config.prime`` (the granular preset;
+        False, nothing primed, otherwise). Before the first :meth:`update`."""
+        if not self.config.prime:
+            return False
+        if self._frames:
+            raise ParameterError("prime NRFT before its first frame")
+        imgs = [np.asarray(as_image(i)) for i in images]
+        if not imgs or any(i.ndim != 3 or i.shape[2] != 3 or i.shape != imgs[0].shape
+                           for i in imgs):  # fmt: skip
+            raise ParameterError("prime needs RGB frames (H×W×3) of one size")
+        stack = np.stack([np.ascontiguousarray(i).reshape(-1, 3) for i in imgs])
+        if stack.dtype != np.uint8:  # as update() takes a frame
+            stack = np.clip(np.rint(stack), 0, 255).astype(np.uint8)
+        self.filter.bg.prime(stack)
+        return True
 
     @property
     def P(self) -> int:
