@@ -1,7 +1,9 @@
 """What holds on the real dev sequences (``docs/results/ch4.md``), so it cannot regress
 silently. The issue's goal — NRFT's defaults (since 2026-12-18 the preset ``granular``) ahead of
-every baseline on TUD-Campus and the highway — is not met yet; these assert the measured
-standings instead."""
+every baseline on TUD-Campus and the highway — holds on TUD-Campus since every background
+model starts from a file's first 60 frames (``--prime``; asserted below), not on the highway
+(its measured standings are asserted instead). Every tracker is primed as ``granvid track``
+primes it on a file."""
 
 import sys
 
@@ -25,7 +27,10 @@ def realdata():
 
 
 def _mota(seq, method):
-    tr, acc = make_tracker(method), MOTAccumulator()
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    import realdata
+
+    tr, acc = realdata.primed(make_tracker(method), seq.frames), MOTAccumulator()
     for f in seq.frames:
         ts = tr.update(f)
         g = seq.gt_at(f.index)
@@ -46,28 +51,34 @@ def test_derived_highway_ground_truth_links_cars_over_frames(realdata):
 
 
 def test_highway_standings(realdata):
-    """At 240 px: granular-norfair 0.51 / 0.65, nrft (its default preset, granular) 0.44 /
-    0.60, mog2-norfair 0.00 / 0.49."""
+    """At 240 px: granular-norfair 0.59 / 0.69, nrft (its default preset, granular) 0.48 /
+    0.62, mog2-norfair −0.03 / 0.48 (the goal, nrft ahead of every baseline, is not met
+    here)."""
     seq = realdata.cdnet(240)
     nrft, mog, gran = (_mota(seq, m) for m in ("nrft", "mog2-norfair", "granular-norfair"))
-    assert nrft[0] >= 0.40 and nrft[0] > mog[0] + 0.35
-    assert gran[0] >= 0.45 and gran[1] >= 0.6  # the granular foreground's lead carries over
+    assert nrft[0] >= 0.44 and nrft[1] >= 0.59 and nrft[0] > mog[0] + 0.35
+    assert gran[0] >= 0.5 and gran[1] >= 0.62  # the granular foreground's lead carries over
 
 
-def test_tud_campus_standings(realdata):
-    """At 240 px: HOG people detector + Norfair −0.17 / 0.24 ahead of the blob trackers
-    (mog2 −0.88 / 0.18); nrft's default preset 0.003 / 0.148, its book reading no track."""
+def test_tud_campus_nrft_is_ahead_of_every_baseline(realdata):
+    """The issue's goal on TUD-Campus, at 240 px: NRFT's defaults ≥ every baseline on MOTA and
+    on IDF1 — measured nrft 0.089 / 0.285, hog-norfair −0.167 / 0.243, mog2-norfair −0.741 /
+    0.224, granular-norfair −0.939 / 0.145 (before the background's start from the first
+    frames, nrft 0.003 / 0.148 was below HOG's IDF1)."""
     seq = realdata.tud(240)
-    hog, mog = _mota(seq, "hog-norfair"), _mota(seq, "mog2-norfair")
-    assert hog[0] > mog[0] + 0.5 and hog[1] > mog[1]
+    nrft = _mota(seq, "nrft")
+    for m in ("hog-norfair", "mog2-norfair", "granular-norfair"):
+        base = _mota(seq, m)
+        assert nrft[0] >= base[0] and nrft[1] >= base[1], (m, nrft, base)
+    assert nrft[0] > 0.05 and nrft[1] > 0.26
 
 
 def test_granular_preset_holds_on_every_real_sequence(realdata):
     """NRFT's default preset, ``granular`` (NRFTConfig.granular), against the book's reading
-    (``--preset book``), at 240 px, measured: TUD-Campus 0.003 / 0.148 (book 0 / 0: no track),
-    highway 0.441 / 0.601 (0.271 / 0.468), OTB Crossing found 0.133 (0.117) — why it is the
-    default. It is still below the best baseline on TUD-Campus's IDF1 (hog-norfair 0.243) and
-    on the highway (granular-norfair 0.508 / 0.653)."""
+    (``--preset book``), at 240 px, both primed as the CLI primes them (the book reading is
+    not), measured: TUD-Campus 0.089 / 0.285 (book 0 / 0: no track), highway 0.475 / 0.620
+    (0.271 / 0.468), OTB Crossing found 0.133 (0.117) — why it is the default. It is still
+    below the best baseline on the highway (granular-norfair 0.592 / 0.686)."""
     from ch4_real import score
 
     def run(seq, preset):
@@ -76,6 +87,6 @@ def test_granular_preset_holds_on_every_real_sequence(realdata):
     tud, hwy, cross = realdata.tud(240), realdata.cdnet(240), realdata.crossing(240)
     t, h, c = run(tud, None), run(hwy, None), run(cross, None)
     t0, h0, c0 = run(tud, "book"), run(hwy, "book"), run(cross, "book")
-    assert t["IDF1"] >= 0.13 and t["MOTA"] > -0.167 and t["IDF1"] > t0["IDF1"] + 0.1
-    assert h["MOTA"] >= 0.40 and h["IDF1"] >= 0.58 and h["MOTA"] > h0["MOTA"] + 0.1
+    assert t["IDF1"] >= 0.26 and t["MOTA"] > 0.05 and t["IDF1"] > t0["IDF1"] + 0.1
+    assert h["MOTA"] >= 0.44 and h["IDF1"] >= 0.59 and h["MOTA"] > h0["MOTA"] + 0.1
     assert c["found"] >= 0.1 and c["found"] > c0["found"]
