@@ -96,7 +96,7 @@ def measure(method: str, name: str) -> dict | None:
     seq = sequence(name)
     if seq is None:
         return None
-    tr = make_tracker(method)
+    tr = R.primed(make_tracker(method), seq.frames)  # as granvid track starts on a file
     acc = MOTAccumulator()
     cd: list[float] = []
     rmse: list[float] = []

@@ -25,6 +25,7 @@ import cv2
 import numpy as np
 from scipy.stats import spearmanr
 
+import realdata as R
 from granvid.io import open_source
 from granvid.io.groundtruth import read_otb
 from granvid.metrics.tracking import otb_overlap
@@ -166,7 +167,8 @@ def multi_object() -> None:
         frames = list(src)
         summary = {}
         for m in methods:
-            row, summary[m] = _study(f"TUD-Campus / {m}", frames, make_tracker(m),
+            row, summary[m] = _study(f"TUD-Campus / {m}", frames,
+                                     R.primed(make_tracker(m), frames),
                                      lambda i: gt.at(i + 1)[1])  # fmt: skip
             print(row, flush=True)
         rankings["TUD-Campus: "] = {m: v for m, v in summary.items() if np.isfinite(v[0])}
@@ -184,7 +186,8 @@ def multi_object() -> None:
         for m in methods[:4]:  # HOG is a pedestrian detector
             # every frame goes through (background models warm up); only the ROI is scored
             scored = lambda i: gt_boxes(i) if a <= i + 1 <= b else None  # noqa: E731
-            row, summary[m] = _study(f"CDnet highway / {m}", frames, make_tracker(m), scored)
+            tracker = R.primed(make_tracker(m), frames)  # as granvid track starts on a file
+            row, summary[m] = _study(f"CDnet highway / {m}", frames, tracker, scored)
             print(row, flush=True)
         rankings["CDnet highway: "] = {m: v for m, v in summary.items() if np.isfinite(v[0])}
     for prefix, summary in rankings.items():
