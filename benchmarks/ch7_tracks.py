@@ -11,7 +11,10 @@ default conceptualizer.
 
 Highway (``../shared/data/cdnet_highway_dev``, 240 px): the classes of the objects on
 ground-truth vehicles (≥ 30 % of the box, frames 470-900) and elsewhere, and the sudden-change
-events over the 900 frames (the sequence has none: every one is false). Synthetic (seeds 0-7,
+events over the 900 frames (the sequence has none: every one is false). With tracks, also the
+clutter: the book's objects (motion granules) off the vehicles — trees, shadows, fragments —
+and the share of them that the tracks leave ``RndMov`` or no classed object (none of the
+tracks' classed objects off the vehicles overlaps them at IoU ≥ 0.1 with another class). Synthetic (seeds 0-7,
 150 frames): labelled sudden changes found within ±2 frames of an event's change frame, and the
 events' precision, as ``ch7_concept.py`` measures them.
 
@@ -69,6 +72,10 @@ def highway(args) -> dict | None:  # noqa: ANN001
     cd = CDnetGroundTruth(root)
     a, b = cd.temporal_roi
     cz = R.primed_from(Conceptualizer(config(args)), root / "input", 240)  # as analyze does
+    # the book's objects (motion granules) off the vehicles — trees, shadows, fragments —
+    # and whether the tracks make any of them a classed object that is not RndMov
+    clutter_cz = Conceptualizer(ConceptConfig()) if args.objects == "tracks" else None
+    clutter = collections.Counter()
     stat = {"vehicle": collections.Counter(), "other": collections.Counter()}
     events, n, spent = [], 0, 0.0
     with open_source(root / "input", height=240) as src:
@@ -76,6 +83,7 @@ def highway(args) -> dict | None:  # noqa: ANN001
             n += 1
             fc = cz.update(f)
             spent += fc.seconds
+            book = clutter_cz.update(f).objects if clutter_cz is not None else []
             events += [
                 e.info["change_frame"]
                 for e in fc.events
@@ -85,10 +93,24 @@ def highway(args) -> dict | None:  # noqa: ANN001
                 continue
             m = cv2.resize((cd.labels(f.index + 1) == 255).astype(np.uint8), src.size,
                            interpolation=cv2.INTER_NEAREST)  # fmt: skip
-            for o in fc.objects:
+
+            def on_vehicle(o, m=m):  # noqa: ANN001, ANN202 - ≥ 30 % of its box on vehicles
                 rs, cs = o.box.pixel_slices(*src.size)
                 sub = m[rs, cs]
-                stat["vehicle" if sub.size and sub.mean() >= 0.3 else "other"][o.motion_class] += 1
+                return bool(sub.size and sub.mean() >= 0.3)
+
+            off = []  # the tracks' objects off the vehicles
+            for o in fc.objects:
+                veh = on_vehicle(o)
+                stat["vehicle" if veh else "other"][o.motion_class] += 1
+                if not veh and o.motion_class is not None:
+                    off.append(o)
+            for g in book:
+                if on_vehicle(g):
+                    continue
+                hit = [o.motion_class for o in off if o.box.iou(g.box) >= 0.1]
+                clutter["other class" if any(c != RND_MOV for c in hit) else
+                        "RndMov or none"] += 1  # fmt: skip
     ms = 1000 * spent / n  # the conceptualizer's own time (its tracker included)
     for k, c in stat.items():
         tot = sum(v for x, v in c.items() if x is not None) or 1
@@ -97,6 +119,12 @@ def highway(args) -> dict | None:  # noqa: ANN001
             + ", ".join(f"{x} {100 * c[x] / tot:.0f} %" for x in (CONT_MOV, RND_MOV, SUDD_CHNG))
             + f"; {c[None]} coasted (no class)"
         )
+    if clutter:
+        tot = sum(clutter.values())
+        print(f"highway clutter (the motion granules' {tot} object-frames off the vehicles): "
+              f"{100 * clutter['RndMov or none'] / tot:.0f} % of them RndMov or no classed "
+              "object with tracks (the rest overlap a tracks object off the vehicles, of "
+              "another class)")  # fmt: skip
     print(f"highway: {len(events)} sudden-change events in {n} frames "
           f"({1000 * len(events) / n:.1f} per 1000) at {events}; {ms:.1f} ms/frame")  # fmt: skip
     return {"classes": stat, "events": events, "frames": n, "ms": ms}
