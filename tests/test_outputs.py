@@ -278,10 +278,14 @@ def test_run_marks_a_truncated_source_and_reports_speed_apart_from_the_first_fra
     assert s["fps"] > 0 and s["method_fps"] > 0 and s["first_frame_s"] >= 0
 
 
-def test_run_primes_the_stage_with_a_file_s_first_frames_and_then_runs_them_all(tmp_path):
+def test_run_primes_the_stage_with_a_file_s_first_frames_and_then_runs_them_all(
+    tmp_path, monkeypatch
+):
     """``prime_frames``: the first K frames go to the stage's ``prime`` once, before the
     first frame is processed, and then through the stage like every other; a live source,
     or a stage with nothing to prime, is not primed."""
+    import granvid.run
+
     calls = []
 
     class Stage:
@@ -310,6 +314,11 @@ def test_run_primes_the_stage_with_a_file_s_first_frames_and_then_runs_them_all(
     assert s["primed_frames"] == 0 and s["frames"] == 3
     with pytest.raises(ParameterError, match="prime"):
         run(_Source(3), Stage(), [], command="track", out=tmp_path / "e", prime_frames=-1)
+    calls.clear()  # at most PRIME_BYTES of frames are held
+    monkeypatch.setattr(granvid.run, "PRIME_BYTES", 2 * _frame(0).image.nbytes)
+    s = run(_Source(6), Stage(), [], command="track", out=tmp_path / "h", prime_frames=5)
+    assert calls[0][:2] == ("prime", 2) and s["primed_frames"] == 2 and s["frames"] == 6
+    monkeypatch.undo()
     calls.clear()  # a corrupt frame within the first K: the frames before it still count
     with pytest.raises(RuntimeError, match="bad packet"):
         run(_Source(6, fail_at=3), Stage(), [], command="track", out=tmp_path / "g",

@@ -50,6 +50,9 @@ __all__ = [
 
 #: frames of a file that prime the background models by default (``--prime``)
 PRIME_FRAMES = 60
+#: at most this many bytes of frames are read ahead to prime (fewer frames at large sizes:
+#: 60 frames of 4K video would hold 1.5 GB)
+PRIME_BYTES = 512 * 2**20
 
 T = TypeVar("T")
 
@@ -234,15 +237,18 @@ def run(
 
 def _primed(frames: Iterable[Frame], n: int, target: Any, stats: RunStats) -> Iterator[Frame]:
     """``frames`` with the first ``n`` read ahead and given to :func:`prime` first (inside
-    :func:`run_frames`' loop, so an interrupt there is handled as any other). A source that
-    fails within those ``n`` (a corrupt frame) primes with the frames read before it, which
-    are then processed as they would have been, before its error goes on."""
+    :func:`run_frames`' loop, so an interrupt there is handled as any other), as many as fit
+    in :data:`PRIME_BYTES`. A source that fails within those ``n`` (a corrupt frame) primes
+    with the frames read before it, which are then processed as they would have been, before
+    its error goes on."""
     it = iter(frames)
     ahead: list[Frame] = []
+    held = 0
     failed: Exception | None = None
     try:
-        while len(ahead) < n:
+        while len(ahead) < n and held < PRIME_BYTES:
             ahead.append(next(it))
+            held += ahead[-1].image.nbytes
     except StopIteration:
         pass
     except Exception as exc:  # the frames before it are still results to keep

@@ -102,8 +102,8 @@ def add_prime_arg(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--prime", type=int, default=PRIME_FRAMES, metavar="K",
         help=f"a file's first K frames are read ahead and the background models start from "
-        f"their median, not from the first frame (default {PRIME_FRAMES}; 0: from the first "
-        "frame; cameras and streams never are)",
+        f"their median, not from the first frame (default {PRIME_FRAMES}, at most 512 MiB of "
+        "frames; 0: from the first frame; cameras and streams never are)",
     )  # fmt: skip
 
 
