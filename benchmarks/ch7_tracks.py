@@ -14,9 +14,9 @@ ground-truth vehicles (≥ 30 % of the box, frames 470-900) and elsewhere, and t
 events over the 900 frames (the sequence has none: every one is false). With tracks, also the
 clutter: the book's objects (motion granules) off the vehicles — trees, shadows, fragments —
 and the share of them that the tracks leave ``RndMov`` or no classed object (none of the
-tracks' classed objects off the vehicles overlaps them at IoU ≥ 0.1 with another class). Synthetic (seeds 0-7,
-150 frames): labelled sudden changes found within ±2 frames of an event's change frame, and the
-events' precision, as ``ch7_concept.py`` measures them.
+tracks' classed objects off the vehicles overlaps them at IoU ≥ 0.1 with another class).
+Synthetic (seeds 0-7, 150 frames): labelled sudden changes found within ±2 frames of an event's
+change frame, and the events' precision, as ``ch7_concept.py`` measures them.
 
 Objects coming and going (``--only lifecycle``; the objects' ``new`` / ``end`` events of
 :class:`~granvid.concept.Conceptualizer`, for every tracker in ``--trackers``): the labelled
