@@ -267,6 +267,25 @@ def test_consistent_corners_count():
 
 
 @pytest.mark.slow
+def test_a_path_held_by_the_frame_s_edge_is_taken_on_its_free_corners():
+    """``straight_on="free"`` (the granular preset): a far car coming in at the top edge —
+    its box's top held at y = 0, its bottom moving down 0.5 px a frame, its box sliding ±0.5 px
+    sideways — goes somewhere on its free (bottom) corners (net / path 0.73), while its
+    centre, which moves at half the speed, reads as a jitter (0.48 < ``straight`` 0.5); away
+    from the edge the free path is the centre's."""
+    from granvid.track.nrft.motion import free_path, goes_somewhere
+
+    dx = (0, 0.5, 0, -0.5, 0, 0.5, 0.5, 0, -0.5, 0, 0.5, 0, -0.5, -0.5, 0, 0.5, 0)
+    held = [Box(60 + d, 0, 16, 6 + 0.5 * k).corners for k, d in enumerate(dx)]
+    centre = np.array([(b[0] + b[2]) / 2 for b in held])
+    assert not goes_somewhere(centre, 0.5) and goes_somewhere(free_path(held, 320, 240), 0.5)
+    away = [Box(60 + d, 50, 16, 6 + 0.5 * k).corners for k, d in enumerate(dx)]
+    np.testing.assert_allclose(free_path(away, 320, 240), [(b[0] + b[2]) / 2 for b in away])
+    assert NRFTConfig.granular().straight_on == "free" and NRFTConfig().straight_on == "centre"
+    with pytest.raises(ParameterError, match="straight_on"):
+        NRFTConfig(straight_on="bottom")
+
+
 def test_crowd_setting_confirms_pedestrians_on_tud_campus():
     # the measured level (docs/results/ch4.md): the book's defaults confirm no track on
     # TUD-Campus; NRFTConfig.crowd() tracks some pedestrians (MOTA -0.031, IDF1 0.284)

@@ -51,12 +51,12 @@ def test_derived_highway_ground_truth_links_cars_over_frames(realdata):
 
 
 def test_highway_standings(realdata):
-    """At 240 px: granular-norfair 0.59 / 0.69, nrft (its default preset, granular) 0.48 /
-    0.62, mog2-norfair −0.03 / 0.48 (the goal, nrft ahead of every baseline, is not met
+    """At 240 px: granular-norfair 0.59 / 0.69, nrft (its default preset, granular) 0.51 /
+    0.63, mog2-norfair −0.03 / 0.48 (the goal, nrft ahead of every baseline, is not met
     here)."""
     seq = realdata.cdnet(240)
     nrft, mog, gran = (_mota(seq, m) for m in ("nrft", "mog2-norfair", "granular-norfair"))
-    assert nrft[0] >= 0.44 and nrft[1] >= 0.59 and nrft[0] > mog[0] + 0.35
+    assert nrft[0] >= 0.47 and nrft[1] >= 0.6 and nrft[0] > mog[0] + 0.35
     assert gran[0] >= 0.5 and gran[1] >= 0.62  # the granular foreground's lead carries over
 
 
@@ -76,7 +76,7 @@ def test_tud_campus_nrft_is_ahead_of_every_baseline(realdata):
 def test_granular_preset_holds_on_every_real_sequence(realdata):
     """NRFT's default preset, ``granular`` (NRFTConfig.granular), against the book's reading
     (``--preset book``), at 240 px, both primed as the CLI primes them (the book reading is
-    not), measured: TUD-Campus 0.089 / 0.285 (book 0 / 0: no track), highway 0.475 / 0.620
+    not), measured: TUD-Campus 0.089 / 0.285 (book 0 / 0: no track), highway 0.510 / 0.631
     (0.271 / 0.468), OTB Crossing found 0.133 (0.117) — why it is the default. It is still
     below the best baseline on the highway (granular-norfair 0.592 / 0.686)."""
     from ch4_real import score

@@ -152,9 +152,20 @@ class NRFTConfig:
         median instead of the first frame's values (:mod:`granvid.segment.granular`, step 4).
         Measured with 60 frames (``docs/results/ch4.md``): with :meth:`granular` TUD-Campus
         MOTA / IDF1 0.003 / 0.148 → 0.089 / 0.285, CDnet highway 0.433 / 0.594 → 0.475 /
-        0.620, the synthetic scenes 0.838 / 0.771 → 0.849 / 0.805 (rendered / H.264); with
+        0.620 (with ``straight_on="centre"``), the synthetic scenes 0.838 / 0.771 → 0.849 / 0.805 (rendered / H.264); with
         the book's reading, whose background update absorbs whatever stands still (the first
         frame's objects included), the highway 0.271 / 0.468 → 0.238 / 0.451: off there.
+
+    straight_on : {"centre", "free"}, default "centre" ("free" in :meth:`granular`)
+        **[decision]** the path ``straight`` measures: the box centre's, or (``"free"``, with
+        ``border="free"``) the mean of the corners the frame's edge did not hold (the
+        corners that carry the object's motion, as step 4 counts them). A far car coming in
+        at the top edge has its box's top held at y = 0 while its bottom moves down: its
+        centre moves at half its speed and its sideways jitter made the path "go nowhere", so
+        it was never confirmed and a new tentative track was spawned every ``2P`` frames
+        (CDnet highway: one car 69 frames). With ``"free"`` the highway 0.475 / 0.620 →
+        0.510 / 0.631 MOTA / IDF1, every other dev sequence and synthetic scene the same
+        (``docs/results/ch4.md``).
 
     :meth:`granular` is the granular object evidence for real video, measured on every dev
     sequence; :meth:`crowd` the setting measured on TUD-Campus (``docs/results/ch4.md``). String
@@ -205,6 +216,7 @@ class NRFTConfig:
     alike: str = "own"
     stop_off: float = 0.0
     prime: bool = False
+    straight_on: str = "centre"
 
     @classmethod
     def granular(cls, **overrides) -> NRFTConfig:
@@ -217,8 +229,9 @@ class NRFTConfig:
         corners (two corners, ``ThV_rel`` 0.045, ``pace`` 0.1, no noise window), and a stop
         only where the object is still off the background (``stop_off`` 0.3: synthetic 0.838
         rendered / 0.771 after H.264 against 0.827 / 0.726 without it, no scene lower; the
-        highway 0.433 against 0.441 MOTA, TUD-Campus and Crossing the same), and a
-        background that starts from the median of a file's first frames (``prime``). Measured on
+        highway 0.433 against 0.441 MOTA, TUD-Campus and Crossing the same), a background
+        that starts from the median of a file's first frames (``prime``) and a path measured
+        on the corners the frame's edge does not hold (``straight_on``). Measured on
         TUD-Campus, CDnet highway, OTB Crossing and the synthetic scenes (seeds 0–3): better
         than the defaults on all three real sequences; on the synthetic scenes 0.827 against
         the defaults' 0.832, two scenes (``multi``, ``sudden-change``) 0.03–0.04 behind, and
@@ -239,6 +252,7 @@ class NRFTConfig:
             "noise_window": 0.0,
             "stop_off": 0.3,
             "prime": True,
+            "straight_on": "free",
         }
         return cls(**{**base, **overrides})
 
@@ -266,6 +280,7 @@ class NRFTConfig:
             raise ParameterError("thr, T1 and T2 must be > 0")
         check_choice("object_map", self.object_map, ("upper", "lower", "granular"))
         check_choice("past", self.past, ("background", "frames"))
+        check_choice("straight_on", self.straight_on, ("centre", "free"))
         check_choice("border", self.border, ("free", "all"))
         check_choice("complement", self.complement, ("recompute", "one-minus"))
         check_choice("cardinality", self.cardinality, ("pixels", "overlapping"))

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-__all__ = ["granule_shift", "free_corners", "reach"]
+__all__ = ["granule_shift", "free_corners", "free_path", "goes_somewhere", "reach"]
 
 ALL_CORNERS = np.ones(4, bool)
 
@@ -72,3 +72,21 @@ def free_corners(history, W: int, H: int) -> np.ndarray:  # noqa: ANN001 - corne
         right, bottom = right or x1 >= W - 0.5, bottom or y1 >= H - 0.5
     free = ~np.array([left or top, right or top, right or bottom, left or bottom], dtype=bool)
     return free if free.any() else ALL_CORNERS
+
+
+def goes_somewhere(pts: np.ndarray, straight: float) -> bool:
+    """The path (``k × 2`` points) goes somewhere: its net move is at least ``straight`` × the
+    sum of its steps (a jitter's steps cancel out however long it lasts; a path with no step
+    at all passes, and is left to the pace test)."""
+    pts = np.asarray(pts, np.float64)
+    steps = float(np.hypot(*np.diff(pts, axis=0).T).sum())
+    return float(np.hypot(*(pts[-1] - pts[0]))) >= straight * steps
+
+
+def free_path(history, W: int, H: int) -> np.ndarray:  # noqa: ANN001 - corner arrays
+    """The path (``k × 2``) of the mean of the corners that carry the object's motion over the
+    corner ``history`` (:func:`free_corners`): the box's centre when no corner touched the
+    frame's edge; for a car coming in at the top edge, whose top corners the edge holds, the
+    path of its bottom corners — the object's motion, not half of it."""
+    cs = np.asarray(history, np.float64)
+    return cs[:, free_corners(cs, W, H)].mean(axis=1)

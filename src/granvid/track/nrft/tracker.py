@@ -21,7 +21,14 @@ from granvid.segment.granular import ThreePointModel, open_close, regions
 from granvid.track.nrft.config import NRFTConfig
 from granvid.track.nrft.entropy import granule_entropies
 from granvid.track.nrft.filter import NRSFilter
-from granvid.track.nrft.motion import ALL_CORNERS, free_corners, granule_shift, reach
+from granvid.track.nrft.motion import (
+    ALL_CORNERS,
+    free_corners,
+    free_path,
+    goes_somewhere,
+    granule_shift,
+    reach,
+)
 from granvid.types import Approximation, Box, Frame, Track, TrackState, as_image, iou_matrix
 
 __all__ = ["NRFTTracker", "stacked_groups"]
@@ -143,6 +150,7 @@ class _Track:
     stop_pred: Box | None = None  # the box predicted at that stop, if it was a lone one
     diag: dict = field(default_factory=dict)
     path: list = field(default_factory=list)  # box centres while tentative (``straight``)
+    path_corners: list = field(default_factory=list)  # and their corners (``straight_on``)
     seen_ro: deque = field(default_factory=lambda: deque(maxlen=8))  # RÕ where it was seen
 
 
@@ -484,6 +492,7 @@ class NRFTTracker:
         t.box, t.mask = box, mask
         if not t.confirmed:
             t.path.append((box.x + box.w / 2, box.y + box.h / 2))
+            t.path_corners.append(box.corners)
         t.corners.append(box.corners)
         t.models.append(mask)
         t.areas.append(int(np.count_nonzero(mask)))
@@ -725,6 +734,7 @@ class NRFTTracker:
         self._next_id += 1
         t.corners.append(box.corners)
         t.path.append((box.x + box.w / 2, box.y + box.h / 2))
+        t.path_corners.append(box.corners)
         t.models.append(region)
         t.areas.append(int(np.count_nonzero(region)))
         t.colors = self._colorgran(self._frames[-1], region, box)
@@ -757,11 +767,13 @@ class NRFTTracker:
             return
         cs = np.array(t.corners, np.float64)
         pace = (cs[-1] - cs[0])[free].mean(axis=0) / (len(cs) - 1)  # net px/frame
-        if c.straight > 0:  # the centre's path over the last 2P frames goes somewhere
-            pts = np.array(t.path[-(2 * self.P + 1) :])
-            steps = float(np.hypot(*np.diff(pts, axis=0).T).sum())
-            net = float(np.hypot(*(pts[-1] - pts[0])))
-            if len(pts) < self.P + 1 or net < c.straight * steps:
+        if c.straight > 0:  # the path over the last 2P frames goes somewhere
+            k = 2 * self.P + 1
+            pts = np.array(t.path[-k:])
+            if c.straight_on == "free" and c.border == "free" and self._frames:
+                H, W = self._frames[-1].shape[:2]
+                pts = free_path(t.path_corners[-k:], W, H)
+            if len(pts) < self.P + 1 or not goes_somewhere(pts, c.straight):
                 return
         if nv > self.P / 2 and np.abs(pace).max() >= c.ThV * c.pace:
             t.confirmed = True
