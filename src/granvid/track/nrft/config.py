@@ -153,8 +153,9 @@ class NRFTConfig:
         Measured with 60 frames (``docs/results/ch4.md``): with :meth:`granular` TUD-Campus
         MOTA / IDF1 0.003 / 0.148 → 0.089 / 0.285, CDnet highway 0.433 / 0.594 → 0.475 /
         0.620 (with ``straight_on="centre"``), the synthetic scenes 0.838 / 0.771 → 0.849 /
-        0.805 (rendered / H.264); with the book's reading, whose background update absorbs whatever stands still (the first
-        frame's objects included), the highway 0.271 / 0.468 → 0.238 / 0.451: off there.
+        0.805 (rendered / H.264); with the book's reading, whose background update absorbs
+        whatever stands still (the first frame's objects included), the highway 0.271 / 0.468
+        → 0.238 / 0.451: off there.
 
     straight_on : {"centre", "free"}, default "centre" ("free" in :meth:`granular`)
         **[decision]** the path ``straight`` measures: the box centre's, or (``"free"``, with
