@@ -52,7 +52,7 @@ from granvid.granules import SpatioColor
 from granvid.granules._kernels import band_flags, pixels_off
 from granvid.types import Approximation, Frame, as_image, to_gray
 
-__all__ = ["GranularSegmenter", "ThreePointModel", "open_close"]
+__all__ = ["GranularSegmenter", "ThreePointModel", "open_close", "prime_frames"]
 
 
 def _changed(x, a, b, c, E, sigma_min, out) -> None:
@@ -124,6 +124,20 @@ def regions(mask: np.ndarray) -> tuple[int, np.ndarray, np.ndarray]:
         np.ascontiguousarray(m), 8, cv2.CV_32S, cv2.CCL_BBDT
     )
     return n, lab, stats
+
+
+def prime_frames(images: Sequence[np.ndarray], *, rgb: bool = True) -> np.ndarray:
+    """The frames that prime a background model (the first frames of a file, module
+    docstring, step 4) stacked ``K × H × W (× C)``; a :class:`ParameterError` for none, for
+    frames of different sizes, or (``rgb``) for frames that are not ``H × W × 3``."""
+    imgs = [np.asarray(as_image(i)) for i in images]
+    if not imgs:
+        raise ParameterError("prime needs at least one frame")
+    if any(i.shape != imgs[0].shape for i in imgs) or (rgb and (
+            imgs[0].ndim != 3 or imgs[0].shape[2] != 3)):  # fmt: skip
+        raise ParameterError("prime needs " + ("RGB frames (H×W×3)" if rgb else "frames")
+                             + " of one size")  # fmt: skip
+    return np.stack(imgs)
 
 
 class ThreePointModel:
@@ -310,15 +324,11 @@ class GranularSegmenter:
         """Start the background at the median of ``images`` (the first frames of a file, RGB,
         this segmenter's size; module docstring, step 4), before the first :meth:`apply`;
         True (it primed)."""
-        imgs = [as_image(i) for i in images]
-        if not imgs:
-            raise ParameterError("prime needs at least one frame")
-        if any(i.ndim != 3 or i.shape != imgs[0].shape for i in imgs):
-            raise ParameterError("prime needs RGB frames (H×W×3) of one size")
-        if self._shape is not None and imgs[0].shape[:2] != self._shape:
-            raise ParameterError(f"frame size changed from {self._shape} to {imgs[0].shape[:2]}")
+        imgs = prime_frames(images)
+        if self._shape is not None and imgs.shape[1:3] != self._shape:
+            raise ParameterError(f"frame size changed from {self._shape} to {imgs.shape[1:3]}")
         self.model.prime(np.stack([self._pixels(i) for i in imgs]))
-        self._shape = imgs[0].shape[:2]
+        self._shape = imgs.shape[1:3]
         return True
 
     def apply(self, frame: Frame | np.ndarray) -> np.ndarray:

@@ -158,8 +158,8 @@ class OpenCVSubtractor:
         ``learningRate=1`` makes that image the whole model), as
         :meth:`~granvid.segment.granular.GranularSegmenter.prime` starts its three points:
         the same start for every background model (:func:`granvid.run.prime`)."""
-        imgs = [as_image(i) for i in images]
-        if not imgs or any(i.shape != imgs[0].shape for i in imgs):
-            raise ParameterError("prime needs frames of one size")
-        self._bs.apply(np.median(np.stack(imgs), axis=0).astype(np.uint8), learningRate=1.0)
+        from granvid.segment.granular import prime_frames
+
+        imgs = prime_frames(images, rgb=False)
+        self._bs.apply(np.median(imgs, axis=0).astype(np.uint8), learningRate=1.0)
         return True

@@ -17,7 +17,7 @@ from scipy.optimize import linear_sum_assignment
 
 from granvid.errors import ParameterError
 from granvid.granules import _kernels as K
-from granvid.segment.granular import ThreePointModel, open_close, regions
+from granvid.segment.granular import ThreePointModel, open_close, prime_frames, regions
 from granvid.track.nrft.config import NRFTConfig
 from granvid.track.nrft.entropy import granule_entropies
 from granvid.track.nrft.filter import NRSFilter
@@ -149,8 +149,7 @@ class _Track:
     last_stop: int = -(10**9)  # frame of the last stop
     stop_pred: Box | None = None  # the box predicted at that stop, if it was a lone one
     diag: dict = field(default_factory=dict)
-    path: list = field(default_factory=list)  # box centres while tentative (``straight``)
-    path_corners: list = field(default_factory=list)  # and their corners (``straight_on``)
+    path: list = field(default_factory=list)  # box corners while tentative (``straight``)
     seen_ro: deque = field(default_factory=lambda: deque(maxlen=8))  # RÕ where it was seen
 
 
@@ -208,11 +207,8 @@ class NRFTTracker:
             return False
         if self._frames:
             raise ParameterError("prime NRFT before its first frame")
-        imgs = [np.asarray(as_image(i)) for i in images]
-        if not imgs or any(i.ndim != 3 or i.shape[2] != 3 or i.shape != imgs[0].shape
-                           for i in imgs):  # fmt: skip
-            raise ParameterError("prime needs RGB frames (H×W×3) of one size")
-        stack = np.stack([np.ascontiguousarray(i).reshape(-1, 3) for i in imgs])
+        stack = prime_frames(images)
+        stack = stack.reshape(len(stack), -1, 3)
         if stack.dtype != np.uint8:  # as update() takes a frame
             stack = np.clip(np.rint(stack), 0, 255).astype(np.uint8)
         self.filter.bg.prime(stack)
@@ -491,8 +487,7 @@ class NRFTTracker:
             t.corners = deque(np.asarray(c) + off for c in t.corners)
         t.box, t.mask = box, mask
         if not t.confirmed:
-            t.path.append((box.x + box.w / 2, box.y + box.h / 2))
-            t.path_corners.append(box.corners)
+            t.path.append(box.corners)
         t.corners.append(box.corners)
         t.models.append(mask)
         t.areas.append(int(np.count_nonzero(mask)))
@@ -733,8 +728,7 @@ class NRFTTracker:
         t = _Track(self._next_id, box, region, born=self.frame_index, first_box=box)
         self._next_id += 1
         t.corners.append(box.corners)
-        t.path.append((box.x + box.w / 2, box.y + box.h / 2))
-        t.path_corners.append(box.corners)
+        t.path.append(box.corners)
         t.models.append(region)
         t.areas.append(int(np.count_nonzero(region)))
         t.colors = self._colorgran(self._frames[-1], region, box)
@@ -769,10 +763,12 @@ class NRFTTracker:
         pace = (cs[-1] - cs[0])[free].mean(axis=0) / (len(cs) - 1)  # net px/frame
         if c.straight > 0:  # the path over the last 2P frames goes somewhere
             k = 2 * self.P + 1
-            pts = np.array(t.path[-k:])
+            path = np.array(t.path[-k:])
             if c.straight_on == "free" and c.border == "free" and self._frames:
                 H, W = self._frames[-1].shape[:2]
-                pts = free_path(t.path_corners[-k:], W, H)
+                pts = free_path(path, W, H)
+            else:  # the box centre: the mean of its four corners
+                pts = path.mean(axis=1)
             if len(pts) < self.P + 1 or not goes_somewhere(pts, c.straight):
                 return
         if nv > self.P / 2 and np.abs(pace).max() >= c.ThV * c.pace:
