@@ -286,6 +286,77 @@ def test_a_path_held_by_the_frame_s_edge_is_taken_on_its_free_corners():
         NRFTConfig(straight_on="bottom")
 
 
+def test_a_slow_path_is_confirmed_by_its_trend():
+    """``trend``: a far car moving 0.3 px/frame whose box wobbles ±1 px fails ``straight``
+    (its net move over 17 frames is under half its path's length, ``v / σ`` however long the
+    path) while its slope is many standard errors; a jitter about one place has no trend, and
+    a path that stands still none either."""
+    from granvid.track.nrft.motion import goes_somewhere, trend_strength
+
+    wob = np.array([0, 1, -1, 1, 0, -1, 1, -1, 0, 1, -1, 0, 1, -1, 1, 0, -1], float)
+    k = np.arange(17)
+    car = np.stack([100 + wob, 20 + 0.3 * k + wob[::-1]], axis=1)
+    assert not goes_somewhere(car, 0.5) and trend_strength(car) >= 6
+    jitter = np.stack([100 + 2 * wob, 20 + 2 * wob[::-1]], axis=1)
+    assert trend_strength(jitter) < 2
+    assert trend_strength(np.zeros((9, 2))) == 0.0
+    assert trend_strength(np.stack([k, k], axis=1)) == math.inf
+    assert NRFTConfig.granular().trend == 6 and NRFTConfig().trend == 0
+    with pytest.raises(ParameterError, match="trend"):
+        NRFTConfig(trend=-1)
+
+
+def test_a_box_coming_in_through_the_edge_grows_in_the_prediction():
+    """``edge_hold``: a car coming in at the top (its box's top on y = 0, its bottom moving
+    down 1 px a frame) is predicted with its top still on the edge and its bottom 1 px lower;
+    coasting, its box stays; going out (its bottom moving up) it slides out whole. Off (the
+    default), every box slides."""
+    from granvid.track.nrft.tracker import _Track
+
+    def predict(edge_hold, step, state=TrackState.MOVING):
+        tr = NRFTTracker(NRFTConfig(edge_hold=edge_hold))
+        tr._frames.append(np.zeros((240, 320, 3), np.uint8))
+        boxes = [Box(100, 0, 16, 10 + step * k) for k in range(5)]
+        t = _Track(1, boxes[-1], None, corners=deque(b.corners for b in boxes), state=state)
+        return tr._predict(t, 320, 240).as_array()
+
+    np.testing.assert_allclose(predict(True, 1), [100, 0, 16, 15])
+    np.testing.assert_allclose(predict(False, 1), [100, 1, 16, 14])
+    np.testing.assert_allclose(predict(True, 1, TrackState.OCCLUDED), [100, 0, 16, 14])
+    np.testing.assert_allclose(predict(True, -1), [100, -1, 16, 6])
+
+
+def test_a_colour_change_that_lasts_p_frames_is_the_object_s_new_look():
+    """``new_look``: the walker's region, of the model's size and at the prediction, takes
+    other colours (step 5's test fails there and at its own box). For ``P`` frames the track
+    coasts (an occlusion is suspected); then the region is the object, its model relearnt.
+    Without it the track coasts on beside its object."""
+    s = make_scene("single", frames=150, seed=1)
+    for new_look in (True, False):
+        tr = NRFTTracker(NRFTConfig(new_look=new_look))
+        for t in range(40):
+            tr.update(Frame(t, t / 15, s.render(t)[0]))
+        (t,) = [k for k in tr._tracks if k.confirmed]
+        img, inst = s.render(40)[0].copy(), s.render(40)[2]
+        region = inst == s.records[40][0]["id"]
+        img[region] = 255 - img[region]
+        seen = Box.from_mask(region)
+        tr.frame_index = 40
+        tr._frames.append(img)
+        states = []
+        for _ in range(tr.P + 2):
+            t.predicted = seen
+            tr._assign(img, t, region)
+            states.append(t.state)
+        assert states[: tr.P] == [TrackState.OCCLUDED] * tr.P
+        if new_look:
+            assert states[-1] != TrackState.OCCLUDED and t.box.iou(seen) > 0.9
+            assert tr._roughness(img, t, seen) <= tr.config.Th_O
+        else:
+            assert states[-2:] == [TrackState.OCCLUDED] * 2
+    assert NRFTConfig.granular().new_look and not NRFTConfig().new_look
+
+
 def test_crowd_setting_confirms_pedestrians_on_tud_campus():
     # the measured level (docs/results/ch4.md): the book's defaults confirm no track on
     # TUD-Campus; NRFTConfig.crowd() tracks some pedestrians (MOTA -0.031, IDF1 0.284)

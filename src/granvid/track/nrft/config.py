@@ -168,6 +168,38 @@ class NRFTConfig:
         0.510 / 0.631 MOTA / IDF1, every other dev sequence and synthetic scene the same
         (``docs/results/ch4.md``).
 
+    new_look : bool, default False (True in :meth:`granular`)
+        **[switch]** step 5's colour test that keeps failing (``RÕ > Th_O`` at the
+        prediction and at the region's box) on a region of the model's size at the
+        prediction counts towards the ``P`` frames after which a region is the object's new
+        state, as a size change does: the object changed its look (a far car's colours shift
+        as it approaches, under compression), nothing hides it. Without it such a track
+        coasted frame after frame beside the region that was its object, its model never
+        relearnt (CDnet highway: a car 27 frames, then again). Measured
+        (``docs/results/ch4.md``, eighth round): CDnet highway 0.510 / 0.631 → 0.538 / 0.650
+        MOTA / IDF1, OTB Crossing found 0.133 → 0.233, TUD-Campus and the synthetic scenes
+        (rendered and H.264) the same.
+    trend : float, default 0 (off; 6 in :meth:`granular`)
+        **[switch]** a tentative track whose path fails ``straight`` is still confirmed when
+        the path drifts surely: the least-squares line's slope over its standard error
+        (:func:`~granvid.track.nrft.motion.trend_strength`, over the same ``2P + 1`` points)
+        is at least ``trend``. ``straight`` compares the net move with the path's length,
+        about ``v / σ`` for a speed ``v`` and a jitter ``σ`` however long the path: a far car
+        moving 0.3 px/frame whose box wobbles by a pixel never passes it, while the slope's
+        t-statistic grows with the path's length for a mover and stays about 1 for a jitter
+        about one place. 0 turns it off. With ``new_look``, measured: the highway 0.538 /
+        0.650 → 0.569 / 0.674 (4: 0.574 / 0.678, 8: 0.569 / 0.673), Crossing 0.233 →
+        0.208, TUD-Campus and the synthetic scenes the same.
+    edge_hold : bool, default False
+        **[switch]** with ``border="free"``, the prediction of a box one of whose sides lies
+        on the frame's edge while its free corners move away from it (an object coming in):
+        that side stays on the edge and the others move (Eq. 4.12 per corner), and while the
+        track coasts its box stays along that axis; False translates the whole box
+        (:meth:`~granvid.track.nrft.tracker.NRFTTracker._predict`). Measured with the
+        :meth:`granular` preset: the highway 0.569 / 0.674 → 0.599 / 0.691, TUD-Campus
+        0.089 / 0.285 → 0.067 / 0.257, at 480 px the highway 0.402 → 0.393 and TUD-Campus
+        0.150 → 0.178, Crossing 0.208 → 0.192, the synthetic scenes the same: a wash, off.
+
     :meth:`granular` is the granular object evidence for real video, measured on every dev
     sequence; :meth:`crowd` the setting measured on TUD-Campus (``docs/results/ch4.md``). String
     fields are checked: a typo is a :class:`~granvid.errors.ParameterError`, never a silent
@@ -218,6 +250,9 @@ class NRFTConfig:
     stop_off: float = 0.0
     prime: bool = False
     straight_on: str = "centre"
+    edge_hold: bool = False
+    new_look: bool = False
+    trend: float = 0.0
 
     @classmethod
     def granular(cls, **overrides) -> NRFTConfig:
@@ -232,7 +267,9 @@ class NRFTConfig:
         rendered / 0.771 after H.264 against 0.827 / 0.726 without it, no scene lower; the
         highway 0.433 against 0.441 MOTA, TUD-Campus and Crossing the same), a background
         that starts from the median of a file's first frames (``prime``) and a path measured
-        on the corners the frame's edge does not hold (``straight_on``). Measured on
+        on the corners the frame's edge does not hold (``straight_on``), a colour change
+        that lasts ``P`` frames taken as the object's new look (``new_look``) and a slow
+        path confirmed by its trend (``trend`` 6). Measured on
         TUD-Campus, CDnet highway, OTB Crossing and the synthetic scenes (seeds 0–3): better
         than the defaults on all three real sequences; on the synthetic scenes 0.827 against
         the defaults' 0.832, two scenes (``multi``, ``sudden-change``) 0.03–0.04 behind, and
@@ -254,6 +291,8 @@ class NRFTConfig:
             "stop_off": 0.3,
             "prime": True,
             "straight_on": "free",
+            "new_look": True,
+            "trend": 6.0,
         }
         return cls(**{**base, **overrides})
 
@@ -312,6 +351,8 @@ class NRFTConfig:
             )
         if not 0 <= self.stop_off <= 1:
             raise ParameterError(f"stop_off must be in [0, 1], got {self.stop_off}")
+        if not self.trend >= 0:
+            raise ParameterError(f"trend must be >= 0, got {self.trend}")
         if not self.noise_window >= 0:
             raise ParameterError(f"noise_window must be >= 0, got {self.noise_window}")
         if self.object_maps < 1 or self.join < 0 or self.min_area < 1 or self.max_missing < 0:

@@ -5,7 +5,14 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-__all__ = ["granule_shift", "free_corners", "free_path", "goes_somewhere", "reach"]
+__all__ = [
+    "granule_shift",
+    "free_corners",
+    "free_path",
+    "goes_somewhere",
+    "reach",
+    "trend_strength",
+]
 
 ALL_CORNERS = np.ones(4, bool)
 
@@ -90,3 +97,26 @@ def free_path(history, W: int, H: int) -> np.ndarray:  # noqa: ANN001 - corner a
     path of its bottom corners — the object's motion, not half of it."""
     cs = np.asarray(history, np.float64)
     return cs[:, free_corners(cs, W, H)].mean(axis=1)
+
+
+def trend_strength(pts: np.ndarray) -> float:
+    """How surely the path (``k × 2`` points, one per frame) drifts: the least-squares line's
+    slope (px/frame, both axes) over its standard error, ``|b| / (σ / √Σ(t − t̄)²)``, with
+    ``σ`` the residuals' spread about the line (pooled over the two axes). A mover's grows
+    with the path's length whatever its speed (its drift adds up, its jitter does not), a
+    jitter about one place has none (``inf`` for a path without residuals that moves, ``0``
+    for one that does not move)."""
+    pts = np.asarray(pts, np.float64)
+    k = len(pts)
+    if k < 3:
+        return 0.0
+    t = np.arange(k, dtype=np.float64) - (k - 1) / 2
+    stt = float(t @ t)
+    c = pts - pts.mean(axis=0)
+    b = (t @ c) / stt  # slopes, x and y
+    res = c - np.outer(t, b)
+    var = float((res * res).sum()) / (2 * (k - 2))
+    slope = float(np.hypot(*b))
+    if var <= 1e-12:
+        return float("inf") if slope > 1e-9 else 0.0
+    return slope / np.sqrt(var / stt)

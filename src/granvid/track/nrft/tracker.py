@@ -28,6 +28,7 @@ from granvid.track.nrft.motion import (
     goes_somewhere,
     granule_shift,
     reach,
+    trend_strength,
 )
 from granvid.types import Approximation, Box, Frame, Track, TrackState, as_image, iou_matrix
 
@@ -286,7 +287,22 @@ class NRFTTracker:
         moves = [m for m, f in zip(shift.tolist(), free.tolist()) if f]
         dx = sum(m[0] for m in moves) / len(moves)
         dy = sum(m[1] for m in moves) / len(moves)
-        return t.box.shifted(dx, dy)
+        b = t.box
+        if not (self.config.edge_hold and self.config.border == "free"):
+            return b.shifted(dx, dy)
+        # **[switch]** ``edge_hold``: an object coming in through the frame's edge (a side of
+        # its box on the edge, the free corners moving away from it) grows in view: that side
+        # stays on the edge while the others move (Eq. 4.12 predicts each corner; a held
+        # corner's place is the edge's). While it coasts nothing says how much of it came in:
+        # along that axis its box stays. One going out through the edge keeps its size and
+        # slides out, as a ground truth of the whole object does.
+        hx0, hx1 = b.x <= 0.5 and dx > 0, b.x1 >= W - 0.5 and dx < 0
+        hy0, hy1 = b.y <= 0.5 and dy > 0, b.y1 >= H - 0.5 and dy < 0
+        if t.state == TrackState.OCCLUDED:
+            return b.shifted(0.0 if hx0 or hx1 else dx, 0.0 if hy0 or hy1 else dy)
+        x0, x1 = (b.x if hx0 else b.x + dx), (b.x1 if hx1 else b.x1 + dx)
+        y0, y1 = (b.y if hy0 else b.y + dy), (b.y1 if hy1 else b.y1 + dy)
+        return Box.from_xyxy(x0, y0, max(x1, x0 + 1.0), max(y1, y0 + 1.0))
 
     # -- step 5: roughness of the location estimate --------------------------------------------
     def _colorgran(
@@ -505,7 +521,8 @@ class NRFTTracker:
         not match the model (``RÕ > Th_O``) or the region lost part of the model's area, an
         occlusion is suspected: step 6 resolves the region's granules and the object's location
         is the prediction (so a partly hidden object keeps its full box); else the region is the
-        object."""
+        object. A size change — and with ``new_look`` a colour change — that lasts ``P``
+        frames is the object's new state, no occlusion."""
         pred = t.predicted or t.box
         ro = self._roughness(img, t, pred)
         t.diag = {"roughness": ro}
@@ -522,10 +539,6 @@ class NRFTTracker:
             grown = rb is None or rb.iou(pred) < self.config.grown_iou
         t.hits += 1
         t.missing = 0
-        if partial or grown:
-            t.odd += 1
-        else:
-            t.odd = 0
         if ro > self.config.Th_O and not (partial or grown) and self.config.drift:
             # **[decision]** ``drift``: the test made again at the region's own box; a region
             # of the model's size and colours is the object, the prediction slid off it
@@ -534,6 +547,10 @@ class NRFTTracker:
             if at <= self.config.Th_O:
                 t.diag["drifted"] = ro  # the prediction's RÕ; the region's is kept below
                 ro = t.diag["roughness"] = at
+        if partial or grown or (self.config.new_look and ro > self.config.Th_O):
+            t.odd += 1
+        else:
+            t.odd = 0
         # a size change that lasts P frames is the object's new size, not an occlusion
         if t.confirmed and t.odd <= self.P and (ro > self.config.Th_O or partial or grown):
             vis = self._entropy_mask([t], region)[0]
@@ -745,9 +762,11 @@ class NRFTTracker:
         region is displaced: its corners' net move over the history is at least ``pace · ThV``
         px/frame, and (**[switch]**, :meth:`NRFTConfig.granular`) its centre's net move over
         its last ``2P`` frames is at least ``straight`` × the length of the path it took
-        there. A jittering distractor's shifts may agree by chance but cancel out, so its
-        path goes nowhere however long it is, while a mover's goes somewhere at any speed and
-        size (a far car at 1 px/frame, whose box jitters by as much). With ``border="free"``
+        there — or (**[switch]** ``trend``) that path's least-squares slope is at least
+        ``trend`` standard errors. A jittering distractor's shifts may agree by chance but
+        cancel out, so its path goes nowhere however long it is, while a mover's goes
+        somewhere at any speed and size (a far car at 1 px/frame, whose box jitters by as
+        much; at 0.3 px/frame its drift is still sure). With ``border="free"``
         the corners held by the frame's edge do not count (module docstring, step 4)."""
         if t.confirmed:
             return
@@ -769,7 +788,11 @@ class NRFTTracker:
                 pts = free_path(path, W, H)
             else:  # the box centre: the mean of its four corners
                 pts = path.mean(axis=1)
-            if len(pts) < self.P + 1 or not goes_somewhere(pts, c.straight):
+            if len(pts) < self.P + 1:
+                return
+            if not goes_somewhere(pts, c.straight) and not (
+                c.trend > 0 and trend_strength(pts) >= c.trend
+            ):
                 return
         if nv > self.P / 2 and np.abs(pace).max() >= c.ThV * c.pace:
             t.confirmed = True
