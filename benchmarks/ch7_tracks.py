@@ -58,7 +58,8 @@ def config(args) -> ConceptConfig:  # noqa: ANN001
                                 reversal_run=args.run, reversal_axis=args.axis,
                                 sign_tol=args.sign_tol, bridge=not args.no_bridge,
                                 speed=args.speed, outlier_boxes=args.outlier_boxes,
-                                class_coasted=args.class_coasted)  # fmt: skip
+                                class_coasted=args.class_coasted,
+                                point=args.point, young=args.young)  # fmt: skip
 
 
 def highway(args) -> dict | None:  # noqa: ANN001
@@ -331,6 +332,11 @@ def main() -> int:
         action="store_true",
         help="class the coasted tracks' predicted boxes too (the reading before)",
     )
+    ap.add_argument("--point", choices=("centre", "free"), default="free",
+                    help="point (tracks): the box's free sides or its centre")  # fmt: skip
+    ap.add_argument("--young", choices=("wait", "shorter"), default="wait",
+                    help="young (tracks): no class until the spacing's history, or a shorter "
+                    "spacing")  # fmt: skip
     ap.add_argument("--only", choices=("highway", "synthetic", "lifecycle", "compression"))
     ap.add_argument("--trackers", default="nrft,granular-norfair,mog2-norfair,hog-norfair",
                     help="comma-separated, for --only lifecycle")  # fmt: skip

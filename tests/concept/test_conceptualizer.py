@@ -232,6 +232,55 @@ def test_a_track_s_speed_is_taken_along_its_larger_axis():
         Conceptualizer(ConceptConfig.tracks(speed="euclid"))
 
 
+def test_a_box_held_by_the_frame_s_edge_is_read_on_its_free_side():
+    """``point="free"``: a far car coming in at the top, its box's top at y = 0 and its bottom
+    moving down 0.5 px/frame, moves 0.5 px/frame on its free (bottom) side — sampled every
+    4 frames, 2 px a shift — where its centre moves at half that speed, under half a pixel
+    a frame: it reads as standing (every frame, 0.25 px shifts). Away from the edge both read
+    the centre."""
+    from granvid.concept.tracks import TrackMotion
+    from granvid.types import Track
+
+    def run(point, y=0.0):
+        tm = TrackMotion(P=6, jitter=2.0, stable=0.5, point=point)
+        for t in range(40):
+            tm.add(t, [Track(5, Box(200, y, 16, 6 + 0.5 * t))], (320, 240))
+        return tm.shifts(5)
+
+    d, spacing = run("free")
+    assert spacing == 4
+    np.testing.assert_allclose(d, [[2.0, 0.0]] * 6)
+    d, spacing = run("centre")
+    assert spacing == 1
+    np.testing.assert_allclose(d, [[0.25, 0.0]] * 6)
+    np.testing.assert_allclose(run("free", y=20.0)[0], run("centre", y=20.0)[0])
+    with pytest.raises(ParameterError):
+        Conceptualizer(ConceptConfig.tracks(point="bottom"))
+
+
+def test_a_young_track_has_no_class_until_its_spacing_s_window_is_there():
+    """``young="wait"``: a track moving 0.5 px/frame is read every 4 frames, so it needs
+    ``P·4 + 1`` = 25 boxes; younger, it has no shifts yet. ``young="shorter"`` reads it at
+    the longest spacing its history allows (every 2 frames at 13–24 boxes: 1 px shifts, under
+    the jitter)."""
+    from granvid.concept.tracks import TrackMotion
+    from granvid.types import Track
+
+    for young in ("wait", "shorter"):
+        tm = TrackMotion(P=6, jitter=2.0, stable=0.75, young=young)
+        got = []
+        for t in range(26):
+            tm.add(t, [Track(2, Box(40 + 0.5 * t, 50, 20, 12))], (320, 240))
+            got.append(tm.shifts(2))
+        assert got[-1][1] == 4 and got[24][0] is not None
+        if young == "wait":
+            assert all(d is None for d, _ in got[:24])
+        else:
+            assert got[20][1] == 3 and got[12][0] is not None
+    with pytest.raises(ParameterError):
+        Conceptualizer(ConceptConfig.tracks(young="never"))
+
+
 def test_the_boxes_a_track_coasted_on_are_corrected_once_it_is_seen_again():
     """``bridge``: a car at 2 px/frame coasts 8 frames on a 2.5 px/frame prediction and is
     seen again 4 px behind the prediction: the correction is spread over the coasted boxes

@@ -127,7 +127,12 @@ class ConceptConfig:
     a sudden change is raised only from a track seen in that frame. ``speed`` (tracks,
     **[decision]**): the track speed that sets the spacing, each per-frame shift of the centre
     measured by the larger of its two components (``"axis"``, default) or by their sum
-    (``"manhattan"``, a sideways wobble counted as speed). ``outlier_boxes``: **[decision,
+    (``"manhattan"``, a sideways wobble counted as speed). ``point`` (tracks,
+    **[decision]**): the point whose shifts are read, on each axis the box's sides that the
+    frame's edge does not hold (``"free"``, default) or its centre (``"centre"``); ``young``
+    (tracks, **[decision]**): a track with fewer boxes than its spacing's window has no class
+    yet (``"wait"``, default) or is read at a shorter spacing (``"shorter"``;
+    :mod:`granvid.concept.tracks`). ``outlier_boxes``: **[decision,
     beyond Algorithm 6]** ``1``: an object that would be in ``low(O_t)`` but for one of its
     ``P + 1`` positions is ``ContMov`` rather than ``RndMov`` (a tracker's box taking in a
     neighbour for one frame spoils two displacements; :func:`~granvid.concept.entropy.
@@ -188,6 +193,8 @@ class ConceptConfig:
     speed: str = "axis"
     outlier_boxes: int | None = None
     class_coasted: bool = False
+    point: str = "free"
+    young: str = "wait"
 
     @classmethod
     def tracks(cls, **overrides: Any) -> ConceptConfig:
@@ -265,6 +272,8 @@ class Conceptualizer:
             )
         check_choice("reversal_axis", c.reversal_axis, ("median", "sum"))
         check_choice("speed", c.speed, ("axis", "manhattan"))
+        check_choice("point", c.point, ("centre", "free"))
+        check_choice("young", c.young, ("wait", "shorter"))
         if c.reversal_run < 1 or c.jitter <= 0 or not 0 <= c.stable < 1:
             raise ParameterError("need reversal_run >= 1, jitter > 0 and 0 <= stable < 1")
         self._tracker = self._motion = None
@@ -281,7 +290,9 @@ class Conceptualizer:
             self._tracker = (tracks_from if tracks_from is not None
                              else make_tracker(c.tracker, c.tracker_preset))  # fmt: skip
             self._own_tracker = tracks_from is None
-            self._motion = TrackMotion(c.P_max, c.jitter, c.stable, c.bridge, c.speed)
+            self._motion = TrackMotion(
+                c.P_max, c.jitter, c.stable, c.bridge, c.speed, c.point, c.young
+            )
         self.config = c
         # the motion granules (objects="tracks" has none)
         self.granulator = (
@@ -493,8 +504,8 @@ class Conceptualizer:
         if tracks is None:
             f = frame if isinstance(frame, Frame) else Frame(index, ts, image)
             tracks = self._tracker.update(f)
-        self._motion.add(index, tracks)
         H, W = np.asarray(image).shape[:2]
+        self._motion.add(index, tracks, (W, H))
         sets: dict[str, list[int]] = {
             k: [] for k in ("lower_object", "upper_object", "lower_background", "upper_background")
         }

@@ -30,8 +30,15 @@ displacements taken between the track's boxes:
   every other frame moves 0.5 px/frame — taken while
   it is above 0 and frozen while the object stands (its centre moved by less than half a pixel
   over its last spacing), so that its stop and its start are seen at the same spacing and a
-  stop is not found again at a longer one; a track younger than ``P·s + 1`` frames uses the
-  longest spacing its history allows.
+  stop is not found again at a longer one. A track younger than ``P·s + 1`` frames has no
+  class yet (``young="wait"``, **[decision]**: on CDnet highway the far cars that NRFT
+  confirms early, moving 0.3–0.5 px/frame, were read at a spacing of 1–2 and classed
+  ``RndMov``); ``young="shorter"``, the earlier reading, uses the longest spacing its history
+  allows;
+* **the point** whose shifts are read (``point="free"``, **[decision]**): on each axis the
+  mean of the box's sides that the frame's edge does not hold over the window — a car coming
+  in at the top has its box's top at ``y = 0`` while its bottom side moves with it — or the
+  box's centre (``"centre"``, the earlier reading), which moves at half the car's speed.
 
 ``docs/results/ch7.md`` ("Objects from tracks") measures it against the motion granules.
 """
@@ -55,10 +62,18 @@ class TrackMotion:
     forgotten."""
 
     def __init__(
-        self, P: int, jitter: float, stable: float, bridge: bool = True, speed: str = "axis"
+        self,
+        P: int,
+        jitter: float,
+        stable: float,
+        bridge: bool = True,
+        speed: str = "axis",
+        point: str = "free",
+        young: str = "wait",
     ) -> None:
         self.P, self.jitter, self.stable, self.bridge = P, float(jitter), float(stable), bridge
-        self.speed = speed
+        self.speed, self.point, self.young = speed, point, young
+        self.size: tuple[int, int] | None = None  # the frame's (W, H), for point="free"
         self._coasted: dict[int, int] = {}  # per track: the boxes it coasted on since last seen
         self.keep = P * max(STRIDES) + 1
         self._boxes: dict[int, list[tuple[float, float, float, float]]] = {}
@@ -66,10 +81,12 @@ class TrackMotion:
         self._speed: dict[int, float] = {}
         self._spacing: dict[int, int] = {}
 
-    def add(self, index: int, tracks: list[Track]) -> None:
-        """Record the frame's boxes (``y0, x0, y1, x1``). With ``bridge``, a track seen again
-        after coasting has the boxes it coasted on corrected by the prediction's miss
-        (:meth:`_bridge`, module docstring)."""
+    def add(self, index: int, tracks: list[Track], size: tuple[int, int] | None = None) -> None:
+        """Record the frame's boxes (``y0, x0, y1, x1``; ``size``, the frame's ``(W, H)``, for
+        ``point="free"``). With ``bridge``, a track seen again after coasting has the boxes it
+        coasted on corrected by the prediction's miss (:meth:`_bridge`, module docstring)."""
+        if size is not None:
+            self.size = size
         for t in tracks:
             b = t.box
             h = self._boxes.setdefault(t.id, [])
@@ -108,11 +125,37 @@ class TrackMotion:
             i = len(h) - 2 - n + k
             h[i] = tuple((np.array(h[i]) + r * (gap - n + k) / (gap + 1)).tolist())
 
+    def points(self, boxes: np.ndarray) -> np.ndarray:
+        """The reference point ``(y, x)`` of each box (``k × 4``, ``y0, x0, y1, x1``): the
+        centre, or with ``point="free"`` (**[decision]**) on each axis the mean of the sides
+        that no box of ``boxes`` has on the frame's edge — a far car coming in at the top has
+        its box's top held at ``y = 0`` while its bottom moves: its centre moves at half its
+        speed and its sideways wobble reads as random, its bottom side moves with the car
+        (as NRFT's ``straight_on="free"`` measures its path). Both sides held, or none: the
+        centre."""
+        yc, xc = (boxes[:, 0] + boxes[:, 2]) / 2, (boxes[:, 1] + boxes[:, 3]) / 2
+        if self.point != "free" or self.size is None or not len(boxes):
+            return np.stack([yc, xc], axis=1)
+        W, H = self.size
+        held = (
+            bool((boxes[:, 0] <= 0.5).any()),  # top
+            bool((boxes[:, 1] <= 0.5).any()),  # left
+            bool((boxes[:, 2] >= H - 0.5).any()),  # bottom
+            bool((boxes[:, 3] >= W - 0.5).any()),  # right
+        )
+
+        def side(lo: np.ndarray, hi: np.ndarray, mid: np.ndarray, lo_held: bool, hi_held: bool):
+            return hi if lo_held and not hi_held else lo if hi_held and not lo_held else mid
+
+        y = side(boxes[:, 0], boxes[:, 2], yc, held[0], held[2])
+        x = side(boxes[:, 1], boxes[:, 3], xc, held[1], held[3])
+        return np.stack([y, x], axis=1)
+
     def _stride(self, tid: int) -> int:
         h = self._boxes.get(tid, [])[-2 * self.P - 1 :]
         last = self._spacing.get(tid, STRIDES[0])
         if len(h) > last:
-            c = np.array([((b[0] + b[2]) / 2, (b[1] + b[3]) / 2) for b in h])
+            c = self.points(np.array(h, float))
             standing = np.abs(c[-1] - c[-1 - last]).sum() < 0.5  # over its last spacing
             step = np.abs(np.diff(c, axis=0))
             m = float(np.median(step.max(axis=1) if self.speed == "axis" else step.sum(axis=1)))
@@ -125,17 +168,22 @@ class TrackMotion:
         return s
 
     def shifts(self, tid: int) -> tuple[np.ndarray | None, int]:
-        """The track's displacements and their spacing ``s`` in frames; ``(None, 1)`` for a
-        track seen in fewer than ``P + 1`` frames."""
+        """The track's displacements and their spacing ``s`` in frames; ``None`` for a track
+        seen in fewer than ``P·s + 1`` frames (``young="wait"``, **[decision]**: a young slow
+        track's motion cannot yet outgrow its box's jitter, and read at a shorter spacing it
+        is random) — with ``young="shorter"`` it is read at the longest spacing its history
+        allows, ``(None, 1)`` below ``P + 1`` frames."""
         h = self._boxes.get(tid, [])
         s = self._stride(tid)
         if len(h) < self.P * s + 1:
+            if self.young == "wait":  # its motion cannot outgrow the jitter yet
+                return None, s
             s = max((q for q in STRIDES if len(h) >= self.P * q + 1), default=0)
             if not s:
                 return None, 1
         bx = np.array([h[-1 - k * s] for k in range(self.P + 1)], float)
-        e = bx[:-1] - bx[1:]
-        d = (e[:, :2] + e[:, 2:]) / 2  # the centre's shifts
+        c = self.points(bx)
+        d = c[:-1] - c[1:]  # the reference point's shifts
         if self.stable > 0:
             area = (bx[:, 2] - bx[:, 0]) * (bx[:, 3] - bx[:, 1])
             r = area[:-1] / np.maximum(area[1:], 1.0)
