@@ -326,6 +326,30 @@ def test_a_box_coming_in_through_the_edge_grows_in_the_prediction():
     np.testing.assert_allclose(predict(True, -1), [100, -1, 16, 6])
 
 
+def test_a_tentative_track_spawned_where_one_ended_takes_its_first_frame():
+    """``lineage``: a tentative track that ended at frame 30 (first seen at 12) and a region
+    found two frames later in its place: the new tentative track is dated 12, with the first
+    box of the one before; a region elsewhere, or four frames later, is new. Off, every spawn
+    is dated by itself."""
+
+    def spawn(lineage, at, frame):
+        tr = NRFTTracker(NRFTConfig(lineage=lineage))
+        tr._frames.append(np.zeros((240, 320, 3), np.uint8))
+        tr._gone.append((30, 12, Box(40, 50, 20, 12), Box(60, 50, 20, 12)))
+        tr.frame_index = frame
+        region = np.zeros((240, 320), bool)
+        region[50:62, at : at + 20] = True
+        tr._spawn(region)
+        (t,) = tr._tracks
+        return t.born, t.first_box
+
+    assert spawn(True, 62, 32) == (12, Box(40, 50, 20, 12))
+    assert spawn(True, 150, 32) == (32, Box(150, 50, 20, 12))
+    assert spawn(True, 62, 34)[0] == 34
+    assert spawn(False, 62, 32)[0] == 32
+    assert NRFTConfig.granular().lineage and not NRFTConfig().lineage
+
+
 def test_a_colour_change_that_lasts_p_frames_is_the_object_s_new_look():
     """``new_look``: the walker's region, of the model's size and at the prediction, takes
     other colours (step 5's test fails there and at its own box). For ``P`` frames the track

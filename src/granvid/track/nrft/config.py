@@ -190,6 +190,16 @@ class NRFTConfig:
         about one place. 0 turns it off. With ``new_look``, measured: the highway 0.538 /
         0.650 → 0.569 / 0.674 (4: 0.574 / 0.678, 8: 0.569 / 0.673), Crossing 0.233 →
         0.208, TUD-Campus and the synthetic scenes the same.
+    lineage : bool, default False (True in :meth:`granular`)
+        **[switch]** a tentative track spawned where another tentative track ended within the
+        last 3 frames (boxes at IoU ≥ 0.3) takes that one's first frame and first box — the
+        ``first_frame`` / ``first_box`` it reports, which date an object's ``new`` event
+        (:mod:`granvid.concept.conceptualizer`) — so an object followed by a chain of
+        tentative tracks (each dropped after ``2P`` hits, or after two misses) is dated at its
+        first sighting, not at the last link's spawn. Only the dating changes, never a track.
+        Measured: CDnet highway's ``new`` events as JPG and as MP4 agree on 14 of 22 (13),
+        a car first in the ground truth at 617 dated 613 (616), one at 701 dated 704 (714);
+        TUD-Campus's and ``appear``'s life-cycle scores the same.
     edge_hold : bool, default False
         **[switch]** with ``border="free"``, the prediction of a box one of whose sides lies
         on the frame's edge while its free corners move away from it (an object coming in):
@@ -253,6 +263,7 @@ class NRFTConfig:
     edge_hold: bool = False
     new_look: bool = False
     trend: float = 0.0
+    lineage: bool = False
 
     @classmethod
     def granular(cls, **overrides) -> NRFTConfig:
@@ -269,7 +280,8 @@ class NRFTConfig:
         that starts from the median of a file's first frames (``prime``) and a path measured
         on the corners the frame's edge does not hold (``straight_on``), a colour change
         that lasts ``P`` frames taken as the object's new look (``new_look``) and a slow
-        path confirmed by its trend (``trend`` 6). Measured on
+        path confirmed by its trend (``trend`` 6); an object's first frame is its lineage's
+        (``lineage``). Measured on
         TUD-Campus, CDnet highway, OTB Crossing and the synthetic scenes (seeds 0–3): better
         than the defaults on all three real sequences; on the synthetic scenes 0.827 against
         the defaults' 0.832, two scenes (``multi``, ``sudden-change``) 0.03–0.04 behind, and
@@ -293,6 +305,7 @@ class NRFTConfig:
             "straight_on": "free",
             "new_look": True,
             "trend": 6.0,
+            "lineage": True,
         }
         return cls(**{**base, **overrides})
 

@@ -34,6 +34,10 @@ from granvid.types import Approximation, Box, Frame, Track, TrackState, as_image
 
 __all__ = ["NRFTTracker", "stacked_groups"]
 
+#: ``lineage``: frames after a tentative track's end within which a successor inherits its
+#: first frame, and the IoU of the boxes that makes it a successor
+LINEAGE_GAP, LINEAGE_IOU = 3, 0.3
+
 
 def stacked_groups(
     stats: np.ndarray,
@@ -192,6 +196,8 @@ class NRFTTracker:
         self._seen = np.zeros_like(self._table)  # cover test marks, by call number
         self._calls = 0
         self._tracks: list[_Track] = []
+        # tentative tracks that ended lately: (frame, first frame, first box, last box)
+        self._gone: deque[tuple[int, int, Box | None, Box]] = deque(maxlen=64)
         self._next_id = 1
         self.log: list[dict] = []
         self.frame_index = -1
@@ -484,7 +490,15 @@ class NRFTTracker:
         for j, k in enumerate(dets):
             if j not in used_d:
                 self._spawn(lab == k)
-        self._tracks = [t for t in self._tracks if self._alive(t)]
+        kept = []
+        for t in self._tracks:
+            if self._alive(t):
+                kept.append(t)
+            elif self.config.lineage and not t.confirmed and t.missing < 99:
+                # a tentative track that ended (not taken by a confirmed one): a successor
+                # spawned where it was is the same object (:meth:`_spawn`)
+                self._gone.append((self.frame_index, t.born, t.first_box, t.box))
+        self._tracks = kept
         self._drop_fragments()
         info["tracks"] = sum(t.confirmed for t in self._tracks)
         self.log.append(info)
@@ -744,6 +758,8 @@ class NRFTTracker:
             return
         t = _Track(self._next_id, box, region, born=self.frame_index, first_box=box)
         self._next_id += 1
+        if self.config.lineage:
+            self._inherit(t)
         t.corners.append(box.corners)
         t.path.append(box.corners)
         t.models.append(region)
@@ -752,6 +768,22 @@ class NRFTTracker:
         if self.config.colour_granules == "eq3.5":
             t.model_px = self._frames[-1][region]
         self._tracks.append(t)
+
+    def _inherit(self, t: _Track) -> None:
+        """**[switch]** ``lineage``: a tentative track spawned where another ended at most
+        :data:`LINEAGE_GAP` frames before (its last box overlapping the new one at IoU ≥
+        :data:`LINEAGE_IOU`) is the same object seen again: it takes that one's first frame
+        and box (the ``first_frame`` / ``first_box`` it reports once confirmed), the earliest
+        of the lineage. Only the dating changes: its path and its tests start afresh."""
+        while self._gone and self.frame_index - self._gone[0][0] > LINEAGE_GAP:
+            self._gone.popleft()
+        best = None
+        for k, (_, born, first, last) in enumerate(self._gone):
+            if last.iou(t.box) >= LINEAGE_IOU and (best is None or born < self._gone[best][1]):
+                best = k
+        if best is not None:
+            _, t.born, t.first_box, _ = self._gone[best]
+            del self._gone[best]
 
     def _confirm(self, t: _Track) -> None:
         """A region becomes a track after ``P`` frames when ``|ℵ_V| > P/2`` (consistent
