@@ -778,7 +778,7 @@ class NRFTTracker:
         while self._gone and self.frame_index - self._gone[0][0] > LINEAGE_GAP:
             self._gone.popleft()
         best = None
-        for k, (_, born, first, last) in enumerate(self._gone):
+        for k, (_, born, _, last) in enumerate(self._gone):
             if last.iou(t.box) >= LINEAGE_IOU and (best is None or born < self._gone[best][1]):
                 best = k
         if best is not None:
