@@ -37,6 +37,8 @@ __all__ = ["NRFTTracker", "stacked_groups"]
 #: ``lineage``: frames after a tentative track's end within which a successor inherits its
 #: first frame, and the IoU of the boxes that makes it a successor
 LINEAGE_GAP, LINEAGE_IOU = 3, 0.3
+#: the ``missing`` count that ends a tentative track whose region a confirmed track took
+TAKEN = 99
 
 
 def stacked_groups(
@@ -476,7 +478,7 @@ class NRFTTracker:
                 if any(self._tracks[i].confirmed for i in idxs):
                     for i in [i for i in idxs if not self._tracks[i].confirmed]:
                         idxs.remove(i)
-                        self._tracks[i].missing = 99
+                        self._tracks[i].missing = TAKEN
         used_d = set(claim)
         for j, idxs in claim.items():
             region = lab == dets[j]
@@ -494,7 +496,7 @@ class NRFTTracker:
         for t in self._tracks:
             if self._alive(t):
                 kept.append(t)
-            elif self.config.lineage and not t.confirmed and t.missing < 99:
+            elif self.config.lineage and not t.confirmed and t.missing != TAKEN:
                 # a tentative track that ended (not taken by a confirmed one): a successor
                 # spawned where it was is the same object (:meth:`_spawn`)
                 self._gone.append((self.frame_index, t.born, t.first_box, t.box))
