@@ -183,7 +183,7 @@ def clutter() -> None:
             print(f"| {name} | not in ../shared/data | | |")
             continue
         for method in ("grdl", "nrft", "mog2-norfair", "granular-norfair"):
-            cf = ClutterFilter(make_tracker(method))
+            cf = R.primed(ClutterFilter(make_tracker(method)), seq.frames)  # as `track` does
             seen, hits, kept = Counter(), Counter(), Counter()
             inner_update = cf.inner.update
 
@@ -225,6 +225,7 @@ def events() -> None:
             continue
         counts = []
         for cz in (Conceptualizer(), ConceptClutterFilter(Conceptualizer())):
+            R.primed(cz, seq.frames)  # as `conceptualize` does (motion granules: nothing)
             n = sum(e.type == "new" for f in seq.frames for e in cz.update(f).events)
             counts.append(n)
         print(f"| {name} | {counts[0]} | {counts[1]} |", flush=True)

@@ -216,6 +216,22 @@ def test_the_segmenters_and_nrft_take_the_first_frames():
     tr.update(frames[0])
     with pytest.raises(ParameterError, match="before its first frame"):
         tr.prime(frames)
+    # GrDLODT's granular evidence is the granular segmenter: primed, it finds the square from
+    # frame 0 (its object model, Ob_t); the book's frame-difference evidence has no background
+    from granvid.track.grdl import GrDLConfig, GrDLTracker
+
+    assert GrDLTracker(GrDLConfig(evidence="difference", weights="none")).prime(frames) is False
+    for primed in (False, True):
+        gd = GrDLTracker(GrDLConfig(weights="none"))
+        if primed:
+            assert gd.prime(frames) is True
+        seen = []
+        for f in frames[:5]:
+            gd.update(f)
+            seen.append(gd.object_mask[place].mean())
+        assert (min(seen) > 0.9) if primed else (max(seen) == 0)
+    with pytest.raises(ParameterError, match="before its first frame"):
+        gd.prime(frames)
 
 
 def test_three_point_step_is_the_quantile_rule_on_every_channel_count():

@@ -26,8 +26,10 @@ Per frame ``f_t`` (with ``f_{t−1}``):
    long-horizon three-point background, so ``granules``, ``beta`` and ``max_granule`` do not
    apply): on the three real dev sequences it is ahead of the frame difference on CDnet highway
    (MOTA 0.551 vs 0.321) and OTB Crossing, and level on TUD-Campus, where every tracker here
-   fails (``docs/results/ch6.md``). ``Ob_t`` is cleaned (3×3 opening, closing) and split into
-   its 8-connected objects of at least ``min_area`` pixels.
+   fails (``docs/results/ch6.md``). Its background starts from the median of a file's first
+   frames when they are read ahead (:meth:`GrDLTracker.prime`, ``granvid track --prime``, as
+   every background model of the project). ``Ob_t`` is cleaned (3×3 opening, closing) and
+   split into its 8-connected objects of at least ``min_area`` pixels.
 4. **Background model** ``Bg`` **computed once** (``hold_static``): the pixels of granules that
    do not change (``max δ ≤ T_O``), each taken from the first frame in which it is still; after
    ``bg_frames`` frames the pixels still unseen take that frame's values and ``Bg`` is frozen.
@@ -58,6 +60,7 @@ probability of the label, also the track's ``score``) and ``static`` in its diag
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -177,6 +180,19 @@ class GrDLTracker:
         self.threshold: int | None = None
         #: the frame's object model ``Ob_t`` (H × W bool)
         self.object_mask: np.ndarray | None = None
+
+    def prime(self, images: Sequence[np.ndarray]) -> bool:
+        """With the granular evidence (the default), its segmenter's background starts at the
+        median of ``images`` — the first frames of a file, as ``granvid track --prime`` reads
+        them ahead (:meth:`~granvid.segment.granular.GranularSegmenter.prime`) — before the
+        first :meth:`update`; the book's frame-difference evidence has no background to
+        prime (False). ``Bg`` (step 4, ``hold_static``) is still computed once from the frames
+        as they come."""
+        if self._seg is None:
+            return False
+        if self._prev is not None:
+            raise ParameterError("prime GrDLODT before its first frame")
+        return self._seg.prime(images)
 
     # -- steps 1-3 ----------------------------------------------------------------------------
     def _granulation(self, img: np.ndarray, gray: np.ndarray) -> Any:
