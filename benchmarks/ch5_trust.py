@@ -73,7 +73,7 @@ def main() -> None:
     print(RULE)
     summary = {}
     for name, b1 in methods.items():
-        sc = TrustScorer(support=True)
+        sc = R.primed(TrustScorer(support=True), frames)  # as `granvid trust --support` does
         rows = []
         for f, box in zip(frames, b1):
             r = sc.update(f.image, {1: Box(*(box - [1, 1, 0, 0]))})
@@ -132,7 +132,7 @@ def _study(name: str, frames, tracker, gt_boxes_at) -> tuple[str, tuple[float, .
     (0 for a false positive); the row of the Markdown table and the means for the ranking."""
     from granvid.types import iou_matrix
 
-    sc = TrustScorer(support=True)
+    sc = R.primed(TrustScorer(support=True), frames)  # as `granvid compare --support` does
     rows = []
     for f in frames:
         tracks = [t for t in tracker.update(f) if t.state.value != "occluded"]
@@ -231,7 +231,7 @@ def self_correction() -> None:
         tid, gt = _longest_track(seq)
         first = min(gt)
         for name, make in configs:
-            tr, ious = make(), []
+            tr, ious = realdata.primed(make(), seq.frames), []  # as `granvid track` does
             for f in seq.frames[first:]:
                 if f.index == first:
                     tr.init(f, Box(*gt[first]))

@@ -408,6 +408,15 @@ def test_files_hold_the_sources_pixels_whatever_the_height(tmp_path, capsys):
     scored = list(csv.DictReader(open(tmp_path / "t" / "trust.csv")))
     assert len(scored) == sum((f - 1, i) in seen for f, i in seen) > 40
     assert all(r["k"] for r in scored)
+    # with --support its segmenter is primed by the file's first frames, as the trackers are;
+    # without, there is nothing to prime
+    assert json.loads((tmp_path / "t" / "summary.json").read_text())["primed_frames"] == 0
+    rc, _, err = run(
+        capsys, "trust", str(tmp_path / "occ"), "--tracks", str(a / "tracks.txt"),
+        "--height", "120", "--support", "--prime", "20", "-o", str(tmp_path / "ts"),
+    )  # fmt: skip
+    assert rc == 0, err
+    assert json.loads((tmp_path / "ts" / "summary.json").read_text())["primed_frames"] == 20
     rc, _, err = run(
         capsys, "conceptualize", str(tmp_path / "occ"), "--height", "120", "-o", str(tmp_path / "c")
     )

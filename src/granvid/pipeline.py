@@ -54,8 +54,10 @@ class Tracking:
         self.tracker, self.trust = tracker, trust
 
     def prime(self, images: Sequence[np.ndarray]) -> bool:
-        """The tracker's background starts from ``images`` (:func:`granvid.run.prime`)."""
-        return prime(self.tracker, images)
+        """The tracker's background, and the trust scorer's support segmenter's when it has
+        one, start from ``images`` (:func:`granvid.run.prime`)."""
+        done = prime(self.tracker, images)
+        return prime(self.trust, images) or done
 
     def __call__(self, frame: Frame) -> AnalysisFrame:
         t0 = time.perf_counter()
@@ -81,6 +83,10 @@ class Scoring:
     def __init__(self, tracks: Any, scorer: TrustScorer, *, depth: str | None = None) -> None:
         self.tracks, self.scorer, self.depth = tracks, scorer, depth
         self.depths: list[np.ndarray] = []
+
+    def prime(self, images: Sequence[np.ndarray]) -> bool:
+        """The scorer's support segmenter starts from ``images`` (:meth:`TrustScorer.prime`)."""
+        return prime(self.scorer, images)
 
     def __call__(self, frame: Frame) -> AnalysisFrame:
         from granvid.types import Box
@@ -146,10 +152,11 @@ class Analyzer:
         )
 
     def prime(self, images: Sequence[np.ndarray]) -> bool:
-        """The tracker's background, and the conceptualizer's own tracker's when it has one,
-        start from ``images`` (:func:`granvid.run.prime`)."""
-        done = prime(self.tracker, images)
-        return prime(self.concept, images) or done
+        """The tracker's background, and the conceptualizer's own tracker's and the trust
+        scorer's support segmenter's when they have one, start from ``images``
+        (:func:`granvid.run.prime`)."""
+        done = [prime(x, images) for x in (self.tracker, self.concept, self.trust)]
+        return any(done)
 
     def __call__(self, frame: Frame) -> AnalysisFrame:
         return self.update(frame)

@@ -232,6 +232,18 @@ def test_the_segmenters_and_nrft_take_the_first_frames():
         assert (min(seen) > 0.9) if primed else (max(seen) == 0)
     with pytest.raises(ParameterError, match="before its first frame"):
         gd.prime(frames)
+    # the trust scorer's support s (its own granular segmenter): a box on the square is all
+    # foreground when primed, none of it from frame 0; without support nothing to prime
+    from granvid.metrics.trust import TrustScorer
+    from granvid.types import Box
+
+    assert TrustScorer().prime(frames) is False
+    for primed in (False, True):
+        sc = TrustScorer(support=True)
+        if primed:
+            assert sc.prime(frames) is True
+        s = [r["s"] for f in frames[:5] for r in sc.update(f, {1: Box(5, 5, 10, 10)})]
+        assert (min(s) > 0.9) if primed else (max(s) == 0)
 
 
 def test_three_point_step_is_the_quantile_rule_on_every_channel_count():

@@ -43,6 +43,7 @@ def configure(p: argparse.ArgumentParser) -> None:
                    "the book's; ranks trackers that sit on the wrong thing last), and flag s below "
                    "--s-min")  # fmt: skip
     p.add_argument("--s-min", type=float, default=0.1, help="flag a track with s below (0..1)")
+    c.add_prime_arg(p)  # --support's segmenter
 
 
 def run(args: argparse.Namespace) -> int:
@@ -70,7 +71,8 @@ def run(args: argparse.Namespace) -> int:
                          limits=(args.k_min, args.f_max, args.b_max))  # fmt: skip
     depth = args.depth_convention if args.depth else None
     stage = Scoring(tracks.scaled(*src.scale), scorer, depth=depth)
-    s = run_loop(src, stage, [files], command="trust", out=out, name=args.source)
+    s = run_loop(src, stage, [files], command="trust", out=out, name=args.source,
+                 prime_frames=args.prime)  # fmt: skip
     print(f"trust: {s['frames']} frames, {len(files.series)} scored, "
           f"{len(s['flagged_frames'])} flagged -> {out}")  # fmt: skip
     return 0

@@ -48,6 +48,8 @@ Depth (Pal & Chakraborty 2017):
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 from numba import njit
 from scipy.spatial import cKDTree
@@ -368,6 +370,12 @@ class TrustScorer:
             from granvid.segment.granular import GranularSegmenter
 
             self._seg = GranularSegmenter()
+
+    def prime(self, images: Sequence[np.ndarray]) -> bool:
+        """With ``support``, the segmenter's background starts at the median of ``images``
+        (the first frames of a file, :meth:`~granvid.segment.granular.GranularSegmenter.prime`),
+        as the trackers' do; without it there is nothing to prime (False)."""
+        return self._seg.prime(images) if self._seg is not None else False
 
     def update(self, image: np.ndarray, boxes: dict[int, Box]) -> list[dict[str, float]]:
         rows = []

@@ -90,6 +90,15 @@ class SelfCorrecting:
         self.improved = 0
         self._model: np.ndarray | None = None
 
+    def prime(self, images: Sequence[np.ndarray]) -> bool:
+        """The wrapped tracker's background (when it has one) and, with ``index="s"``, the
+        support segmenter's start from ``images``, the first frames of a file
+        (:func:`granvid.run.prime`)."""
+        from granvid.run import prime
+
+        done = prime(self.tracker, images)
+        return prime(self._seg, images) or done
+
     def init(self, frame: Frame | np.ndarray, box: Box | tuple[float, ...]) -> Track:
         t = self.tracker.init(frame, box)
         self._model = region_pixels(as_image(frame), t.box)
