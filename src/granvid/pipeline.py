@@ -56,8 +56,7 @@ class Tracking:
     def prime(self, images: Sequence[np.ndarray]) -> bool:
         """The tracker's background, and the trust scorer's support segmenter's when it has
         one, start from ``images`` (:func:`granvid.run.prime`)."""
-        done = prime(self.tracker, images)
-        return prime(self.trust, images) or done
+        return prime(self.tracker, images, self.trust)
 
     def __call__(self, frame: Frame) -> AnalysisFrame:
         t0 = time.perf_counter()
@@ -155,8 +154,7 @@ class Analyzer:
         """The tracker's background, and the conceptualizer's own tracker's and the trust
         scorer's support segmenter's when they have one, start from ``images``
         (:func:`granvid.run.prime`)."""
-        done = [prime(x, images) for x in (self.tracker, self.concept, self.trust)]
-        return any(done)
+        return prime(self.tracker, images, self.concept, self.trust)
 
     def __call__(self, frame: Frame) -> AnalysisFrame:
         return self.update(frame)

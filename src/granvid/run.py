@@ -160,13 +160,17 @@ def run_frames(
     return stats
 
 
-def prime(target: Any, images: Sequence[Any]) -> bool:
+def prime(target: Any, images: Sequence[Any], *more: Any) -> bool:
     """Hand ``images`` — the first frames of a file — to ``target.prime`` when it has one (a
     tracker, segmenter or stage whose background model starts from them; see
-    :meth:`granvid.segment.GranularSegmenter.prime`); True when something was primed. Wrappers
-    (a stage around a tracker, a filter around a tracker) pass them on with this function."""
-    fn = getattr(target, "prime", None)
-    return bool(fn(images)) if callable(fn) else False
+    :meth:`granvid.segment.GranularSegmenter.prime`), and to each of ``more`` likewise; True
+    when something was primed. Wrappers (a stage around a tracker and a trust scorer, a filter
+    around a tracker) pass them on with this function: ``prime(tracker, images, scorer)``."""
+    done = False
+    for t in (target, *more):
+        fn = getattr(t, "prime", None)
+        done = (bool(fn(images)) if callable(fn) else False) or done
+    return done
 
 
 def run(

@@ -96,8 +96,7 @@ class SelfCorrecting:
         (:func:`granvid.run.prime`)."""
         from granvid.run import prime
 
-        done = prime(self.tracker, images)
-        return prime(self._seg, images) or done
+        return prime(self.tracker, images, self._seg)
 
     def init(self, frame: Frame | np.ndarray, box: Box | tuple[float, ...]) -> Track:
         t = self.tracker.init(frame, box)
