@@ -329,24 +329,34 @@ def test_a_box_coming_in_through_the_edge_grows_in_the_prediction():
 def test_a_tentative_track_spawned_where_one_ended_takes_its_first_frame():
     """``lineage``: a tentative track that ended at frame 30 (first seen at 12) and a region
     found two frames later in its place: the new tentative track is dated 12, with the first
-    box of the one before; a region elsewhere, or four frames later, is new. Off, every spawn
-    is dated by itself."""
+    box of the one before; a region elsewhere, or four frames later, is new. When the one
+    before ended by missing its region twice (a flicker), its path and hits go on in the new
+    one (so its ``2P`` life still bounds the lineage); when it ended after its ``2P`` hits (a
+    noise mover), they do not. Off, every spawn is dated by itself."""
+    from granvid.track.nrft.tracker import _Track
 
-    def spawn(lineage, at, frame):
+    def spawn(lineage, at, frame, missing=2, hits=5):
         tr = NRFTTracker(NRFTConfig(lineage=lineage))
         tr._frames.append(np.zeros((240, 320, 3), np.uint8))
-        tr._gone.append((30, 12, Box(40, 50, 20, 12), Box(60, 50, 20, 12)))
+        old = _Track(7, Box(60, 50, 20, 12), None, born=12, first_box=Box(40, 50, 20, 12))
+        old.missing, old.hits = missing, hits
+        old.path = [Box(40 + 4 * k, 50, 20, 12).corners for k in range(hits)]
+        tr._gone.append((30, old))
         tr.frame_index = frame
         region = np.zeros((240, 320), bool)
         region[50:62, at : at + 20] = True
         tr._spawn(region)
         (t,) = tr._tracks
-        return t.born, t.first_box
+        return t
 
-    assert spawn(True, 62, 32) == (12, Box(40, 50, 20, 12))
-    assert spawn(True, 150, 32) == (32, Box(150, 50, 20, 12))
-    assert spawn(True, 62, 34)[0] == 34
-    assert spawn(False, 62, 32)[0] == 32
+    t = spawn(True, 62, 32)
+    assert (t.born, t.first_box) == (12, Box(40, 50, 20, 12))
+    assert t.hits == 6 and len(t.path) == 6  # the flicker's path goes on
+    t = spawn(True, 62, 32, missing=0, hits=2 * 4)  # ended after its 2P hits (P = 4)
+    assert t.born == 12 and t.hits == 1 and len(t.path) == 1
+    assert spawn(True, 150, 32).born == 32
+    assert spawn(True, 62, 34).born == 34
+    assert spawn(False, 62, 32).born == 32
     assert NRFTConfig.granular().lineage and not NRFTConfig().lineage
 
 

@@ -192,14 +192,17 @@ class NRFTConfig:
         0.208, TUD-Campus and the synthetic scenes the same.
     lineage : bool, default False (True in :meth:`granular`)
         **[switch]** a tentative track spawned where another tentative track ended within the
-        last 3 frames (boxes at IoU ≥ 0.3) takes that one's first frame and first box — the
-        ``first_frame`` / ``first_box`` it reports, which date an object's ``new`` event
-        (:mod:`granvid.concept.conceptualizer`) — so an object followed by a chain of
-        tentative tracks (each dropped after ``2P`` hits, or after two misses) is dated at its
-        first sighting, not at the last link's spawn. Only the dating changes, never a track.
-        Measured: CDnet highway's ``new`` events as JPG and as MP4 agree on 14 of 22 (13),
-        a car first in the ground truth at 617 dated 613 (616), one at 701 dated 704 (714);
-        TUD-Campus's and ``appear``'s life-cycle scores the same.
+        last 3 frames (boxes at IoU ≥ 0.3) is the same object seen again: it takes that
+        one's first frame and first box — the ``first_frame`` / ``first_box`` it reports,
+        which date an object's ``new`` event (:mod:`granvid.concept.conceptualizer`) — and,
+        when that one ended by missing its region twice (a flicker, not its ``2P`` hits), its
+        path and hits, so the path test sees the whole path and the lineage's life is still
+        bounded by ``2P`` hits (:meth:`~granvid.track.nrft.tracker.NRFTTracker._inherit`).
+        Measured (``docs/results/ch4.md``, eighth round): CDnet highway 0.569 / 0.674 →
+        0.581 / 0.682 MOTA / IDF1, its ``new`` events as JPG and as MP4 agree on 14 of 22
+        (13) and are dated nearer the ground truth's first frames (a car first seen at 617
+        dated 613, was 616; one at 701 dated 704, was 714); TUD-Campus, Crossing, 480 px and
+        the synthetic scenes (seeds 0–7) the same.
     edge_hold : bool, default False
         **[switch]** with ``border="free"``, the prediction of a box one of whose sides lies
         on the frame's edge while its free corners move away from it (an object coming in):

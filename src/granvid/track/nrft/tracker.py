@@ -198,8 +198,8 @@ class NRFTTracker:
         self._seen = np.zeros_like(self._table)  # cover test marks, by call number
         self._calls = 0
         self._tracks: list[_Track] = []
-        # tentative tracks that ended lately: (frame, first frame, first box, last box)
-        self._gone: deque[tuple[int, int, Box | None, Box]] = deque(maxlen=64)
+        # tentative tracks that ended lately, with the frame they ended (``lineage``)
+        self._gone: deque[tuple[int, _Track]] = deque(maxlen=64)
         self._next_id = 1
         self.log: list[dict] = []
         self.frame_index = -1
@@ -499,7 +499,7 @@ class NRFTTracker:
             elif self.config.lineage and not t.confirmed and t.missing != TAKEN:
                 # a tentative track that ended (not taken by a confirmed one): a successor
                 # spawned where it was is the same object (:meth:`_spawn`)
-                self._gone.append((self.frame_index, t.born, t.first_box, t.box))
+                self._gone.append((self.frame_index, t))
         self._tracks = kept
         self._drop_fragments()
         info["tracks"] = sum(t.confirmed for t in self._tracks)
@@ -776,16 +776,27 @@ class NRFTTracker:
         :data:`LINEAGE_GAP` frames before (its last box overlapping the new one at IoU ≥
         :data:`LINEAGE_IOU`) is the same object seen again: it takes that one's first frame
         and box (the ``first_frame`` / ``first_box`` it reports once confirmed), the earliest
-        of the lineage. Only the dating changes: its path and its tests start afresh."""
+        of the lineage — and, when that one ended because its region was missed twice (a
+        flicker, not its ``2P`` hits), its path and its hits too, so the path test sees the
+        whole path and the lineage's life stays bounded by the same ``2P`` hits (a noise
+        mover is still dropped after them). Its velocity granules start afresh."""
         while self._gone and self.frame_index - self._gone[0][0] > LINEAGE_GAP:
             self._gone.popleft()
         best = None
-        for k, (_, born, _, last) in enumerate(self._gone):
-            if last.iou(t.box) >= LINEAGE_IOU and (best is None or born < self._gone[best][1]):
+        for k, (_, old) in enumerate(self._gone):
+            if old.box.iou(t.box) >= LINEAGE_IOU and (
+                best is None or old.born < self._gone[best][1].born
+            ):
                 best = k
-        if best is not None:
-            _, t.born, t.first_box, _ = self._gone[best]
-            del self._gone[best]
+        if best is None:
+            return
+        old = self._gone[best][1]
+        del self._gone[best]
+        t.born, t.first_box = old.born, old.first_box
+        if old.missing > 1 and old.hits < 2 * self.P:  # it flickered out
+            t.path = old.path + t.path
+            t.hits = old.hits + 1
+            t.last_noise = old.last_noise
 
     def _confirm(self, t: _Track) -> None:
         """A region becomes a track after ``P`` frames when ``|ℵ_V| > P/2`` (consistent
