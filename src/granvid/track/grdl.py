@@ -25,11 +25,12 @@ Per frame ``f_t`` (with ``f_{t−1}``):
    (:class:`~granvid.segment.granular.GranularSegmenter`: spatio-color granules over a
    long-horizon three-point background, so ``granules``, ``beta`` and ``max_granule`` do not
    apply): on the three real dev sequences it is ahead of the frame difference on CDnet highway
-   (MOTA 0.551 vs 0.321) and OTB Crossing, and level on TUD-Campus, where every tracker here
-   fails (``docs/results/ch6.md``). Its background starts from the median of a file's first
-   frames when they are read ahead (:meth:`GrDLTracker.prime`, ``granvid track --prime``, as
-   every background model of the project). ``Ob_t`` is cleaned (3×3 opening, closing) and
-   split into its 8-connected objects of at least ``min_area`` pixels.
+   (MOTA 0.551 vs 0.321 unprimed, 0.621 primed) and OTB Crossing, and level on TUD-Campus,
+   where every tracker here fails (``docs/results/ch6.md``). Its background starts from the
+   median of a file's first frames when they are read ahead (:meth:`GrDLTracker.prime`,
+   ``granvid track --prime``, as every background model of the project). ``Ob_t`` is cleaned
+   (3×3 opening, closing) and split into its 8-connected objects of at least ``min_area``
+   pixels.
 4. **Background model** ``Bg`` **computed once** (``hold_static``): the pixels of granules that
    do not change (``max δ ≤ T_O``), each taken from the first frame in which it is still; after
    ``bg_frames`` frames the pixels still unseen take that frame's values and ``Bg`` is frozen.
