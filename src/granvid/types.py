@@ -19,6 +19,7 @@ from granvid.errors import ParameterError
 __all__ = [
     "Frame",
     "as_image",
+    "to_uint8",
     "Box",
     "Approximation",
     "TrackState",
@@ -85,6 +86,18 @@ def as_image(frame: Frame | np.ndarray) -> np.ndarray:
 
         raise ParameterError(f"expected an H×W or H×W×3 image, got shape {img.shape}")
     return img
+
+
+def to_uint8(image: np.ndarray) -> np.ndarray:
+    """``image`` as 8-bit values: rounded and clipped to 0..255 when it is of another type,
+    itself (not a copy) when it is ``uint8`` already.
+
+    >>> to_uint8(np.array([-3.0, 7.6, 300.0])).tolist()
+    [0, 8, 255]
+    """
+    if image.dtype == np.uint8:
+        return image
+    return np.clip(np.rint(image), 0, 255).astype(np.uint8)
 
 
 def to_gray(image: np.ndarray) -> np.ndarray:

@@ -74,7 +74,7 @@ from granvid.granules import Quadtree, SpatioColor, windows
 from granvid.recognize.clutter import TrackLabels, default_model
 from granvid.rough.entropy import optimal_threshold, roughness_curves
 from granvid.segment.granular import open_close, regions
-from granvid.types import Box, Frame, Track, TrackState, as_image, iou_matrix
+from granvid.types import Box, Frame, Track, TrackState, as_image, iou_matrix, to_uint8
 
 __all__ = ["GrDLConfig", "GrDLTracker", "minimum_roughness_threshold"]
 
@@ -292,8 +292,7 @@ class GrDLTracker:
             raise ParameterError(f"GrDLODT needs RGB frames (H×W×3), got shape {img.shape}")
         if img.size == 0:
             raise ParameterError("empty frame")
-        if img.dtype != np.uint8:
-            img = np.clip(np.rint(img), 0, 255).astype(np.uint8)
+        img = to_uint8(img)
         gray = cv2.cvtColor(img, cv2.COLOR_RGB2GRAY)
         if self._prev is not None and gray.shape != self._prev.shape:
             raise ParameterError(f"frame size changed from {self._prev.shape} to {gray.shape}")

@@ -30,7 +30,16 @@ from granvid.track.nrft.motion import (
     reach,
     trend_strength,
 )
-from granvid.types import Approximation, Box, Frame, Track, TrackState, as_image, iou_matrix
+from granvid.types import (
+    Approximation,
+    Box,
+    Frame,
+    Track,
+    TrackState,
+    as_image,
+    iou_matrix,
+    to_uint8,
+)
 
 __all__ = ["NRFTTracker", "stacked_groups"]
 
@@ -216,11 +225,8 @@ class NRFTTracker:
             return False
         if self._frames:
             raise ParameterError("prime NRFT before its first frame")
-        stack = prime_frames(images)
-        stack = stack.reshape(len(stack), -1, 3)
-        if stack.dtype != np.uint8:  # as update() takes a frame
-            stack = np.clip(np.rint(stack), 0, 255).astype(np.uint8)
-        self.filter.bg.prime(stack)
+        stack = to_uint8(prime_frames(images))  # as update() takes a frame
+        self.filter.bg.prime(stack.reshape(len(stack), -1, 3))
         return True
 
     @property
@@ -362,7 +368,7 @@ class NRFTTracker:
         if img.ndim != 3 or img.shape[2] != 3:
             raise ParameterError(f"NRFT needs RGB frames (H×W×3), got shape {img.shape}")
         if img.dtype != np.uint8:  # 8-bit colour granules (Eq. 3.5) and masks
-            img = np.clip(np.rint(img), 0, 255).astype(np.uint8)
+            img = to_uint8(img)
         else:  # the last P frames are kept: a copy, the caller may reuse its frame buffer
             img = img.copy()
         H, W = img.shape[:2]
