@@ -1,11 +1,12 @@
 """Chapter 4 on real video: NRFT against the trackers a user would pick instead, one run.
 
     .venv/bin/python benchmarks/ch4_real.py [--heights 240,480,0] [--methods nrft,nrft:crowd,...]
-        [--sequences ...] [--synthetic [--h264]] [--strip] [--prime K]
+        [--sequences ...] [--synthetic [--h264]] [--strip] [--prime K] [--no-backfill]
 
 Every tracker's background model starts from the median of the sequence's first ``--prime``
 frames (default: ``granvid track``'s, 60), as the CLI starts it on a file; ``--prime 0``
-starts it from the first frame.
+starts it from the first frame. The boxes measured are those the track file holds: a
+confirmed track's from the first frame it was seen (``--no-backfill``: from its confirmation).
 
 Every unsupervised tracker of :mod:`granvid.track.registry` with its default preset (``nrft``:
 ``granular``; ``nrft:book`` is the book's reading), on the real
@@ -34,6 +35,7 @@ import realdata as R
 from granvid.bench import single_thread
 from granvid.metrics.hota import HOTAAccumulator
 from granvid.metrics.mot import MOTAccumulator
+from granvid.outputs.tracks import TrackBoxes
 from granvid.track.registry import UNSUPERVISED, make_tracker
 
 SEQUENCES = {"TUD-Campus": R.tud, "CDnet highway": R.cdnet, "OTB Crossing": R.crossing}
@@ -71,25 +73,28 @@ def _h264(frames: list) -> list:
             return [Frame(f.index, f.timestamp, f.image) for f in src]
 
 
-def score(seq: R.Sequence, make, prime: int | None = None) -> dict:
+def score(seq: R.Sequence, make, prime: int | None = None, backfill: bool = True) -> dict:
     """Run one tracker over a sequence and measure it (module docstring); its background
-    primed by the first ``prime`` frames (:func:`realdata.primed`; default the CLI's)."""
+    primed by the first ``prime`` frames (:func:`realdata.primed`; default the CLI's); the
+    boxes measured are those ``granvid track`` writes (``backfill``: a confirmed track's from
+    where it was first seen, :class:`granvid.outputs.tracks.TrackBoxes`)."""
     tr = R.primed(make(), seq.frames, prime)
-    acc, hota, cover = MOTAccumulator(), HOTAAccumulator(), []
+    got = TrackBoxes(backfill)
     t0 = time.perf_counter()
     for f in seq.frames:
-        ts = tr.update(f)
+        got.add(f.index, tr.update(f))
+    ms = 1000 * (time.perf_counter() - t0) / len(seq.frames)
+    acc, hota, cover = MOTAccumulator(), HOTAAccumulator(), []
+    for f in seq.frames:
         g = seq.gt_at(f.index)
         if g is None:
             continue
         ids, boxes = g
-        tb = np.array([t.box.as_array() for t in ts]).reshape(-1, 4)
-        tid = [t.id for t in ts]
+        tid, tb = got.at(f.index)
         acc.update(ids, boxes, tid, tb)
         hota.update(ids, boxes, tid, tb)
         if len(boxes):
             cover.append((boxes[0], tid, tb))
-    ms = 1000 * (time.perf_counter() - t0) / len(seq.frames)
     if seq.name == "OTB Crossing":
         return {**R.covering(cover), "ms": ms}
     m, h = acc.summary(), hota.summary()
@@ -131,7 +136,11 @@ def highway_strip(at=(520, 640, 760, 880), out="docs/results/ch4_highway_strip.p
 
 
 def synthetic_seeds(
-    methods: list[str], seeds=(0, 1, 2, 3), h264: bool = False, prime: int | None = None
+    methods: list[str],
+    seeds=(0, 1, 2, 3),
+    h264: bool = False,
+    prime: int | None = None,
+    backfill: bool = True,
 ) -> None:
     """MOTA (and identity switches) of each method on the synthetic scenes of
     ``ch4_tracking.py`` and the demo's ``occlusion+sudden-change``, 150 frames, per seed: a
@@ -155,9 +164,9 @@ def synthetic_seeds(
                 s = make_scene(sc, frames=150, seed=seed)
                 frames = [Frame(t, t / 15, s.render(t)[0]) for t in range(150)]
                 with single_thread():
-                    r, _ = _run(make, frames, _synthetic_gt(s), prime=prime)
-                    r2 = (_run(make, _h264(frames), _synthetic_gt(s), prime=prime)[0]
-                          if h264 else None)  # fmt: skip
+                    r, _ = _run(make, frames, _synthetic_gt(s), prime=prime, backfill=backfill)
+                    r2 = (_run(make, _h264(frames), _synthetic_gt(s), prime=prime,
+                               backfill=backfill)[0] if h264 else None)  # fmt: skip
                 vals.append((r["MOTA"], r2["MOTA"] if r2 else float("nan")))
                 after = f" · {r2['MOTA']:.3f}" if r2 else ""
                 cells.append(f"{r['MOTA']:.3f}/{r['IDSW']}{after}")
@@ -185,6 +194,9 @@ def main() -> None:
     ap.add_argument("--prime", type=int, default=None,
                     help="frames that prime the background models (default: the CLI's "
                     "--prime; 0: from the first frame)")  # fmt: skip
+    ap.add_argument("--backfill", action=argparse.BooleanOptionalAction, default=True,
+                    help="measure a confirmed track from where it was first seen, as the track "
+                    "file holds it (the CLI's default)")  # fmt: skip
     args = ap.parse_args()
     unknown = [n for n in args.sequences.split(",") if n not in SEQUENCES]
     if unknown:
@@ -194,7 +206,7 @@ def main() -> None:
     methods = [m for m in args.methods.split(",") if m]
     if args.synthetic:
         synthetic_seeds([m for m in methods if m != "hog-norfair"], h264=args.h264,
-                        prime=args.prime)  # fmt: skip
+                        prime=args.prime, backfill=args.backfill)  # fmt: skip
     for h in (int(v) for v in args.heights.split(",")):
         for name in args.sequences.split(","):
             seq = SEQUENCES[name](h or None)
@@ -210,7 +222,7 @@ def main() -> None:
                 if m == "hog-norfair" and (name == "CDnet highway" or h not in (240,)):
                     continue
                 with single_thread():
-                    r = score(seq, maker(m), args.prime)
+                    r = score(seq, maker(m), args.prime, args.backfill)
                 print(f"| {m} | {_cell(r)} | {r['ms']:.1f} |", flush=True)
 
 

@@ -20,6 +20,7 @@ import realdata as R
 from granvid.io import open_source
 from granvid.io.groundtruth import read_mot
 from granvid.metrics.mot import MOTAccumulator
+from granvid.outputs.tracks import TrackBoxes
 from granvid.synth import make_scene
 from granvid.track.baselines import MOG2NorfairTracker
 from granvid.track.nrft import NRFTConfig, NRFTTracker
@@ -56,28 +57,37 @@ def _isolated(gt: np.ndarray, gap: float) -> np.ndarray:
 
 
 def _run(
-    make, frames, gt_at, det_quality: list | None = None, prime: int | None = None
+    make,
+    frames,
+    gt_at,
+    det_quality: list | None = None,
+    prime: int | None = None,
+    backfill: bool = True,
 ) -> tuple[dict, float]:
     """Run a tracker, its background primed by the first ``prime`` frames as ``granvid
-    track`` primes it (:func:`realdata.primed`); with ``det_quality`` (a list) also append,
+    track`` primes it (:func:`realdata.primed`), and measure the boxes ``granvid track``
+    writes (``backfill``: a confirmed track's from where it was first seen,
+    :class:`granvid.outputs.tracks.TrackBoxes`); with ``det_quality`` (a list) also append,
     per frame, the ground-truth boxes, how many detections the tracker had (its object map's
-    regions), and which ground-truth boxes a detection and a reported track match one to one
-    at IoU ≥ 0.5."""
+    regions), and which ground-truth boxes a detection and a track reported in that frame
+    match one to one at IoU ≥ 0.5."""
     tr = R.primed(make(), frames, prime)
-    acc = MOTAccumulator()
+    got = TrackBoxes(backfill)
     t0 = time.perf_counter()
     for f in frames:
         ts = tr.update(f)
-        oi, ob = gt_at(f.index)
-        acc.update(
-            oi, ob, [t.id for t in ts], np.array([t.box.as_array() for t in ts]).reshape(-1, 4)
-        )
+        got.add(f.index, ts)
         if det_quality is not None:
             tb = np.array([t.box.as_array() for t in ts]).reshape(-1, 4)
+            ob = gt_at(f.index)[1]
             det_quality.append(
                 (ob, len(tr.detections), _matched(ob, tr.detections), _matched(ob, tb))
             )
-    return acc.summary(), 1000 * (time.perf_counter() - t0) / len(frames)
+    ms = 1000 * (time.perf_counter() - t0) / len(frames)
+    acc = MOTAccumulator()
+    for f in frames:
+        acc.update(*gt_at(f.index), *got.at(f.index))
+    return acc.summary(), ms
 
 
 def table_4_1(out: Path) -> str:

@@ -40,6 +40,52 @@ def test_track_file_writes_source_pixels_in_both_formats(tmp_path):
     assert keys["files"]["tracks"].endswith("tracks.jsonl")
 
 
+def _confirmed_late(n=5, at=3):
+    """Track 1 in every frame; track 2 reported from frame ``at`` on, seen while tentative at
+    frames 0 and 2 (missed at 1): its ``tentative`` diagnostic on its first reported frame."""
+    steps = []
+    for i in range(n):
+        ts = [Track(1, Box(2 + i, 3, 8, 6))]
+        if i >= at:
+            diag = {"tentative": [(0, Box(10, 10, 4, 4)), (2, Box(12, 10, 4, 4)),
+                                  (at, Box(13, 10, 4, 4))]} if i == at else {}  # fmt: skip
+            ts.append(Track(2, Box(13 + i - at, 10, 4, 4), diagnostics=diag))
+        steps.append(Step(_frame(i), FrameResult(i, i / 10, ts), 0.001))
+    return steps
+
+
+def test_track_file_backfills_a_track_from_where_it_was_first_seen(tmp_path):
+    keys = _feed(o.TrackFile(tmp_path, (1.0, 1.0)), _confirmed_late())
+    rows = [r.split(",")[:3] for r in (tmp_path / "tracks.txt").read_text().splitlines()]
+    # frames 1-3 (MOT's 1-based) of track 2 written when it was confirmed, then sorted; the
+    # missed frame between two sightings interpolated
+    assert [(int(f), int(i)) for f, i, _ in rows] == sorted(
+        [(f, 1) for f in range(1, 6)] + [(f, 2) for f in range(1, 6)]
+    )
+    assert [float(x) for f, i, x in rows if i == "2"] == [11.0, 12.0, 13.0, 14.0, 15.0]
+    assert keys["backfilled"] == 3 and keys["tracks"] == 2
+    keys = _feed(o.TrackFile(tmp_path, (1.0, 1.0), backfill=False), _confirmed_late())
+    assert keys["backfilled"] == 0
+    assert len((tmp_path / "tracks.txt").read_text().splitlines()) == 5 + 2
+    _feed(o.TrackFile(tmp_path, (0.5, 0.5), "json"), _confirmed_late())
+    recs = [json.loads(x) for x in (tmp_path / "tracks.jsonl").read_text().splitlines()]
+    assert [(r["frame"], r["id"]) for r in recs] == sorted((r["frame"], r["id"]) for r in recs)
+    early = [r for r in recs if r["id"] == 2 and r["frame"] < 3]
+    assert [r["state"] for r in early] == ["tentative"] * 3
+    assert early[0]["box"] == [20.0, 20.0, 8.0, 8.0]  # source pixels
+    assert all("tentative" not in r for r in recs)  # the list itself is not repeated
+
+
+def test_mot_measures_count_the_backfilled_boxes(tmp_path):
+    gt = tmp_path / "gt.txt"
+    gt.write_text("".join(f"{i + 1},9,{11 + i},10,4,4,1,1,1\n" for i in range(5)))
+    on = _feed(o.MOTMeasures(gt, (1.0, 1.0), tmp_path), _confirmed_late())
+    off = _feed(o.MOTMeasures(gt, (1.0, 1.0), tmp_path, backfill=False), _confirmed_late())
+    # track 1 is a false positive in every frame either way; track 2 covers the object from
+    # frame 0 with the backfill, from frame 3 without it (3 misses)
+    assert on["MOTA"] == pytest.approx((5 - 5) / 5) and off["MOTA"] == pytest.approx(-3 / 5)
+
+
 def test_table_takes_one_row_many_rows_or_none(tmp_path):
     def rows(s):
         return None if s.frame.index == 0 else [{"frame": s.frame.index, "n": k} for k in (1, 2)]

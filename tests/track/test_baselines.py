@@ -43,6 +43,26 @@ def test_foreground_baselines_follow_the_walker(name):
     assert np.mean(ious >= 0.5) >= 0.8  # covered on most frames once Norfair initialised
 
 
+def test_a_norfair_track_tells_where_it_was_seen_while_initializing():
+    """On the first frame Norfair reports a track, its ``tentative`` diagnostic holds the
+    detections it was built from during the initialization delay (frames before this one,
+    from its ``first_frame``), each box a detection of that frame; never again after."""
+    s = make_scene("single", frames=40, seed=1)
+    tr = make_tracker("mog2-norfair")
+    dets, told, again = {}, [], []
+    for f in _frames(s, 40):
+        for t in tr.update(f):
+            (told if "tentative" in t.diagnostics else again).append((f.index, t))
+        dets[f.index] = tr.detections.copy()
+    assert told and len(told) == len({t.id for _, t in told})
+    for i, t in told:
+        seen = t.diagnostics["tentative"]
+        assert seen and seen[0][0] == t.diagnostics["first_frame"] and seen[-1][0] < i
+        for f, box in seen:
+            assert any(np.allclose(box.as_array(), d) for d in dets[f])
+    assert all(t.id in {k.id for _, k in told} for _, t in again)
+
+
 @pytest.mark.parametrize("name", ["csrt", "kcf"])
 def test_opencv_single_trackers_from_a_box(name):
     """Both start from the box and report one track a frame, inside the frame; CSRT follows

@@ -841,3 +841,28 @@ def test_a_stop_needs_the_object_still_off_the_background():
     assert runs[0.3][1] >= 0.9 * runs[0.0][1] > 0, runs  # the car's real stop (77 and 77)
     with pytest.raises(ParameterError, match="stop_off"):
         NRFTConfig(stop_off=1.5)
+
+
+def test_a_confirmed_track_tells_where_it_was_seen_while_tentative():
+    """The first frame NRFT reports a track, its ``tentative`` diagnostic lists the frames
+    (from its spawn, its ``first_frame``, on) and boxes where it was seen before, each box the
+    walker's; later frames do not repeat it (:func:`granvid.outputs.tracks.tentative_boxes`
+    backfills the track file from it)."""
+    s = make_scene("single", frames=150, seed=1)
+    tr = NRFTTracker(NRFTConfig.granular())
+    tr.prime([s.render(t)[0] for t in range(60)])
+    firsts, later = {}, []
+    for t in range(60):
+        for k in tr.update(Frame(t, t / 15, s.render(t)[0])):
+            if k.id in firsts:
+                later.append("tentative" in k.diagnostics)
+            else:
+                firsts[k.id] = (t, k)
+    assert firsts and not any(later)
+    for t, k in firsts.values():
+        seen = k.diagnostics["tentative"]
+        frames = [f for f, _ in seen]
+        assert frames[0] == k.diagnostics["first_frame"] and frames == sorted(frames)
+        assert frames[-1] == t and len(frames) >= tr.P  # confirmed after P hits
+        for f, box in seen:
+            assert box.iou(Box(*s.records[f][0]["amodal"])) > 0.5

@@ -144,6 +144,12 @@ def add_tracker_args(p: argparse.ArgumentParser, *, from_box: bool = False) -> N
         "pedestrian crowds (NRFTConfig.crowd, chosen on TUD-Campus); literal: re-sptmp's steps "
         "as printed (RESpTmpConfig.literal)",
     )
+    p.add_argument(
+        "--backfill", action=argparse.BooleanOptionalAction, default=True,
+        help="write a confirmed track from the first frame it was seen into the track file and "
+        "the --gt measures, not only from its confirmation (the annotated video and the events "
+        "show it from its confirmation); default: %(default)s",
+    )  # fmt: skip
     add_clutter_arg(p)
     if not from_box:
         return

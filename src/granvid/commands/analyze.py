@@ -81,10 +81,10 @@ def run(args: argparse.Namespace) -> int:
     concept = c.concept_files(args, out, src, analyzer.concept, end=analyzer.concept.close,
                               draw=draw)  # fmt: skip
     trust, lives, stages = o.TrustFiles(out), o.TrackLives(), StageTimes(out)
-    outs = [o.TrackFile(out, src.scale), o.TrackerInfo(tracker, args.method), trust, stages,
-            concept, lives]  # fmt: skip
+    outs = [o.TrackFile(out, src.scale, backfill=args.backfill),
+            o.TrackerInfo(tracker, args.method), trust, stages, concept, lives]  # fmt: skip
     if args.gt:
-        outs.append(o.MOTMeasures(args.gt, src.scale, out))
+        outs.append(o.MOTMeasures(args.gt, src.scale, out, args.backfill))
     if not args.no_video:
         outs.append(o.AnnotatedVideo(out / "analysis.mp4", src.fps, draw))
     db = None

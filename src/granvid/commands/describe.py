@@ -56,7 +56,11 @@ def run(args: argparse.Namespace) -> int:
         tracker.tracker = ClutterFilter(tracker.tracker, model, drop=())  # (GrDLODT's own labels)
     out = c.output_folder(args)
     desc = o.Descriptions(out, rules, window=args.window, scale=src.scale)
-    outs: list = [o.TrackFile(out, src.scale), o.TrackerInfo(tracker, args.method), desc]
+    outs: list = [
+        o.TrackFile(out, src.scale, backfill=args.backfill),
+        o.TrackerInfo(tracker, args.method),
+        desc,
+    ]
     if args.save_video:
 
         def draw(s):  # noqa: ANN001, ANN202 - the recognized tracks, labelled

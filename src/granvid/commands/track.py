@@ -47,7 +47,7 @@ def run(args: argparse.Namespace) -> int:
     out = c.output_folder(args)
     info = o.TrackerInfo(tracker, args.method)
     outs = [
-        o.TrackFile(out, src.scale, args.format),
+        o.TrackFile(out, src.scale, args.format, args.backfill),
         info,
         o.Table(
             out / "frames.csv",
@@ -63,7 +63,7 @@ def run(args: argparse.Namespace) -> int:
         outs.append(
             o.OTBMeasures(args.gt, src.scale, out, last_index=src.last_index)
             if single
-            else o.MOTMeasures(args.gt, src.scale, out)
+            else o.MOTMeasures(args.gt, src.scale, out, args.backfill)
         )
     if args.save_video:
         by = "state" if single else "id"

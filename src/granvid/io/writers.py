@@ -409,6 +409,7 @@ SUMMARY_KEYS: dict[str, str] = {
     "size": "[width, height] of the processed frames",
     "objects": "number of objects (synthetic ground truth)",
     "tracks": "number of distinct track ids produced",
+    "backfilled": "track-file rows for frames before a track's confirmation (--backfill)",
     "method": "the tracker used (granvid track, analyze)",
     "camera_motion_frames": "frames (0-based) where the camera moved (granvid track, analyze)",
     "coverage": "mean share of a frame's granules (ngrrb, ru, nrbfg) or pixels (prb) that a rule "

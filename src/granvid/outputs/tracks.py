@@ -21,7 +21,42 @@ from granvid.outputs.common import tracks_of
 from granvid.run import Step
 from granvid.types import Box, Track
 
-__all__ = ["TrackFile", "TrackerInfo", "MOTMeasures", "OTBMeasures", "mot_rows"]
+__all__ = [
+    "TrackFile",
+    "TrackerInfo",
+    "MOTMeasures",
+    "OTBMeasures",
+    "mot_rows",
+    "tentative_boxes",
+    "TrackBoxes",
+]
+
+
+def tentative_boxes(track: Track, before: int) -> list[tuple[int, Box]]:
+    """The boxes ``track`` had before its tracker confirmed it, for the frames before
+    ``before`` (the frame it is first reported in): its ``tentative`` diagnostic, the
+    ``(frame, box)`` pairs where it was seen while tentative, which NRFT and the Norfair
+    baselines give on the first frame they report a track; the frames between two of them
+    (a region missed once) by linear interpolation. Empty for any other frame's track.
+
+    **[decision]** (beyond the book) A file job reports a confirmed object from where it was
+    first seen (``--backfill``, the default of the track file and the ``--gt`` measures): the
+    confirmation delay (NRFT's ``P`` hits and path test, Norfair's initialization delay) is
+    the tracker making sure, not the object being absent. The live outputs (annotated video,
+    events, ``watch``) cannot look back and show a track from its confirmation.
+
+    >>> from granvid.types import Track
+    >>> t = Track(7, Box(4, 0, 2, 2), diagnostics={"tentative": [(1, Box(0, 0, 2, 2)),
+    ...                                                          (3, Box(2, 0, 2, 2))]})
+    >>> [(f, b.x) for f, b in tentative_boxes(t, 5)]  # frames 2 and 4 missed
+    [(1, 0.0), (2, 1.0), (3, 2.0), (4, 3.0)]
+    """
+    seen = [(int(f), b) for f, b in track.diagnostics.get("tentative") or () if f < before]
+    out: list[tuple[int, Box]] = []
+    for (f0, b0), (f1, b1) in zip(seen, [*seen[1:], (before, track.box)]):
+        a0, a1 = b0.as_array(), b1.as_array()
+        out += [(f, Box(*map(float, a0 + (f - f0) / (f1 - f0) * (a1 - a0)))) for f in range(f0, f1)]
+    return out
 
 
 def mot_rows(tracks: list[Track], scale: tuple[float, float]) -> list[tuple[int, Box, float]]:
@@ -34,30 +69,78 @@ def mot_rows(tracks: list[Track], scale: tuple[float, float]) -> list[tuple[int,
     return rows
 
 
+class TrackBoxes:
+    """Every frame's track boxes as a run reports them, ``backfill``: a confirmed track's also
+    for the frames before its confirmation (:func:`tentative_boxes`), added when it is
+    confirmed — what the track file holds, so measures over it are the file's."""
+
+    def __init__(self, backfill: bool = True) -> None:
+        self.backfill = backfill
+        #: frame → {track id: box (x y w h)}
+        self.boxes: dict[int, dict[int, np.ndarray]] = {}
+
+    def add(self, index: int, tracks: list[Track]) -> None:
+        """The tracks reported for frame ``index`` (frames in order)."""
+        now = self.boxes.setdefault(index, {})
+        for t in tracks:
+            now[t.id] = t.box.as_array()
+            if self.backfill:
+                for f, box in tentative_boxes(t, index):
+                    self.boxes.setdefault(f, {}).setdefault(t.id, box.as_array())
+
+    def at(self, index: int) -> tuple[list[int], np.ndarray]:
+        """Frame ``index``'s track ids and their boxes (k × 4)."""
+        got = self.boxes.get(index, {})
+        return list(got), np.array(list(got.values()), float).reshape(-1, 4)
+
+    def __iter__(self):  # noqa: ANN204 - the frames, in order
+        return iter(sorted(self.boxes))
+
+    def __len__(self) -> int:
+        return len(self.boxes)
+
+
 class TrackFile:
     """``tracks.txt`` (``fmt="mot"``: MOTChallenge, 1-based frames and pixels) or
     ``tracks.jsonl`` (``fmt="json"``: frame, id, box, state and the track's diagnostics), in the
     source's pixels (``scale``: the source's :attr:`~granvid.io.VideoSource.scale`).
-    Summary: ``tracks`` (distinct ids)."""
+    ``backfill``: a track is written from the first frame it was seen, not only from its
+    confirmation (:func:`tentative_boxes`; JSON state ``tentative``); those rows are written
+    when the track is confirmed, and the file is sorted by frame and id when it is closed.
+    Summary: ``tracks`` (distinct ids), ``backfilled`` (rows written for frames before a
+    track's confirmation)."""
 
-    def __init__(self, out: str | Path, scale: tuple[float, float], fmt: str = "mot") -> None:
+    def __init__(
+        self, out: str | Path, scale: tuple[float, float], fmt: str = "mot", backfill: bool = True
+    ) -> None:
         out = Path(out)
-        self.scale, self.fmt = scale, fmt
+        self.scale, self.fmt, self.backfill = scale, fmt, backfill
         self.writer: MOTWriter | JSONLinesWriter = (
             MOTWriter(out / "tracks.txt") if fmt == "mot" else JSONLinesWriter(out / "tracks.jsonl")
         )
         self.ids: set[int] = set()
+        self.backfilled = 0
 
     def write(self, step: Step) -> None:
         tracks = tracks_of(step.result)
         self.ids |= {t.id for t in tracks}
+        i = step.frame.index
+        earlier = [(t, tentative_boxes(t, i)) for t in tracks] if self.backfill else []
+        self.backfilled += sum(len(rows) for _, rows in earlier)
         if isinstance(self.writer, MOTWriter):
-            self.writer.write(step.frame.index, mot_rows(tracks, self.scale))
+            for t, rows in earlier:
+                for f, box in rows:
+                    self.writer.write(f, mot_rows([Track(t.id, box)], self.scale))
+            self.writer.write(i, mot_rows(tracks, self.scale))
             return
+        for t, rows in earlier:
+            for f, box in rows:
+                box = to_source(box, self.scale)
+                self.writer.write({"frame": f, "id": t.id, "box": box, "state": "tentative"})
         for t in tracks:
             self.writer.write(
                 {
-                    "frame": step.frame.index,
+                    "frame": i,
                     "id": t.id,
                     "box": to_source(t.box, self.scale),
                     "state": t.state.value,
@@ -65,13 +148,40 @@ class TrackFile:
                     **{
                         k: to_source(v, self.scale) if isinstance(v, Box) else v
                         for k, v in t.diagnostics.items()
+                        if k != "tentative"  # the backfilled rows
                     },  # fmt: skip
                 }
             )
 
     def close(self) -> dict[str, Any]:
         self.writer.close()
-        return {"files": {"tracks": str(self.writer.path)}, "tracks": len(self.ids)}
+        if self.backfilled:
+            _sort_rows(self.writer.path, json=self.fmt == "json")
+        return {
+            "files": {"tracks": str(self.writer.path)},
+            "tracks": len(self.ids),
+            "backfilled": self.backfilled,
+        }
+
+
+def _sort_rows(path: Path, *, json: bool) -> None:
+    """Sort a track file's lines by (frame, id), stably, replacing it atomically."""
+    lines = path.read_text(encoding="utf-8").splitlines(keepends=True)
+    if json:
+        import json as js
+
+        def key(line: str) -> tuple[int, int]:
+            r = js.loads(line)
+            return int(r["frame"]), int(r["id"])
+    else:
+
+        def key(line: str) -> tuple[int, int]:
+            f, i = line.split(",", 2)[:2]
+            return int(f), int(i)
+
+    tmp = path.with_name(path.name + ".sorting")
+    tmp.write_text("".join(sorted(lines, key=key)), encoding="utf-8")
+    tmp.replace(path)
 
 
 class TrackerInfo:
@@ -119,37 +229,42 @@ def _rounded(m: dict[str, Any], h: dict[str, Any]) -> dict[str, Any]:
 
 class MOTMeasures:
     """CLEAR MOT, identity and HOTA against a MOTChallenge ground truth (``gt_path``; rows
-    with consider = 0 ignored), scaled to the processing size by ``scale``. Writes
-    ``mot.json`` (every measure) into ``out``; summary: ``MOTA``, ``IDF1``, ``IDSW``, ``HOTA``."""
+    with consider = 0 ignored), scaled to the processing size by ``scale``; ``backfill``: of
+    the boxes the track file holds (:class:`TrackFile`), a confirmed track's from the first
+    frame it was seen (the frames are measured when the run closes). Writes ``mot.json``
+    (every measure) into ``out``; summary: ``MOTA``, ``IDF1``, ``IDSW``, ``HOTA``."""
 
-    def __init__(self, gt_path: str | Path, scale: tuple[float, float], out: str | Path) -> None:
+    def __init__(
+        self, gt_path: str | Path, scale: tuple[float, float], out: str | Path,
+        backfill: bool = True,
+    ) -> None:  # fmt: skip
         from granvid.io.groundtruth import read_mot
-        from granvid.metrics.hota import HOTAAccumulator
-        from granvid.metrics.mot import MOTAccumulator
 
         table = read_mot(gt_path, zero_based=True)
         self.gt = table.select(table.conf != 0).scaled(*scale)
-        self.acc, self.hota = MOTAccumulator(), HOTAAccumulator()
-        self.out, self.n = Path(out), 0
+        self.out, self.boxes = Path(out), TrackBoxes(backfill)
 
     def write(self, step: Step) -> None:
-        tracks = tracks_of(step.result)
-        oi, ob = self.gt.at(step.frame.index + 1)
-        hb = np.array([t.box.as_array() for t in tracks]).reshape(-1, 4)
-        ids = [t.id for t in tracks]
-        self.acc.update(oi, ob, ids, hb)
-        self.hota.update(oi, ob, ids, hb)
-        self.n += 1
+        self.boxes.add(step.frame.index, tracks_of(step.result))
 
     def summary(self) -> dict[str, Any]:
         """Every measure (py-motmetrics' names, HOTA/DetA/AssA/LocA as AUCs)."""
-        m = self.acc.summary()
-        h = self.hota.summary()
+        from granvid.metrics.hota import HOTAAccumulator
+        from granvid.metrics.mot import MOTAccumulator
+
+        acc, hota = MOTAccumulator(), HOTAAccumulator()
+        for i in self.boxes:
+            oi, ob = self.gt.at(i + 1)
+            ids, hb = self.boxes.at(i)
+            acc.update(oi, ob, ids, hb)
+            hota.update(oi, ob, ids, hb)
+        m = acc.summary()
+        h = hota.summary()
         m.update({k: float(h[f"{k}_AUC"]) for k in ("HOTA", "DetA", "AssA", "LocA")})
         return m
 
     def close(self) -> dict[str, Any]:
-        if not self.n:
+        if not self.boxes:
             return {}
         m = self.summary()
         path = self.out / "mot.json"

@@ -68,6 +68,7 @@ class NorfairTracker(abc.ABC):
         #: boxes (k × 4, x y w h) of the last frame's detections (Norfair's input)
         self.detections = np.zeros((0, 4))
         self._index = -1
+        self._told: set[int] = set()  # ids reported before
 
     @abc.abstractmethod
     def detect(self, img: np.ndarray) -> np.ndarray:
@@ -88,6 +89,11 @@ class NorfairTracker(abc.ABC):
             # matched in this frame; otherwise Norfair coasts it until its hit counter runs out
             state = TrackState.MOVING if id(t.last_detection) in now else TrackState.LOST
             first = {"first_frame": self._index - int(t.age)}  # before its initialization delay
+            if t.id not in self._told:  # first reported: where it was seen while initializing
+                self._told.add(t.id)
+                f0 = first["first_frame"]
+                first["tentative"] = [(f0 + d.age, Box(*d.data)) for d in t.past_detections
+                                      if f0 + d.age < self._index]  # fmt: skip
             out.append(Track(int(t.id), Box(cx - w / 2, cy - h / 2, w, h), state,
                              diagnostics=first))  # fmt: skip
         return out

@@ -167,6 +167,7 @@ class _Track:
     diag: dict = field(default_factory=dict)
     path: list = field(default_factory=list)  # box corners while tentative (``straight``)
     seen_ro: deque = field(default_factory=lambda: deque(maxlen=8))  # RÕ where it was seen
+    tentative: list | None = field(default_factory=list)  # (frame, box) seen before confirmed
 
 
 def colour_roughness(model_px: np.ndarray, region_px: np.ndarray, thr_c: float = 5.0) -> float:
@@ -526,6 +527,7 @@ class NRFTTracker:
         t.box, t.mask = box, mask
         if not t.confirmed:
             t.path.append(box.corners)
+            t.tentative.append((self.frame_index, box))
         t.corners.append(box.corners)
         t.models.append(mask)
         t.areas.append(int(np.count_nonzero(mask)))
@@ -770,6 +772,7 @@ class NRFTTracker:
             self._inherit(t)
         t.corners.append(box.corners)
         t.path.append(box.corners)
+        t.tentative.append((self.frame_index, box))
         t.models.append(region)
         t.areas.append(int(np.count_nonzero(region)))
         t.colors = self._colorgran(self._frames[-1], region, box)
@@ -801,6 +804,7 @@ class NRFTTracker:
         t.born, t.first_box = old.born, old.first_box
         if old.missing > 1 and old.hits < 2 * self.P:  # it flickered out
             t.path = old.path + t.path
+            t.tentative = old.tentative + t.tentative
             t.hits = old.hits + 1
             t.last_noise = old.last_noise
 
@@ -888,8 +892,14 @@ class NRFTTracker:
         """The Track given out; its diagnostics: the frame's filter SNR (Eq. 4.7), the location
         roughness RÕ (Eq. 4.13) and, when step 6 ran, the mean ``EI_O``/``EI_B`` over the
         region's granules and how many of them joined the object; ``first_frame`` and
-        ``first_box``, the frame it was spawned (before it was confirmed) and its box there."""
+        ``first_box``, the frame it was spawned (before it was confirmed) and its box there;
+        on the first frame it is reported, ``tentative``: the ``(frame, box)`` pairs where it
+        was seen before (:func:`granvid.outputs.tracks.tentative_boxes`)."""
         v = t.visible
         ap = Approximation(v & low, v) if v is not None and v.any() else None
         diag = {"snr": snr, **t.diag, "first_frame": t.born, "first_box": t.first_box}
+        if t.tentative is not None:  # the first frame it is reported in
+            if t.tentative:
+                diag["tentative"] = t.tentative
+            t.tentative = None
         return Track(t.id, t.box, t.state, ap, predicted_box=t.predicted, diagnostics=diag)
