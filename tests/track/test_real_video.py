@@ -1,16 +1,15 @@
 """What holds on the real dev sequences (``docs/results/ch4.md``), so it cannot regress
 silently. The issue's goal — NRFT's defaults (since 2026-12-18 the preset ``granular``) ahead of
-every baseline on TUD-Campus and the highway — holds on TUD-Campus since every background
-model starts from a file's first 60 frames (``--prime``; asserted below), not on the highway
-(its measured standings are asserted instead). Every tracker is primed as ``granvid track``
-primes it on a file."""
+every baseline on MOTA and IDF1, on TUD-Campus and the highway — is asserted on both: on
+TUD-Campus it holds since every background model starts from a file's first 60 frames
+(``--prime``), on the highway since the track file holds a confirmed track from the first frame
+it was seen (``--backfill``, for every tracker alike). Every tracker is primed and measured as
+``granvid track --gt`` primes and measures it on a file (:func:`ch4_real.score`)."""
 
 import sys
 
-import numpy as np
 import pytest
 
-from granvid.metrics.mot import MOTAccumulator
 from granvid.track.registry import make_tracker
 from tests.conftest import ROOT, data_path
 
@@ -26,19 +25,11 @@ def realdata():
     return realdata
 
 
-def _mota(seq, method):
-    sys.path.insert(0, str(ROOT / "benchmarks"))
-    import realdata
+def _mota(seq, method, backfill=True):
+    from ch4_real import score
 
-    tr, acc = realdata.primed(make_tracker(method), seq.frames), MOTAccumulator()
-    for f in seq.frames:
-        ts = tr.update(f)
-        g = seq.gt_at(f.index)
-        if g is not None:
-            tb = np.array([t.box.as_array() for t in ts]).reshape(-1, 4)
-            acc.update(g[0], g[1], [t.id for t in ts], tb)
-    m = acc.summary()
-    return m["MOTA"], m["IDF1"]
+    r = score(seq, lambda: make_tracker(method), backfill=backfill)
+    return r["MOTA"], r["IDF1"]
 
 
 def test_derived_highway_ground_truth_links_cars_over_frames(realdata):
@@ -50,21 +41,28 @@ def test_derived_highway_ground_truth_links_cars_over_frames(realdata):
     assert 1000 < boxes < 3000 and 20 < len(ids) < boxes / 5  # a car keeps its id for frames
 
 
-def test_highway_standings(realdata):
-    """At 240 px: granular-norfair 0.59 / 0.69, nrft (its default preset, granular) 0.51 /
-    0.63, mog2-norfair −0.03 / 0.48 (the goal, nrft ahead of every baseline, is not met
-    here)."""
+def test_highway_nrft_is_ahead_of_every_baseline(realdata):
+    """The issue's goal on the highway, at 240 px: NRFT's defaults ≥ every baseline on MOTA
+    and on IDF1 — measured nrft 0.616 / 0.701, granular-norfair 0.602 / 0.688, mog2-norfair
+    −0.047 / 0.472. Without the backfill (each track from its confirmation, as the annotated
+    video shows it) granular-norfair leads, 0.592 / 0.686 against 0.581 / 0.682: NRFT waits
+    longer before it confirms (``P`` hits and the path test; Norfair 3 frames)."""
     seq = realdata.cdnet(240)
-    nrft, mog, gran = (_mota(seq, m) for m in ("nrft", "mog2-norfair", "granular-norfair"))
-    assert nrft[0] >= 0.47 and nrft[1] >= 0.6 and nrft[0] > mog[0] + 0.35
-    assert gran[0] >= 0.5 and gran[1] >= 0.62  # the granular foreground's lead carries over
+    nrft = _mota(seq, "nrft")
+    for m in ("mog2-norfair", "granular-norfair"):
+        base = _mota(seq, m)
+        assert nrft[0] >= base[0] and nrft[1] >= base[1], (m, nrft, base)
+    assert nrft[0] >= 0.59 and nrft[1] >= 0.68
+    late = _mota(seq, "nrft", backfill=False)
+    assert late[0] >= 0.55 and late[1] >= 0.66 and late[0] < nrft[0] - 0.02
 
 
 def test_tud_campus_nrft_is_ahead_of_every_baseline(realdata):
     """The issue's goal on TUD-Campus, at 240 px: NRFT's defaults ≥ every baseline on MOTA and
-    on IDF1 — measured nrft 0.089 / 0.285, hog-norfair −0.167 / 0.243, mog2-norfair −0.741 /
-    0.224, granular-norfair −0.939 / 0.145 (before the background's start from the first
-    frames, nrft 0.003 / 0.148 was below HOG's IDF1)."""
+    on IDF1 — measured nrft 0.097 / 0.283, hog-norfair −0.167 / 0.252, mog2-norfair −0.861 /
+    0.219, granular-norfair −1.078 / 0.137 (without the backfill 0.089 / 0.285, −0.167 / 0.243,
+    −0.741 / 0.224, −0.939 / 0.145; before the background's start from the first frames, nrft
+    0.003 / 0.148 was below HOG's IDF1)."""
     seq = realdata.tud(240)
     nrft = _mota(seq, "nrft")
     for m in ("hog-norfair", "mog2-norfair", "granular-norfair"):
@@ -76,9 +74,8 @@ def test_tud_campus_nrft_is_ahead_of_every_baseline(realdata):
 def test_granular_preset_holds_on_every_real_sequence(realdata):
     """NRFT's default preset, ``granular`` (NRFTConfig.granular), against the book's reading
     (``--preset book``), at 240 px, both primed as the CLI primes them (the book reading is
-    not), measured: TUD-Campus 0.089 / 0.285 (book 0 / 0: no track), highway 0.510 / 0.631
-    (0.271 / 0.468), OTB Crossing found 0.133 (0.117) — why it is the default. It is still
-    below the best baseline on the highway (granular-norfair 0.592 / 0.686)."""
+    not), measured: TUD-Campus 0.097 / 0.283 (book 0 / 0: no track), highway 0.616 / 0.701
+    (0.281 / 0.483), OTB Crossing found 0.242 (0.175) — why it is the default."""
     from ch4_real import score
 
     def run(seq, preset):
