@@ -13,7 +13,8 @@ OTCBVS, the authors' Kinect hand movements, …) are not available: each table s
 ours stands in for them and why.
 
 Ours run every method as ``granvid track --method M`` builds it (its defaults, through
-:mod:`granvid.track.registry`), on one thread, with ground truth at IoU 0.5:
+:mod:`granvid.track.registry`), on one thread, with ground truth at IoU 0.5, on the boxes its
+track file holds (each confirmed track from the first frame it was seen, ``--backfill``):
 
 * synthetic scenes: 150 frames, 320×240, seed 1, amodal boxes, jittering distractors not
   scored (``granvid synth OUT --scenario S --seed 1``);
@@ -44,6 +45,7 @@ from ch4_tracking import _synthetic_gt  # noqa: E402
 from granvid.bench import mog2_ms, single_thread  # noqa: E402
 from granvid.metrics.mot import MOTAccumulator  # noqa: E402
 from granvid.metrics.tracking import corner_rmse  # noqa: E402
+from granvid.outputs.tracks import TrackBoxes  # noqa: E402
 from granvid.synth import make_scene  # noqa: E402
 from granvid.track.registry import make_tracker  # noqa: E402
 from granvid.types import Frame, iou_matrix  # noqa: E402
@@ -103,32 +105,35 @@ def measure(method: str, name: str) -> dict | None:
     correct = scored = 0
     times = []
     cover = []
+    got = TrackBoxes()  # the boxes granvid track writes (each confirmed track from its start)
     with single_thread():
         for f in seq.frames:
             t0 = time.perf_counter()
             ts = tr.update(f)
             times.append(time.perf_counter() - t0)
-            g = seq.gt_at(f.index)
-            if g is None:
-                continue
-            ids, boxes = g
-            boxes = np.asarray(boxes, float).reshape(-1, 4)
-            tb = np.array([t.box.as_array() for t in ts], float).reshape(-1, 4)
-            acc.update(ids, boxes, [t.id for t in ts], tb)
-            scored += 1
-            if len(boxes):
-                cover.append((boxes[0], [t.id for t in ts], tb))
-            if not len(boxes) or not len(tb):
-                correct += not len(boxes) and not len(tb)
-                continue
-            iou = iou_matrix(boxes, tb)
-            hit = iou >= 0.5
-            correct += bool(hit.any(axis=1).all() and hit.any(axis=0).all())
-            for i, j in enumerate(iou.argmax(axis=1)):
-                if hit[i, j]:
-                    a, b = boxes[i], tb[j]
-                    cd.append(float(np.hypot(*((a[:2] + a[2:] / 2) - (b[:2] + b[2:] / 2)))))
-                    rmse.append(float(corner_rmse(a[None], b[None])[0]))
+            got.add(f.index, ts)
+    for f in seq.frames:
+        g = seq.gt_at(f.index)
+        if g is None:
+            continue
+        ids, boxes = g
+        boxes = np.asarray(boxes, float).reshape(-1, 4)
+        tid, tb = got.at(f.index)
+        acc.update(ids, boxes, tid, tb)
+        scored += 1
+        if len(boxes):
+            cover.append((boxes[0], tid, tb))
+        if not len(boxes) or not len(tb):
+            correct += not len(boxes) and not len(tb)
+            continue
+        iou = iou_matrix(boxes, tb)
+        hit = iou >= 0.5
+        correct += bool(hit.any(axis=1).all() and hit.any(axis=0).all())
+        for i, j in enumerate(iou.argmax(axis=1)):
+            if hit[i, j]:
+                a, b = boxes[i], tb[j]
+                cd.append(float(np.hypot(*((a[:2] + a[2:] / 2) - (b[:2] + b[2:] / 2)))))
+                rmse.append(float(corner_rmse(a[None], b[None])[0]))
     ms = 1000 * np.array(times)
     steady = ms[10:] if len(ms) > 20 else ms  # past the warm-up (P frames, the first learning)
     out = {**acc.summary(), "CD": float(np.mean(cd)) if cd else np.nan,
