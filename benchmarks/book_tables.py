@@ -14,7 +14,7 @@ ours stands in for them and why.
 
 Ours run every method as ``granvid track --method M`` builds it (its defaults, through
 :mod:`granvid.track.registry`), on one thread, with ground truth at IoU 0.5, on the boxes its
-track file holds (each confirmed track from the first frame it was seen, ``--backfill``):
+track file holds (NRFT's confirmed tracks from the first frame they were seen, ``--backfill``):
 
 * synthetic scenes: 150 frames, 320×240, seed 1, amodal boxes, jittering distractors not
   scored (``granvid synth OUT --scenario S --seed 1``);
@@ -47,7 +47,7 @@ from granvid.metrics.mot import MOTAccumulator  # noqa: E402
 from granvid.metrics.tracking import corner_rmse  # noqa: E402
 from granvid.outputs.tracks import TrackBoxes  # noqa: E402
 from granvid.synth import make_scene  # noqa: E402
-from granvid.track.registry import make_tracker  # noqa: E402
+from granvid.track.registry import backfills, make_tracker  # noqa: E402
 from granvid.types import Frame, iou_matrix  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -105,7 +105,7 @@ def measure(method: str, name: str) -> dict | None:
     correct = scored = 0
     times = []
     cover = []
-    got = TrackBoxes()  # the boxes granvid track writes (each confirmed track from its start)
+    got = TrackBoxes(backfills(method))  # the boxes granvid track writes
     with single_thread():
         for f in seq.frames:
             t0 = time.perf_counter()

@@ -1,12 +1,14 @@
 """Chapter 4 on real video: NRFT against the trackers a user would pick instead, one run.
 
     .venv/bin/python benchmarks/ch4_real.py [--heights 240,480,0] [--methods nrft,nrft:crowd,...]
-        [--sequences ...] [--synthetic [--h264]] [--strip] [--prime K] [--no-backfill]
+        [--sequences ...] [--synthetic [--h264]] [--strip] [--prime K] [--[no-]backfill]
 
 Every tracker's background model starts from the median of the sequence's first ``--prime``
 frames (default: ``granvid track``'s, 60), as the CLI starts it on a file; ``--prime 0``
-starts it from the first frame. The boxes measured are those the track file holds: a
-confirmed track's from the first frame it was seen (``--no-backfill``: from its confirmation).
+starts it from the first frame. The boxes measured are those the track file holds: NRFT's
+confirmed tracks from the first frame they were seen, the others' from their confirmation
+(:data:`granvid.track.registry.BACKFILLED`; ``--backfill`` / ``--no-backfill``: every
+method's the one way).
 
 Every unsupervised tracker of :mod:`granvid.track.registry` with its default preset (``nrft``:
 ``granular``; ``nrft:book`` is the book's reading), on the real
@@ -36,7 +38,7 @@ from granvid.bench import single_thread
 from granvid.metrics.hota import HOTAAccumulator
 from granvid.metrics.mot import MOTAccumulator
 from granvid.outputs.tracks import TrackBoxes
-from granvid.track.registry import UNSUPERVISED, make_tracker
+from granvid.track.registry import UNSUPERVISED, backfills, make_tracker
 
 SEQUENCES = {"TUD-Campus": R.tud, "CDnet highway": R.cdnet, "OTB Crossing": R.crossing}
 
@@ -50,7 +52,12 @@ def maker(spec: str):  # noqa: ANN201 - a tracker factory
     name, _, rest = spec.partition(":")
     preset, _, kv = rest.partition(":")
     params = parse_params(param_defaults(name), [x for x in kv.split("+") if x])
-    return lambda: make_tracker(name, preset or None, params=params)
+
+    def make():  # noqa: ANN202
+        return make_tracker(name, preset or None, params=params)
+
+    make.method = name  # whose track file is backfilled by default (:func:`score`)
+    return make
 
 
 def _h264(frames: list) -> list:
@@ -73,11 +80,14 @@ def _h264(frames: list) -> list:
             return [Frame(f.index, f.timestamp, f.image) for f in src]
 
 
-def score(seq: R.Sequence, make, prime: int | None = None, backfill: bool = True) -> dict:
+def score(seq: R.Sequence, make, prime: int | None = None, backfill: bool | None = None) -> dict:
     """Run one tracker over a sequence and measure it (module docstring); its background
     primed by the first ``prime`` frames (:func:`realdata.primed`; default the CLI's); the
     boxes measured are those ``granvid track`` writes (``backfill``: a confirmed track's from
-    where it was first seen, :class:`granvid.outputs.tracks.TrackBoxes`)."""
+    where it was first seen, :class:`granvid.outputs.tracks.TrackBoxes`; ``None``: the
+    default of the method :func:`maker` built, :func:`granvid.track.registry.backfills`)."""
+    if backfill is None:
+        backfill = backfills(make.method)
     tr = R.primed(make(), seq.frames, prime)
     got = TrackBoxes(backfill)
     t0 = time.perf_counter()
@@ -140,7 +150,7 @@ def synthetic_seeds(
     seeds=(0, 1, 2, 3),
     h264: bool = False,
     prime: int | None = None,
-    backfill: bool = True,
+    backfill: bool | None = None,
 ) -> None:
     """MOTA (and identity switches) of each method on the synthetic scenes of
     ``ch4_tracking.py`` and the demo's ``occlusion+sudden-change``, 150 frames, per seed: a
@@ -157,6 +167,7 @@ def synthetic_seeds(
     print("|---|---|" + "---:|" * (len(seeds) + 1))
     for m in methods:
         make = maker(m)
+        bf = backfills(make.method, backfill)
         means, means264 = [], []
         for sc in scenes:
             vals, cells = [], []
@@ -164,9 +175,9 @@ def synthetic_seeds(
                 s = make_scene(sc, frames=150, seed=seed)
                 frames = [Frame(t, t / 15, s.render(t)[0]) for t in range(150)]
                 with single_thread():
-                    r, _ = _run(make, frames, _synthetic_gt(s), prime=prime, backfill=backfill)
+                    r, _ = _run(make, frames, _synthetic_gt(s), prime=prime, backfill=bf)
                     r2 = (_run(make, _h264(frames), _synthetic_gt(s), prime=prime,
-                               backfill=backfill)[0] if h264 else None)  # fmt: skip
+                               backfill=bf)[0] if h264 else None)  # fmt: skip
                 vals.append((r["MOTA"], r2["MOTA"] if r2 else float("nan")))
                 after = f" · {r2['MOTA']:.3f}" if r2 else ""
                 cells.append(f"{r['MOTA']:.3f}/{r['IDSW']}{after}")
@@ -194,9 +205,10 @@ def main() -> None:
     ap.add_argument("--prime", type=int, default=None,
                     help="frames that prime the background models (default: the CLI's "
                     "--prime; 0: from the first frame)")  # fmt: skip
-    ap.add_argument("--backfill", action=argparse.BooleanOptionalAction, default=True,
-                    help="measure a confirmed track from where it was first seen, as the track "
-                    "file holds it (the CLI's default)")  # fmt: skip
+    ap.add_argument("--backfill", action=argparse.BooleanOptionalAction, default=None,
+                    help="measure every tracker's confirmed tracks from where they were first "
+                    "seen (--backfill) or from their confirmation (--no-backfill); default: "
+                    "each method's, as the CLI writes its track file")  # fmt: skip
     args = ap.parse_args()
     unknown = [n for n in args.sequences.split(",") if n not in SEQUENCES]
     if unknown:

@@ -24,6 +24,7 @@ from granvid.outputs.tracks import TrackBoxes
 from granvid.synth import make_scene
 from granvid.track.baselines import MOG2NorfairTracker
 from granvid.track.nrft import NRFTConfig, NRFTTracker
+from granvid.track.registry import backfills
 from granvid.types import Frame, iou_matrix
 
 DATA = Path(__file__).resolve().parents[1] / ".." / "shared" / "data"
@@ -176,7 +177,7 @@ def main() -> None:
         s = make_scene(sc, frames=150, seed=1)
         frames = [Frame(t, t / 15, s.render(t)[0]) for t in range(150)]
         for name, make in (("nrft", NRFTTracker), ("mog2-norfair", MOG2NorfairTracker)):
-            m, ms = _run(make, frames, _synthetic_gt(s))
+            m, ms = _run(make, frames, _synthetic_gt(s), backfill=backfills(name))
             print(_row(f"{sc} / {name}", m, ms))
     trackers = {
         "nrft": NRFTTracker,
@@ -187,7 +188,7 @@ def main() -> None:
     for sc in SCENES:
         s = make_scene(sc, frames=150, seed=1)
         frames = [Frame(t, t / 15, s.render(t)[0]) for t in range(150)]
-        m, _ = _run(trackers["nrft (crowd)"], frames, _synthetic_gt(s))
+        m, _ = _run(trackers["nrft (crowd)"], frames, _synthetic_gt(s), backfill=True)
         print(f"| {sc} | {m['MOTA']:.3f} | {m['IDF1']:.3f} |")
     root = DATA / "mot" / "TUD-Campus"
     if root.is_dir():
@@ -198,7 +199,8 @@ def main() -> None:
         print("\n" + head + "\n|---|" + "---:|" * (len(KEYS) + 1))
         for name, make in trackers.items():
             q: list = []
-            m, ms = _run(make, frames, lambda i: gt.at(i + 1), q)
+            bf = backfills(name.split()[0])
+            m, ms = _run(make, frames, lambda i: gt.at(i + 1), q, backfill=bf)
             print(_row(f"TUD-Campus / {name}", m, ms))
             iso = np.concatenate([_isolated(g, NRFTConfig.join) for g, *_ in q])
             det = np.concatenate([d for *_, d, _ in q])

@@ -150,7 +150,7 @@ def _cell(r: dict) -> str:
 
 
 def tracking() -> None:
-    from granvid.track.registry import make_tracker
+    from granvid.track.registry import backfills, make_tracker
 
     for name, load in SEQUENCES.items():
         seq = load(240)
@@ -164,7 +164,11 @@ def tracking() -> None:
         print(f"\n{name} at {w}×{h}, {len(seq.frames)} frames (MOG2 {mog:.2f} ms/frame)")
         print(f"| tracker | {cols} | ms/frame | × MOG2 |\n|---|---:|---:|---:|---:|---:|---:|")
         for method, params in TRACKERS:
-            r = score(seq, lambda m=method, p=params: make_tracker(m, params=p))
+            r = score(
+                seq,
+                lambda m=method, p=params: make_tracker(m, params=p),
+                backfill=backfills(method),
+            )  # as granvid track writes its tracks
             label = method + "".join(f" {k}={v}" for k, v in params.items())
             print(f"| {label} | {_cell(r)} | {r['ms']:.1f} | {r['ms'] / mog:.2f} |", flush=True)
 

@@ -352,16 +352,23 @@ def test_track_unsupervised_with_mot_ground_truth(tmp_path, capsys, method):
     assert rc == 2 and "--prime" in err
     m = json.loads((out / "mot.json").read_text())
     assert m["GT"] > 0
-    # the track file and the measures hold each track from where it was first seen (the
-    # confirmation delay's frames written when it is confirmed); --no-backfill: from then on
-    rc, _, err = track("--gt", str(gt), "--no-backfill", to=tmp_path / "late")
-    assert rc == 0, err
-    late = json.loads((tmp_path / "late" / "summary.json").read_text())
-    assert late["backfilled"] == 0 < s["backfilled"] and late["tracks"] == s["tracks"]
-    rows = [(out / "tracks.txt").read_text().splitlines()]
-    rows.append((tmp_path / "late" / "tracks.txt").read_text().splitlines())
-    assert len(rows[0]) - len(rows[1]) == s["backfilled"] and set(rows[1]) < set(rows[0])
-    fn = [json.loads((d / "mot.json").read_text())["FN"] for d in (out, tmp_path / "late")]
+    # --backfill: the track file and the measures hold each track from where it was first
+    # seen (the confirmation delay's frames written when it is confirmed); --no-backfill: from
+    # its confirmation on; by default NRFT's are backfilled, the baselines' not
+    assert (s["backfilled"] > 0) == (method == "nrft")
+    for flag in ("--backfill", "--no-backfill"):
+        rc, _, err = track("--gt", str(gt), flag, to=tmp_path / flag)
+        assert rc == 0, err
+    early, late = (json.loads((tmp_path / f / "summary.json").read_text())
+                   for f in ("--backfill", "--no-backfill"))  # fmt: skip
+    assert late["backfilled"] == 0 < early["backfilled"] and late["tracks"] == early["tracks"]
+    rows = [
+        (tmp_path / f / "tracks.txt").read_text().splitlines()
+        for f in ("--backfill", "--no-backfill")
+    ]
+    assert len(rows[0]) - len(rows[1]) == early["backfilled"] and set(rows[1]) < set(rows[0])
+    fn = [json.loads((tmp_path / f / "mot.json").read_text())["FN"]
+          for f in ("--backfill", "--no-backfill")]  # fmt: skip
     assert fn[0] < fn[1]  # the objects' first frames are covered
     rc, _, err = track("--init-box", "1,2,3,4")
     assert rc == 2 and "unsupervised" in err

@@ -61,6 +61,25 @@ def test_grdl_tracks_the_synthetic_objects(evidence, granules, mota):
     assert tr.labels is None and tr.object_mask.shape == (240, 320)
 
 
+def test_grdl_track_tells_the_matches_before_it_was_reported():
+    """A track is reported from its ``min_hits``-th consecutive match; that first report's
+    ``tentative`` diagnostic holds the ``min_hits − 1`` matches before it (consecutive frames,
+    each box that frame's detection), and no later report repeats it."""
+    s = make_scene("appear", frames=80, seed=3)
+    tr = GrDLTracker(GrDLConfig(weights="none"))
+    told, dets = {}, {}
+    for f in _frames(s, 80):
+        for t in tr.update(f):
+            assert ("tentative" in t.diagnostics) == (t.id not in told)
+            told.setdefault(t.id, (f.index, t.diagnostics.get("tentative")))
+        dets[f.index] = tr.detections.copy()
+    assert told
+    for i, seen in told.values():
+        assert [f for f, _ in seen] == list(range(i - 2, i + 1))  # min_hits 3, this frame too
+        for f, box in seen:
+            assert any(np.allclose(box.as_array(), d) for d in dets[f])
+
+
 def test_grdl_difference_evidence_uses_the_threshold_of_minimum_roughness():
     s = make_scene("multi", frames=12, seed=3)
     tr = GrDLTracker(GrDLConfig(evidence="difference", weights="none"))

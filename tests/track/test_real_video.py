@@ -10,7 +10,6 @@ import sys
 
 import pytest
 
-from granvid.track.registry import make_tracker
 from tests.conftest import ROOT, data_path
 
 pytestmark = pytest.mark.slow
@@ -25,10 +24,10 @@ def realdata():
     return realdata
 
 
-def _mota(seq, method, backfill=True):
-    from ch4_real import score
+def _mota(seq, method, backfill=None):
+    from ch4_real import maker, score
 
-    r = score(seq, lambda: make_tracker(method), backfill=backfill)
+    r = score(seq, maker(method), backfill=backfill)  # None: as granvid track writes it
     return r["MOTA"], r["IDF1"]
 
 
@@ -42,16 +41,19 @@ def test_derived_highway_ground_truth_links_cars_over_frames(realdata):
 
 
 def test_highway_nrft_is_ahead_of_every_baseline(realdata):
-    """The issue's goal on the highway, at 240 px: NRFT's defaults ≥ every baseline on MOTA
-    and on IDF1 — measured nrft 0.616 / 0.701, granular-norfair 0.602 / 0.688, mog2-norfair
-    −0.047 / 0.472. Without the backfill (each track from its confirmation, as the annotated
-    video shows it) granular-norfair leads, 0.592 / 0.686 against 0.581 / 0.682: NRFT waits
-    longer before it confirms (``P`` hits and the path test; Norfair 3 frames)."""
+    """The issue's goal on the highway, at 240 px, each tracker's file as ``granvid track``
+    writes it: NRFT's defaults ≥ every baseline on MOTA and on IDF1 — measured nrft 0.616 /
+    0.701 (its tracks from their first frame), granular-norfair 0.592 / 0.686, mog2-norfair
+    −0.030 / 0.475 (from their confirmation, their default; backfilled too, 0.602 / 0.688 and
+    −0.046 / 0.472, still behind). Without the backfill NRFT trails granular-norfair, 0.581 /
+    0.682: it waits longer before it confirms (``P`` hits and the path test; Norfair 3
+    frames)."""
     seq = realdata.cdnet(240)
     nrft = _mota(seq, "nrft")
     for m in ("mog2-norfair", "granular-norfair"):
-        base = _mota(seq, m)
-        assert nrft[0] >= base[0] and nrft[1] >= base[1], (m, nrft, base)
+        for backfill in (None, True):
+            base = _mota(seq, m, backfill)
+            assert nrft[0] >= base[0] and nrft[1] >= base[1], (m, backfill, nrft, base)
     assert nrft[0] >= 0.59 and nrft[1] >= 0.68
     late = _mota(seq, "nrft", backfill=False)
     assert late[0] >= 0.55 and late[1] >= 0.66 and late[0] < nrft[0] - 0.02
@@ -59,15 +61,17 @@ def test_highway_nrft_is_ahead_of_every_baseline(realdata):
 
 def test_tud_campus_nrft_is_ahead_of_every_baseline(realdata):
     """The issue's goal on TUD-Campus, at 240 px: NRFT's defaults ≥ every baseline on MOTA and
-    on IDF1 — measured nrft 0.097 / 0.283, hog-norfair −0.167 / 0.252, mog2-norfair −0.861 /
-    0.219, granular-norfair −1.078 / 0.137 (without the backfill 0.089 / 0.285, −0.167 / 0.243,
-    −0.741 / 0.224, −0.939 / 0.145; before the background's start from the first frames, nrft
-    0.003 / 0.148 was below HOG's IDF1)."""
+    on IDF1, each file as ``granvid track`` writes it — measured nrft 0.097 / 0.283 (backfilled,
+    its default; 0.089 / 0.285 from confirmation), hog-norfair −0.167 / 0.243, mog2-norfair
+    −0.741 / 0.224, granular-norfair −0.939 / 0.145 (from confirmation, their default;
+    backfilled −0.167 / 0.252, −0.861 / 0.219, −1.078 / 0.137; before the background's start
+    from the first frames, nrft 0.003 / 0.148 was below HOG's IDF1)."""
     seq = realdata.tud(240)
     nrft = _mota(seq, "nrft")
     for m in ("hog-norfair", "mog2-norfair", "granular-norfair"):
-        base = _mota(seq, m)
-        assert nrft[0] >= base[0] and nrft[1] >= base[1], (m, nrft, base)
+        for backfill in (None, True):
+            base = _mota(seq, m, backfill)
+            assert nrft[0] >= base[0] and nrft[1] >= base[1], (m, backfill, nrft, base)
     assert nrft[0] > 0.05 and nrft[1] > 0.26
 
 
@@ -76,10 +80,10 @@ def test_granular_preset_holds_on_every_real_sequence(realdata):
     (``--preset book``), at 240 px, both primed as the CLI primes them (the book reading is
     not), measured: TUD-Campus 0.097 / 0.283 (book 0 / 0: no track), highway 0.616 / 0.701
     (0.281 / 0.483), OTB Crossing found 0.242 (0.175) — why it is the default."""
-    from ch4_real import score
+    from ch4_real import maker, score
 
     def run(seq, preset):
-        return score(seq, lambda: make_tracker("nrft", preset))
+        return score(seq, maker(f"nrft:{preset or ''}"))
 
     tud, hwy, cross = realdata.tud(240), realdata.cdnet(240), realdata.crossing(240)
     t, h, c = run(tud, None), run(hwy, None), run(cross, None)

@@ -145,10 +145,11 @@ def add_tracker_args(p: argparse.ArgumentParser, *, from_box: bool = False) -> N
         "as printed (RESpTmpConfig.literal)",
     )
     p.add_argument(
-        "--backfill", action=argparse.BooleanOptionalAction, default=True,
+        "--backfill", action=argparse.BooleanOptionalAction, default=None,
         help="write a confirmed track from the first frame it was seen into the track file and "
         "the --gt measures, not only from its confirmation (the annotated video and the events "
-        "show it from its confirmation); default: %(default)s",
+        "show it from its confirmation); default: on for nrft, off for the others (measured, "
+        "docs/results/ch4.md)",
     )  # fmt: skip
     add_clutter_arg(p)
     if not from_box:
@@ -189,11 +190,19 @@ def open_tracking(args: argparse.Namespace):  # noqa: ANN201 - (VideoSource, tra
     camera's motion and, with ``--stabilize``, registers the frames."""
     from granvid.io import open_source
     from granvid.segment.camera import Stabilized
-    from granvid.track.registry import default_preset, make_tracker, needs_box, param_defaults
+    from granvid.track.registry import (
+        backfills,
+        default_preset,
+        make_tracker,
+        needs_box,
+        param_defaults,
+    )
 
     box = getattr(args, "init_box", None) or getattr(args, "init_gt", None)
     if args.method is None:  # a box means one target from it; no box, every moving object
         args.method = "re-sptmp" if box else "nrft"
+    # --backfill / --no-backfill, or the method's default (registry.BACKFILLED)
+    args.backfill = backfills(args.method, getattr(args, "backfill", None))
     params = parse_params(param_defaults(args.method), args.param)
     if args.preset is None:  # summary.json and the notes name the preset that ran
         args.preset = default_preset(args.method)

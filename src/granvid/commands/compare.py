@@ -65,9 +65,9 @@ def run(args: argparse.Namespace) -> int:
         src, tracker, _ = c.open_tracking(ns)
         sub = prepare_output(out / method, force=True)
         trust = o.TrustFiles(sub, columns=("s",) if args.support else ())
-        outs = [o.TrackFile(sub, src.scale), trust]
+        outs = [o.TrackFile(sub, src.scale, backfill=ns.backfill), trust]
         if args.gt:
-            outs.append(o.MOTMeasures(args.gt, src.scale, sub))
+            outs.append(o.MOTMeasures(args.gt, src.scale, sub, ns.backfill))
         scorer = TrustScorer(support=args.support)
         s = run_loop(src, Tracking(tracker, scorer), outs, command="compare", out=sub,
                      name=args.source, desc=method, prime_frames=args.prime)  # fmt: skip

@@ -51,8 +51,10 @@ Per frame ``f_t`` (with ``f_{t−1}``):
 6. **Association** **[reconstruction]** (SPEC: "nearest centroid / overlap"): objects and
    tracks are matched one to one by the Hungarian algorithm on ``1 − IoU`` among pairs that
    overlap or whose centroids are within ``max_distance`` × the track's larger side; a track is
-   reported from its ``min_hits``-th consecutive match on, and dropped after ``max_missed``
-   frames without a moving or static match.
+   reported from its ``min_hits``-th consecutive match on (its ``tentative`` diagnostic then
+   lists the frames and boxes of the matches before, which the track file backfills:
+   :func:`granvid.outputs.tracks.tentative_boxes`), and dropped after ``max_missed`` frames
+   without a moving or static match.
 
 Each :class:`~granvid.types.Track` carries ``label``, ``label_score`` (the recognizer's mean
 probability of the label, also the track's ``score``) and ``static`` in its diagnostics, which
@@ -148,6 +150,7 @@ class _Track:
     static: bool = False
     confirmed: bool = False
     patch: np.ndarray | None = None
+    tentative: list | None = None  # (frame, box) matched before confirmed
 
 
 class GrDLTracker:
@@ -306,11 +309,15 @@ class GrDLTracker:
         keep = stats[1:, cv2.CC_STAT_AREA] >= c.min_area
         boxes = stats[1:, :4][keep].astype(float)
         self.detections = boxes
+        index = frame.index if isinstance(frame, Frame) else self._index
+        self._index += 1
         pairs, fresh = self._associate(boxes)
         matched = set()
         for ti, bi in pairs:
             t = self._tracks[ti]
             t.box, t.hits, t.missed, t.static = Box(*boxes[bi]), t.hits + 1, 0, False
+            if not t.confirmed:
+                t.tentative.append((index, t.box))
             t.confirmed |= t.hits >= c.min_hits
             rs, cs = t.box.pixel_slices(gray.shape[1], gray.shape[0])
             t.patch = gray[rs, cs].astype(np.float32)
@@ -330,11 +337,11 @@ class GrDLTracker:
                 self.labels.forget(t.id)
         self._tracks = [t for t in self._tracks if t not in gone]
         for bi in sorted(fresh):
-            self._tracks.append(_Track(self._next_id, Box(*boxes[bi]), confirmed=c.min_hits <= 1))
+            box = Box(*boxes[bi])
+            self._tracks.append(_Track(self._next_id, box, confirmed=c.min_hits <= 1,
+                                       tentative=[(index, box)]))  # fmt: skip
             self._next_id += 1
         live = [t for t in self._tracks if t.missed == 0]
-        index = frame.index if isinstance(frame, Frame) else self._index
-        self._index += 1
         if self.labels is not None:
             self.labels.update(img, [(t.id, t.box) for t in live], index)
         out = []
@@ -345,5 +352,7 @@ class GrDLTracker:
             label, score = lab if lab is not None else (None, None)
             state = TrackState.STOPPED if t.static else TrackState.MOVING
             diag = {"label": label, "label_score": score, "static": t.static}
+            if t.tentative is not None:  # first reported: where it was seen before
+                diag["tentative"], t.tentative = t.tentative, None
             out.append(Track(t.id, t.box, state, score=score, diagnostics=diag))
         return out

@@ -45,6 +45,8 @@ __all__ = [
     "make_tracker",
     "param_defaults",
     "needs_box",
+    "BACKFILLED",
+    "backfills",
 ]
 
 #: the rule-base trackers of book ch. 3 (:mod:`granvid.track.nrbfg`)
@@ -65,6 +67,23 @@ def default_preset(name: str) -> str:
     """The preset ``name`` takes when none is given."""
     check_choice("method", name, METHODS)
     return DEFAULT_PRESETS.get(name, "book")
+
+
+#: the methods whose track file holds a confirmed track from the first frame it was seen
+#: (:func:`granvid.outputs.tracks.tentative_boxes`) unless ``--no-backfill``; the others'
+#: from its confirmation unless ``--backfill``. **[decision]** (2026-12-25), measured on every
+#: real dev sequence and the synthetic scenes (``docs/results/ch4.md``, "Ninth round"): NRFT
+#: gains on all of them (its confirmation is slow and its tentative path is what it confirms);
+#: the Norfair baselines and GrDLODT, which confirm after 3 matches, lose on TUD-Campus and
+#: on the synthetic scenes' mean (their tentative boxes are often a false blob's).
+BACKFILLED = frozenset({"nrft"})
+
+
+def backfills(name: str, asked: bool | None = None) -> bool:
+    """Whether the track file of method ``name`` is backfilled: ``asked`` (``--backfill`` /
+    ``--no-backfill``) when given, else :data:`BACKFILLED`'s default."""
+    check_choice("method", name, METHODS)
+    return name in BACKFILLED if asked is None else bool(asked)
 
 
 def needs_box(name: str) -> bool:
