@@ -370,6 +370,11 @@ def test_track_unsupervised_with_mot_ground_truth(tmp_path, capsys, method):
     fn = [json.loads((tmp_path / f / "mot.json").read_text())["FN"]
           for f in ("--backfill", "--no-backfill")]  # fmt: skip
     assert fn[0] < fn[1]  # the objects' first frames are covered
+    # every other frame read (--step 2): rows only for the frames read, none interpolated
+    rc, _, err = track("--backfill", "--step", "2", to=tmp_path / "step")
+    assert rc == 0, err
+    rows = (tmp_path / "step" / "tracks.txt").read_text().splitlines()
+    assert rows and {int(r.split(",")[0]) % 2 for r in rows} == {1}  # 0-based 0, 2, … 1-based
     rc, _, err = track("--init-box", "1,2,3,4")
     assert rc == 2 and "unsupervised" in err
     if method == "nrft":  # config fields from the command line, recorded in the summary

@@ -61,6 +61,13 @@ def test_a_norfair_track_tells_where_it_was_seen_while_initializing():
         for f, box in seen:
             assert any(np.allclose(box.as_array(), d) for d in dets[f])
     assert all(t.id in {k.id for _, k in told} for _, t in again)
+    # every other frame given (``--step 2``): Norfair counts updates, the frames are the given
+    tr, given = make_tracker("mog2-norfair"), []
+    for f in _frames(s, 40)[::2]:
+        given.append(f.index)
+        for t in tr.update(f):
+            assert t.diagnostics["first_frame"] in given
+            assert all(k in given for k, _ in t.diagnostics.get("tentative", ()))
 
 
 @pytest.mark.parametrize("name", ["csrt", "kcf"])

@@ -10,6 +10,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import sys
+from collections.abc import Container
 from pathlib import Path
 from typing import Any
 
@@ -32,12 +33,16 @@ __all__ = [
 ]
 
 
-def tentative_boxes(track: Track, before: int) -> list[tuple[int, Box]]:
+def tentative_boxes(
+    track: Track, before: int, seen: Container[int] | None = None
+) -> list[tuple[int, Box]]:
     """The boxes ``track`` had before its tracker confirmed it, for the frames before
     ``before`` (the frame it is first reported in): its ``tentative`` diagnostic, the
-    ``(frame, box)`` pairs where it was seen while tentative, which NRFT and the Norfair
-    baselines give on the first frame they report a track; the frames between two of them
-    (a region missed once) by linear interpolation. Empty for any other frame's track.
+    ``(frame, box)`` pairs where it was seen while tentative, which NRFT, GrDLODT and the
+    Norfair baselines give on the first frame they report a track; the frames between two of
+    them (a region missed once) by linear interpolation, those of ``seen`` only (the frames
+    the run processed: ``--step`` skips some; default every frame). Empty for any other
+    frame's track.
 
     **[decision]** (beyond the book) A file job reports a confirmed object from where it was
     first seen (``--backfill``, the default of the track file and the ``--gt`` measures): the
@@ -50,12 +55,15 @@ def tentative_boxes(track: Track, before: int) -> list[tuple[int, Box]]:
     ...                                                          (3, Box(2, 0, 2, 2))]})
     >>> [(f, b.x) for f, b in tentative_boxes(t, 5)]  # frames 2 and 4 missed
     [(1, 0.0), (2, 1.0), (3, 2.0), (4, 3.0)]
+    >>> [f for f, _ in tentative_boxes(t, 5, seen={1, 3, 5})]  # --step 2: 2 and 4 not read
+    [1, 3]
     """
-    seen = [(int(f), b) for f, b in track.diagnostics.get("tentative") or () if f < before]
+    got = [(int(f), b) for f, b in track.diagnostics.get("tentative") or () if f < before]
     out: list[tuple[int, Box]] = []
-    for (f0, b0), (f1, b1) in zip(seen, [*seen[1:], (before, track.box)]):
+    for (f0, b0), (f1, b1) in zip(got, [*got[1:], (before, track.box)]):
         a0, a1 = b0.as_array(), b1.as_array()
-        out += [(f, Box(*map(float, a0 + (f - f0) / (f1 - f0) * (a1 - a0)))) for f in range(f0, f1)]
+        out += [(f, Box(*map(float, a0 + (f - f0) / (f1 - f0) * (a1 - a0))))
+                for f in range(f0, f1) if f == f0 or seen is None or f in seen]  # fmt: skip
     return out
 
 
@@ -85,7 +93,7 @@ class TrackBoxes:
         for t in tracks:
             now[t.id] = t.box.as_array()
             if self.backfill:
-                for f, box in tentative_boxes(t, index):
+                for f, box in tentative_boxes(t, index, self.boxes):
                     self.boxes.setdefault(f, {}).setdefault(t.id, box.as_array())
 
     def at(self, index: int) -> tuple[list[int], np.ndarray]:
@@ -119,13 +127,15 @@ class TrackFile:
             MOTWriter(out / "tracks.txt") if fmt == "mot" else JSONLinesWriter(out / "tracks.jsonl")
         )
         self.ids: set[int] = set()
+        self.frames: set[int] = set()  # the frames written (a backfill writes only those)
         self.backfilled = 0
 
     def write(self, step: Step) -> None:
         tracks = tracks_of(step.result)
         self.ids |= {t.id for t in tracks}
         i = step.frame.index
-        earlier = [(t, tentative_boxes(t, i)) for t in tracks] if self.backfill else []
+        self.frames.add(i)
+        earlier = [(t, tentative_boxes(t, i, self.frames)) for t in tracks] if self.backfill else []
         self.backfilled += sum(len(rows) for _, rows in earlier)
         if isinstance(self.writer, MOTWriter):
             for t, rows in earlier:

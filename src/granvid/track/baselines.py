@@ -20,6 +20,7 @@ RE-SpTmp): OpenCV's ``csrt`` and ``kcf`` (:class:`OpenCVSingleTracker`).
 from __future__ import annotations
 
 import abc
+from collections import deque
 from collections.abc import Sequence
 
 import cv2
@@ -68,11 +69,21 @@ class NorfairTracker(abc.ABC):
         #: boxes (k × 4, x y w h) of the last frame's detections (Norfair's input)
         self.detections = np.zeros((0, 4))
         self._index = -1
-        self._told: set[int] = set()  # ids reported before
+        #: the indices of the frames given, latest last: Norfair counts a track's age (and its
+        #: detections') in updates, which are not frames when frames are skipped (``--step``)
+        self._seen: deque[int] = deque(maxlen=4 * (hit_counter_max + initialization_delay) + 8)
+        self._born: dict[int, int] = {}  # id → the frame it was created in
 
     @abc.abstractmethod
     def detect(self, img: np.ndarray) -> np.ndarray:
         """The frame's detections, ``k × 4`` boxes (x y w h)."""
+
+    def _frame_at(self, k: int) -> int:
+        """The index of the frame given ``k`` updates before this one."""
+        k = int(k)
+        return (
+            self._seen[-1 - k] if k < len(self._seen) else self._seen[0] - (k - len(self._seen) + 1)
+        )
 
     def update(self, frame: Frame | np.ndarray) -> list[Track]:
         from norfair import Detection
@@ -81,6 +92,7 @@ class NorfairTracker(abc.ABC):
         self.detections = boxes
         dets = [Detection(points=(b[:2] + b[2:] / 2)[None, :], data=tuple(b)) for b in boxes]
         self._index = frame.index if isinstance(frame, Frame) else self._index + 1
+        self._seen.append(self._index)
         out = []
         now = {id(d) for d in dets}
         for t in self._tracker.update(detections=dets):
@@ -88,12 +100,13 @@ class NorfairTracker(abc.ABC):
             cx, cy = t.estimate[0]
             # matched in this frame; otherwise Norfair coasts it until its hit counter runs out
             state = TrackState.MOVING if id(t.last_detection) in now else TrackState.LOST
-            first = {"first_frame": self._index - int(t.age)}  # before its initialization delay
-            if t.id not in self._told:  # first reported: where it was seen while initializing
-                self._told.add(t.id)
-                f0 = first["first_frame"]
-                first["tentative"] = [(f0 + d.age, Box(*d.data)) for d in t.past_detections
-                                      if f0 + d.age < self._index]  # fmt: skip
+            first = {}
+            if t.id not in self._born:  # first reported: where it was seen while initializing
+                at = self._frame_at  # the frame of the update ``k`` updates ago
+                self._born[t.id] = at(t.age)
+                first["tentative"] = [(at(t.age - d.age), Box(*d.data)) for d in t.past_detections
+                                      if d.age < t.age]  # fmt: skip
+            first["first_frame"] = self._born[t.id]  # before its initialization delay
             out.append(Track(int(t.id), Box(cx - w / 2, cy - h / 2, w, h), state,
                              diagnostics=first))  # fmt: skip
         return out
