@@ -866,3 +866,36 @@ def test_a_confirmed_track_tells_where_it_was_seen_while_tentative():
         assert frames[-1] == t and len(frames) >= tr.P  # confirmed after P hits
         for f, box in seen:
             assert box.iou(Box(*s.records[f][0]["amodal"])) > 0.5
+
+
+def test_a_hidden_track_coasts_along_its_observed_line():
+    """``coast_fit``: an occluded track moves by the least-squares slope of its last observed
+    centres (here 2 px/frame right, a box that jitters ±1 px down and up), not by Eq. 4.12's
+    last corner shifts (a jitter's: 1 px down); when the line disagrees with the last few
+    centres (it turned back), by Eq. 4.12 as without the switch."""
+    from granvid.track.nrft.motion import coast_velocity
+    from granvid.track.nrft.tracker import _Track
+
+    def predict(coast_fit, xs, ys):
+        tr = NRFTTracker(NRFTConfig(coast_fit=coast_fit))
+        tr._frames.append(np.zeros((240, 320, 3), np.uint8))
+        boxes = [Box(x, y, 16, 30) for x, y in zip(xs, ys)]
+        t = _Track(1, boxes[-1], None, corners=deque(b.corners for b in boxes[-5:]),
+                   state=TrackState.OCCLUDED)  # fmt: skip
+        t.seen_at.extend((k, b.x + 8, b.y + 15) for k, b in enumerate(boxes))
+        p = tr._predict(t, 320, 240)
+        return p.x - t.box.x, p.y - t.box.y
+
+    k = np.arange(16.0)
+    ys = 100 + np.where(k % 2, 1.0, -1.0)  # the box's jitter
+    ys[-1] = 101
+    ys[-2] = 100
+    v = coast_velocity(np.c_[k, 20 + 2 * k + 8, ys + 15], recent=5)
+    np.testing.assert_allclose(predict(16, 20 + 2 * k, ys), v, atol=1e-9)
+    assert abs(v[0] - 2) < 0.05 and abs(v[1]) < 0.1
+    assert predict(0, 20 + 2 * k, ys)[1] >= 0.5  # Eq. 4.12: the last shift's 1 px down
+    back = 20 + 2 * np.minimum(k, 10) - 2 * np.maximum(k - 10, 0)  # turned back at 10
+    assert predict(16, back, ys) == predict(0, back, ys)
+    assert NRFTConfig.granular().coast_fit == 16 and NRFTConfig().coast_fit == 0
+    with pytest.raises(ParameterError, match="coast_fit"):
+        NRFTConfig(coast_fit=-1)

@@ -190,6 +190,21 @@ class NRFTConfig:
         about one place. 0 turns it off. With ``new_look``, measured: the highway 0.538 /
         0.650 → 0.569 / 0.674 (4: 0.574 / 0.678, 8: 0.569 / 0.673), Crossing 0.233 →
         0.208, TUD-Campus and the synthetic scenes the same.
+    coast_fit : int, default 0 (off; 16 in :meth:`granular`)
+        **[switch]** a hidden (``occluded``) track coasts along the least-squares line of its
+        last ``coast_fit`` observed box centres
+        (:func:`~granvid.track.nrft.motion.coast_velocity`), when that line's slope agrees,
+        within two standard errors on each axis, with the slope over its last
+        ``max(P + 1, 4)`` centres; otherwise (the object turned, stopped or started within
+        the window) along Eq. 4.12's velocity granules, as with 0. Eq. 4.12 takes the
+        velocity from the last ``P`` corner shifts, whose noise (a box's jitter of a pixel or
+        two, more after compression) the coast carries on for every hidden frame: a walker
+        behind a pole drifted 10 px down in 10 frames (``occlusion`` seed 3 after H.264), so
+        that he was not found again where he came out. Measured (``docs/results/ch4.md``,
+        ninth round): CDnet highway 0.616 / 0.701 → 0.636 / 0.715 MOTA / IDF1, TUD-Campus
+        0.097 / 0.283 → 0.095 / 0.328 (HOTA 0.223 → 0.245), OTB Crossing found 0.242 → 0.283,
+        synthetic 0.883 / 0.843 → 0.896 / 0.869 (rendered / H.264; no scene and seed lower);
+        32: the same but Crossing 0.258.
     lineage : bool, default False (True in :meth:`granular`)
         **[switch]** a tentative track spawned where another tentative track ended within the
         last 3 frames (boxes at IoU ≥ 0.3) is the same object seen again: it takes that
@@ -267,6 +282,7 @@ class NRFTConfig:
     new_look: bool = False
     trend: float = 0.0
     lineage: bool = False
+    coast_fit: int = 0
 
     @classmethod
     def granular(cls, **overrides) -> NRFTConfig:
@@ -284,7 +300,8 @@ class NRFTConfig:
         on the corners the frame's edge does not hold (``straight_on``), a colour change
         that lasts ``P`` frames taken as the object's new look (``new_look``) and a slow
         path confirmed by its trend (``trend`` 6); an object's first frame is its lineage's
-        (``lineage``). Measured on
+        (``lineage``); a hidden object coasts along its observed line (``coast_fit`` 16).
+        Measured on
         TUD-Campus, CDnet highway, OTB Crossing and the synthetic scenes (seeds 0–3): better
         than the defaults on all three real sequences; on the synthetic scenes 0.827 against
         the defaults' 0.832, two scenes (``multi``, ``sudden-change``) 0.03–0.04 behind, and
@@ -309,6 +326,7 @@ class NRFTConfig:
             "new_look": True,
             "trend": 6.0,
             "lineage": True,
+            "coast_fit": 16,
         }
         return cls(**{**base, **overrides})
 
@@ -367,6 +385,8 @@ class NRFTConfig:
             )
         if not 0 <= self.stop_off <= 1:
             raise ParameterError(f"stop_off must be in [0, 1], got {self.stop_off}")
+        if self.coast_fit < 0:
+            raise ParameterError(f"coast_fit must be >= 0, got {self.coast_fit}")
         if not self.trend >= 0:
             raise ParameterError(f"trend must be >= 0, got {self.trend}")
         if not self.noise_window >= 0:

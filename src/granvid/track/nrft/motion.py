@@ -12,6 +12,7 @@ __all__ = [
     "goes_somewhere",
     "reach",
     "trend_strength",
+    "coast_velocity",
 ]
 
 ALL_CORNERS = np.ones(4, bool)
@@ -120,3 +121,44 @@ def trend_strength(pts: np.ndarray) -> float:
     if var <= 1e-12:
         return float("inf") if slope > 1e-9 else 0.0
     return slope / np.sqrt(var / stt)
+
+
+def _line(t: np.ndarray, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Least-squares slopes of ``xy`` (``k × 2``) against ``t`` and their standard errors,
+    per axis."""
+    t = t - t.mean()
+    stt = float(t @ t)
+    c = xy - xy.mean(axis=0)
+    b = (t @ c) / stt
+    res = c - np.outer(t, b)
+    var = (res * res).sum(axis=0) / max(len(t) - 2, 1)
+    return b, np.sqrt(var / stt)
+
+
+def coast_velocity(
+    seen: np.ndarray, recent: int, z: float = 2.0, jitter: float = 0.5
+) -> np.ndarray | None:
+    """The velocity (px per frame given, x and y) to coast a hidden object along: the
+    least-squares slope of its last observed centres ``seen`` (``k × 3``: the update's
+    number, x, y), when it agrees on both axes, within ``z`` standard errors, with the slope
+    over the last ``recent`` of them; ``None`` when it does not (the object changed its
+    motion within the window: the long line would carry it on the way it went before) or
+    when fewer than ``recent + 2`` centres were seen. The recent slope's standard error is
+    taken with a residual spread of at least ``jitter`` px, so a noise-free path is tested
+    as one that jitters by that much.
+
+    >>> t = np.arange(12.0)
+    >>> coast_velocity(np.c_[t, 2 * t + (-1) ** t, 0 * t], recent=5).round(2).tolist()
+    [1.96, 0.0]
+    >>> coast_velocity(np.c_[t, np.abs(t - 8), 0 * t], recent=4) is None  # it turned back
+    True
+    """
+    seen = np.asarray(seen, np.float64)
+    if len(seen) < recent + 2 or recent < 3:
+        return None
+    b, _ = _line(seen[:, 0], seen[:, 1:])
+    r = seen[-recent:]
+    br, se = _line(r[:, 0], r[:, 1:])
+    u = r[:, 0] - r[:, 0].mean()
+    se = np.maximum(se, jitter / np.sqrt(float(u @ u)))
+    return b if bool(np.all(np.abs(b - br) <= z * se)) else None

@@ -23,6 +23,7 @@ from granvid.track.nrft.entropy import granule_entropies
 from granvid.track.nrft.filter import NRSFilter
 from granvid.track.nrft.motion import (
     ALL_CORNERS,
+    coast_velocity,
     free_corners,
     free_path,
     goes_somewhere,
@@ -168,6 +169,7 @@ class _Track:
     path: list = field(default_factory=list)  # box corners while tentative (``straight``)
     seen_ro: deque = field(default_factory=lambda: deque(maxlen=8))  # RÕ where it was seen
     tentative: list | None = field(default_factory=list)  # (frame, box) seen before confirmed
+    seen_at: deque = field(default_factory=lambda: deque(maxlen=64))  # (update, cx, cy) seen
 
 
 def colour_roughness(model_px: np.ndarray, region_px: np.ndarray, thr_c: float = 5.0) -> float:
@@ -213,6 +215,7 @@ class NRFTTracker:
         self._next_id = 1
         self.log: list[dict] = []
         self.frame_index = -1
+        self._updates = 0  # frames given (the coasting fit's clock)
         #: boxes (k × 4, x y w h) of the object map's regions in the last frame (step 4's input)
         self.detections = np.zeros((0, 4))
 
@@ -297,11 +300,18 @@ class NRFTTracker:
         predictions do not compound it. With ``border="free"`` only the corners the frame's
         edge did not hold are averaged (a held corner's zero shift is the frame's, not the
         object's)."""
-        shift, _, free = self._granules(t, t.state != TrackState.OCCLUDED)
-        # averaged in Python: a NumPy mean over four rows costs more than the rest of the step
-        moves = [m for m, f in zip(shift.tolist(), free.tolist()) if f]
-        dx = sum(m[0] for m in moves) / len(moves)
-        dy = sum(m[1] for m in moves) / len(moves)
+        k = self.config.coast_fit
+        v = None
+        if k and t.state == TrackState.OCCLUDED:
+            v = coast_velocity(list(t.seen_at)[-k:], max(self.P + 1, 4))
+        if v is not None:
+            dx, dy = float(v[0]), float(v[1])
+        else:
+            shift, _, free = self._granules(t, t.state != TrackState.OCCLUDED)
+            # averaged in Python: a NumPy mean over four rows costs more than the rest
+            moves = [m for m, f in zip(shift.tolist(), free.tolist()) if f]
+            dx = sum(m[0] for m in moves) / len(moves)
+            dy = sum(m[1] for m in moves) / len(moves)
         b = t.box
         if not (self.config.edge_hold and self.config.border == "free"):
             return b.shifted(dx, dy)
@@ -378,6 +388,7 @@ class NRFTTracker:
                 f"frame size changed from {self._frames[-1].shape[1::-1]} to {(W, H)}"
             )
         self.frame_index = frame.index if isinstance(frame, Frame) else self.frame_index + 1
+        self._updates += 1
         self._frames.append(img)
         if len(self._frames) < 2:
             self.log.append({"frame": self.frame_index, "note": "first frame: no motion yet"})
@@ -525,6 +536,7 @@ class NRFTTracker:
             off = box.corners - v - np.asarray(t.corners[-1])
             t.corners = deque(np.asarray(c) + off for c in t.corners)
         t.box, t.mask = box, mask
+        t.seen_at.append((self._updates, box.x + box.w / 2, box.y + box.h / 2))
         if not t.confirmed:
             t.path.append(box.corners)
             t.tentative.append((self.frame_index, box))
@@ -773,6 +785,7 @@ class NRFTTracker:
         t.corners.append(box.corners)
         t.path.append(box.corners)
         t.tentative.append((self.frame_index, box))
+        t.seen_at.append((self._updates, box.x + box.w / 2, box.y + box.h / 2))
         t.models.append(region)
         t.areas.append(int(np.count_nonzero(region)))
         t.colors = self._colorgran(self._frames[-1], region, box)
