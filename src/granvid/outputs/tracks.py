@@ -44,11 +44,11 @@ def tentative_boxes(
     the run processed: ``--step`` skips some; default every frame). Empty for any other
     frame's track.
 
-    **[decision]** (beyond the book) A file job reports a confirmed object from where it was
-    first seen (``--backfill``, the default of the track file and the ``--gt`` measures): the
-    confirmation delay (NRFT's ``P`` hits and path test, Norfair's initialization delay) is
-    the tracker making sure, not the object being absent. The live outputs (annotated video,
-    events, ``watch``) cannot look back and show a track from its confirmation.
+    **[decision]** (beyond the book) A file job may report a confirmed object from where it
+    was first seen (``--backfill``; NRFT's default, :data:`granvid.track.registry.BACKFILLED`):
+    the confirmation delay (NRFT's ``P`` hits and path test, Norfair's initialization delay)
+    is the tracker making sure, not the object being absent. The live outputs (annotated
+    video, events, ``watch``) cannot look back and show a track from its confirmation.
 
     >>> from granvid.types import Track
     >>> t = Track(7, Box(4, 0, 2, 2), diagnostics={"tentative": [(1, Box(0, 0, 2, 2)),
