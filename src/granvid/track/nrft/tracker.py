@@ -297,9 +297,11 @@ class NRFTTracker:
         """Eq. 4.12 per corner; **[decision]** the four corner moves are averaged into one
         translation of the last box (a partly hidden object keeps its size), and while the track
         coasts (occluded) the acceleration term is left out (constant velocity), so repeated
-        predictions do not compound it. With ``border="free"`` only the corners the frame's
-        edge did not hold are averaged (a held corner's zero shift is the frame's, not the
-        object's)."""
+        predictions do not compound it — and with **[switch]** ``coast_fit`` the velocity is
+        the least-squares line of its last observed centres when that line agrees with its
+        recent ones (:func:`~granvid.track.nrft.motion.coast_velocity`). With
+        ``border="free"`` only the corners the frame's edge did not hold are averaged (a held
+        corner's zero shift is the frame's, not the object's)."""
         k = self.config.coast_fit
         v = None
         if k and t.state == TrackState.OCCLUDED:
