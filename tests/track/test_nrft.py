@@ -340,7 +340,7 @@ def test_a_tentative_track_spawned_where_one_ended_takes_its_first_frame():
         tr._frames.append(np.zeros((240, 320, 3), np.uint8))
         old = _Track(7, Box(60, 50, 20, 12), None, born=12, first_box=Box(40, 50, 20, 12))
         old.missing, old.hits = missing, hits
-        old.path = [Box(40 + 4 * k, 50, 20, 12).corners for k in range(hits)]
+        old.tentative = [(12 + k, Box(40 + 4 * k, 50, 20, 12)) for k in range(hits)]
         tr._gone.append((30, old))
         tr.frame_index = frame
         region = np.zeros((240, 320), bool)
@@ -351,9 +351,9 @@ def test_a_tentative_track_spawned_where_one_ended_takes_its_first_frame():
 
     t = spawn(True, 62, 32)
     assert (t.born, t.first_box) == (12, Box(40, 50, 20, 12))
-    assert t.hits == 6 and len(t.path) == 6  # the flicker's path goes on
+    assert t.hits == 6 and len(t.tentative) == 6  # the flicker's path goes on
     t = spawn(True, 62, 32, missing=0, hits=2 * 4)  # ended after its 2P hits (P = 4)
-    assert t.born == 12 and t.hits == 1 and len(t.path) == 1
+    assert t.born == 12 and t.hits == 1 and len(t.tentative) == 1
     assert spawn(True, 150, 32).born == 32
     assert spawn(True, 62, 34).born == 34
     assert spawn(False, 62, 32).born == 32

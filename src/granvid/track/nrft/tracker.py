@@ -166,9 +166,10 @@ class _Track:
     last_stop: int = -(10**9)  # frame of the last stop
     stop_pred: Box | None = None  # the box predicted at that stop, if it was a lone one
     diag: dict = field(default_factory=dict)
-    path: list = field(default_factory=list)  # box corners while tentative (``straight``)
     seen_ro: deque = field(default_factory=lambda: deque(maxlen=8))  # RÕ where it was seen
-    tentative: list | None = field(default_factory=list)  # (frame, box) seen before confirmed
+    # (frame, box) where it was seen while tentative: its path (``straight``) and, once it is
+    # confirmed, the first report's ``tentative`` (then None)
+    tentative: list | None = field(default_factory=list)
     seen_at: deque = field(default_factory=lambda: deque(maxlen=64))  # (update, cx, cy) seen
 
 
@@ -540,7 +541,6 @@ class NRFTTracker:
         t.box, t.mask = box, mask
         t.seen_at.append((self._updates, box.x + box.w / 2, box.y + box.h / 2))
         if not t.confirmed:
-            t.path.append(box.corners)
             t.tentative.append((self.frame_index, box))
         t.corners.append(box.corners)
         t.models.append(mask)
@@ -785,7 +785,6 @@ class NRFTTracker:
         if self.config.lineage:
             self._inherit(t)
         t.corners.append(box.corners)
-        t.path.append(box.corners)
         t.tentative.append((self.frame_index, box))
         t.seen_at.append((self._updates, box.x + box.w / 2, box.y + box.h / 2))
         t.models.append(region)
@@ -818,7 +817,6 @@ class NRFTTracker:
         del self._gone[best]
         t.born, t.first_box = old.born, old.first_box
         if old.missing > 1 and old.hits < 2 * self.P:  # it flickered out
-            t.path = old.path + t.path
             t.tentative = old.tentative + t.tentative
             t.hits = old.hits + 1
             t.last_noise = old.last_noise
@@ -852,7 +850,7 @@ class NRFTTracker:
         pace = (cs[-1] - cs[0])[free].mean(axis=0) / (len(cs) - 1)  # net px/frame
         if c.straight > 0:  # the path over the last 2P frames goes somewhere
             k = 2 * self.P + 1
-            path = np.array(t.path[-k:])
+            path = np.array([b.corners for _, b in t.tentative[-k:]])
             if c.straight_on == "free" and c.border == "free" and self._frames:
                 H, W = self._frames[-1].shape[:2]
                 pts = free_path(path, W, H)
