@@ -332,10 +332,11 @@ def test_a_tentative_track_spawned_where_one_ended_takes_its_first_frame():
     box of the one before; a region elsewhere, or four frames later, is new. When the one
     before ended by missing its region twice (a flicker), its path and hits go on in the new
     one (so its ``2P`` life still bounds the lineage); when it ended after its ``2P`` hits (a
-    noise mover), they do not. Off, every spawn is dated by itself."""
+    noise mover), they do not. Off, every spawn is dated by itself. "Frames" are frames given:
+    every other frame read (``--step 2``), frame 34 is two frames after 30."""
     from granvid.track.nrft.tracker import _Track
 
-    def spawn(lineage, at, frame, missing=2, hits=5):
+    def spawn(lineage, at, frame, missing=2, hits=5, given=None):
         tr = NRFTTracker(NRFTConfig(lineage=lineage))
         tr._frames.append(np.zeros((240, 320, 3), np.uint8))
         old = _Track(7, Box(60, 50, 20, 12), None, born=12, first_box=Box(40, 50, 20, 12))
@@ -343,6 +344,7 @@ def test_a_tentative_track_spawned_where_one_ended_takes_its_first_frame():
         old.tentative = [(12 + k, Box(40 + 4 * k, 50, 20, 12)) for k in range(hits)]
         tr._gone.append((30, old))
         tr.frame_index = frame
+        tr._updates = frame if given is None else given  # by default one frame given per index
         region = np.zeros((240, 320), bool)
         region[50:62, at : at + 20] = True
         tr._spawn(region)
@@ -356,6 +358,7 @@ def test_a_tentative_track_spawned_where_one_ended_takes_its_first_frame():
     assert t.born == 12 and t.hits == 1 and len(t.tentative) == 1
     assert spawn(True, 150, 32).born == 32
     assert spawn(True, 62, 34).born == 34
+    assert spawn(True, 62, 34, given=32).born == 12  # --step 2: two frames given after 30
     assert spawn(False, 62, 32).born == 32
     assert NRFTConfig.granular().lineage and not NRFTConfig().lineage
 
@@ -646,11 +649,11 @@ def _moving_track(tr, x0=40.0, step=2.0, frames=6):
 def _stop_then_coast(tr, t):
     """Stop ``t`` on frame 10 (predicted 2 px on), coast it on frame 11; returns its state and
     x after the stop and the x predicted for frame 11 before coasting."""
-    tr.frame_index = 10
+    tr.frame_index = tr._updates = 10  # one frame given per index
     t.predicted = t.box.shifted(2.0, 0.0)
     tr._stop(t, 0.0)
     stopped = (t.state, t.box.x)
-    tr.frame_index = 11
+    tr.frame_index = tr._updates = 11
     t.predicted = tr._predict(t, 320, 240)
     plain = t.predicted.x
     tr._coast(t)

@@ -44,7 +44,7 @@ from granvid.types import (
 
 __all__ = ["NRFTTracker", "stacked_groups"]
 
-#: ``lineage``: frames after a tentative track's end within which a successor inherits its
+#: ``lineage``: frames given after a tentative track's end within which a successor inherits its
 #: first frame, and the IoU of the boxes that makes it a successor
 LINEAGE_GAP, LINEAGE_IOU = 3, 0.3
 #: the ``missing`` count that ends a tentative track whose region a confirmed track took
@@ -162,8 +162,8 @@ class _Track:
     visible: np.ndarray | None = None
     odd: int = 0
     last_noise: int = -(10**9)  # ``hits`` at the last noise shift (|ℵ_V| = 1)
-    held: tuple[int, Box] | None = None  # (frame, box) where a coasting track looked stopped
-    last_stop: int = -(10**9)  # frame of the last stop
+    held: tuple[int, Box] | None = None  # (update, box) where a coasting track looked stopped
+    last_stop: int = -(10**9)  # update (frame given) of the last stop
     stop_pred: Box | None = None  # the box predicted at that stop, if it was a lone one
     diag: dict = field(default_factory=dict)
     seen_ro: deque = field(default_factory=lambda: deque(maxlen=8))  # RÕ where it was seen
@@ -216,7 +216,9 @@ class NRFTTracker:
         self._next_id = 1
         self.log: list[dict] = []
         self.frame_index = -1
-        self._updates = 0  # frames given (the coasting fit's clock)
+        # frames given: the clock of every "the frame before" and "within k frames" here (frame
+        # indices skip when frames are, ``--step``), and of the coasting fit
+        self._updates = 0
         #: boxes (k × 4, x y w h) of the object map's regions in the last frame (step 4's input)
         self.detections = np.zeros((0, 4))
 
@@ -520,7 +522,7 @@ class NRFTTracker:
             elif self.config.lineage and not t.confirmed and t.missing != TAKEN:
                 # a tentative track that ended (not taken by a confirmed one): a successor
                 # spawned where it was is the same object (:meth:`_spawn`)
-                self._gone.append((self.frame_index, t))
+                self._gone.append((self._updates, t))
         self._tracks = kept
         self._drop_fragments()
         info["tracks"] = sum(t.confirmed for t in self._tracks)
@@ -693,7 +695,7 @@ class NRFTTracker:
             t.missing += 1
             return
         held, t.held = t.held, None
-        if t.state == TrackState.OCCLUDED and held and held[0] == self.frame_index - 1:
+        if t.state == TrackState.OCCLUDED and held and held[0] == self._updates - 1:
             r = self._roughness(img, t, held[1])
             if r <= self._alike(t) and self._still_there(img, t, held[1]):  # stopped there
                 self._retake_step(t, held[1])  # not the coasting step
@@ -708,7 +710,7 @@ class NRFTTracker:
             if t.state != TrackState.OCCLUDED:
                 self._stop(t, stay)
                 return
-            t.held = (self.frame_index, t.box)
+            t.held = (self._updates, t.box)
         self._coast(t)
 
     def _still_there(self, img: np.ndarray, t: _Track, box: Box) -> bool:
@@ -749,7 +751,7 @@ class NRFTTracker:
         found every other frame has a history of stops and double steps, whose velocity granule
         holds only the double steps — coasting on it would go twice as fast."""
         sp, t.stop_pred = t.stop_pred, None
-        if t.state != TrackState.STOPPED or sp is None or t.last_stop != self.frame_index - 1:
+        if t.state != TrackState.STOPPED or sp is None or t.last_stop != self._updates - 1:
             return
         self._retake_step(t, sp)  # the predicted step, not the stop
         H, W = self._frames[-1].shape[:2]
@@ -765,10 +767,10 @@ class NRFTTracker:
 
     def _stop(self, t: _Track, roughness: float) -> None:
         """The object stands still at ``t.box``: a zero shift in its corner history."""
-        lone = self.frame_index - t.last_stop > self.P
+        lone = self._updates - t.last_stop > self.P
         # undone (:meth:`_undo_stop`) if the track coasts on the next frame
         t.stop_pred = t.predicted if t.state == TrackState.MOVING and lone else None
-        t.last_stop = self.frame_index
+        t.last_stop = self._updates
         t.corners.append(t.box.corners)
         while len(t.corners) > self.P + 1:
             t.corners.popleft()
@@ -803,7 +805,7 @@ class NRFTTracker:
         flicker, not its ``2P`` hits), its path and its hits too, so the path test sees the
         whole path and the lineage's life stays bounded by the same ``2P`` hits (a noise
         mover is still dropped after them). Its velocity granules start afresh."""
-        while self._gone and self.frame_index - self._gone[0][0] > LINEAGE_GAP:
+        while self._gone and self._updates - self._gone[0][0] > LINEAGE_GAP:
             self._gone.popleft()
         best = None
         for k, (_, old) in enumerate(self._gone):
