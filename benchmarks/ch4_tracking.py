@@ -63,7 +63,8 @@ def _run(
     gt_at,
     det_quality: list | None = None,
     prime: int | None = None,
-    backfill: bool = True,
+    *,
+    backfill: bool,
 ) -> tuple[dict, float]:
     """Run a tracker, its background primed by the first ``prime`` frames as ``granvid
     track`` primes it (:func:`realdata.primed`), and measure the boxes ``granvid track``
@@ -188,7 +189,7 @@ def main() -> None:
     for sc in SCENES:
         s = make_scene(sc, frames=150, seed=1)
         frames = [Frame(t, t / 15, s.render(t)[0]) for t in range(150)]
-        m, _ = _run(trackers["nrft (crowd)"], frames, _synthetic_gt(s), backfill=True)
+        m, _ = _run(trackers["nrft (crowd)"], frames, _synthetic_gt(s), backfill=backfills("nrft"))
         print(f"| {sc} | {m['MOTA']:.3f} | {m['IDF1']:.3f} |")
     root = DATA / "mot" / "TUD-Campus"
     if root.is_dir():

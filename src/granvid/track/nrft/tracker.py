@@ -170,7 +170,7 @@ class _Track:
     # (frame, box) where it was seen while tentative: its path (``straight``) and, once it is
     # confirmed, the first report's ``tentative`` (then None)
     tentative: list | None = field(default_factory=list)
-    seen_at: deque = field(default_factory=lambda: deque(maxlen=64))  # (update, cx, cy) seen
+    seen_at: deque = field(default_factory=deque)  # (update, cx, cy) seen (``coast_fit``)
 
 
 def colour_roughness(model_px: np.ndarray, region_px: np.ndarray, thr_c: float = 5.0) -> float:
@@ -308,7 +308,7 @@ class NRFTTracker:
         k = self.config.coast_fit
         v = None
         if k and t.state == TrackState.OCCLUDED:
-            v = coast_velocity(list(t.seen_at)[-k:], max(self.P + 1, 4))
+            v = coast_velocity(t.seen_at, max(self.P + 1, 4))
         if v is not None:
             dx, dy = float(v[0]), float(v[1])
         else:
@@ -782,7 +782,14 @@ class NRFTTracker:
         box = Box.from_mask(region)
         if box is None:
             return
-        t = _Track(self._next_id, box, region, born=self.frame_index, first_box=box)
+        t = _Track(
+            self._next_id,
+            box,
+            region,
+            born=self.frame_index,
+            first_box=box,
+            seen_at=deque(maxlen=self.config.coast_fit),
+        )  # the fit's window only
         self._next_id += 1
         if self.config.lineage:
             self._inherit(t)
