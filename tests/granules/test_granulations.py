@@ -143,6 +143,19 @@ def test_spatio_color_matches_reference(h, w, seed, conn, overlap, thr):
         np.testing.assert_array_equal(f.labels, g.labels)
 
 
+@pytest.mark.parametrize("conn", [4, 8])
+@pytest.mark.parametrize("thr", [8.0, 30.0, 90.0])
+def test_run_fill_is_the_pixel_growth_on_a_real_frame(real_frame, conn, thr):
+    # 8-bit RGB is filled run by run, any other input pixel by pixel: on a whole real frame
+    # (spirals, holes and concave granules the 9×9 images above cannot have) the two give the
+    # same granules, in the same order, from the same seeds
+    g = spatio_color(real_frame, thr, connectivity=conn)
+    f = spatio_color(real_frame.astype(np.float32), thr, connectivity=conn)
+    assert g.n == f.n > 100
+    np.testing.assert_array_equal(g.labels, f.labels)
+    np.testing.assert_array_equal(g.seeds, f.seeds)
+
+
 def _connected_within(mask, seed_yx, conn):
     n, lab = cv2.connectedComponents(mask.astype(np.uint8), connectivity=conn)
     return lab[seed_yx] > 0 and np.all(lab[mask] == lab[seed_yx])

@@ -69,9 +69,7 @@ _DX = np.array([0, 0, -1, 1, -1, 1, -1, 1], np.int64)
 
 
 @njit(cache=True)
-def grow_color_crisp(
-    img, H, W, thr, conn8, labels, qp, seeds, plab, imgp, ints
-):  # pragma: no cover - compiled
+def grow_color_crisp(img, H, W, thr, conn8, labels, qp, seeds, plab, imgp):  # pragma: no cover
     """Non-overlapping spatio-color granules (Eq. 3.1, ``overlap=False``).
 
     ``img`` is ``(H·W) × C`` uint8 or float32; ``labels`` (H·W int32) receives the granule of
@@ -82,11 +80,58 @@ def grow_color_crisp(
     image in the same padded layout, so one index serves both; ``qp`` (H·W int32) is the queue.
     A pixel that fails the test against a granule's seed is marked so (``−2 − granule``) and is
     not tested again by that granule's other pixels (the test depends on the seed alone).
-    ``ints`` (the caller's: ``img`` is 8-bit RGB) compares in integers, for which
-    ``|d| < thr ⇔ |d| < ⌈thr⌉``.
+    8-bit RGB has a faster fill of the same granules, :func:`grow_color_crisp_rgb8`.
     """
     C = img.shape[1]
     nk = 8 if conn8 else 4
+    Wp = W + 2
+    _pad(img, H, W, plab, imgp)
+    offp = np.array([-Wp, Wp, -1, 1, -Wp - 1, -Wp + 1, Wp - 1, Wp + 1], np.int64)
+    sv = np.empty(C, np.float32)
+    n = 0
+    for y in range(H):
+        row = (y + 1) * Wp + 1
+        for x in range(W):
+            ps = row + x
+            if plab[ps] >= 0:
+                continue
+            plab[ps] = n
+            seeds[n] = y * W + x
+            rej = np.int32(-2 - n)
+            for c in range(C):
+                sv[c] = imgp[ps, c]
+            head = 0
+            tail = 1
+            qp[0] = ps
+            while head < tail:
+                p = qp[head]
+                head += 1
+                for k in range(nk):
+                    r = p + offp[k]
+                    v = plab[r]
+                    if v >= 0 or v == rej:  # taken, the border, or failed this seed already
+                        continue
+                    ok = True
+                    for c in range(C):
+                        if abs(imgp[r, c] - sv[c]) >= thr:
+                            ok = False
+                            break
+                    if ok:
+                        plab[r] = n
+                        qp[tail] = r
+                        tail += 1
+                    else:
+                        plab[r] = rej
+            n += 1
+    _unpad(plab, H, W, labels)
+    return n
+
+
+@njit(cache=True)
+def _pad(img, H, W, plab, imgp):  # pragma: no cover - compiled
+    """The padded layout of the crisp growths: ``plab`` free (−1) inside and taken on a
+    one-pixel border, ``imgp`` the image at the same indices."""
+    C = img.shape[1]
     Wp = W + 2
     taken = np.int32(2147483647)
     # the border taken, the inside free and the image copied in one pass (a pass that marks
@@ -110,9 +155,37 @@ def grow_color_crisp(
             for x in range(W):
                 for c in range(C):
                     imgp[row + 1 + x, c] = img[base + x, c]
-    offp = np.array([-Wp, Wp, -1, 1, -Wp - 1, -Wp + 1, Wp - 1, Wp + 1], np.int64)
+
+
+@njit(cache=True)
+def _unpad(plab, H, W, labels):  # pragma: no cover - compiled
+    Wp = W + 2
+    for y in range(H):
+        row = (y + 1) * Wp + 1
+        for x in range(W):
+            labels[y * W + x] = plab[row + x]
+
+
+@njit(cache=True)
+def grow_color_crisp_rgb8(
+    img, H, W, thr, conn8, labels, stack, seeds, plab, imgp
+):  # pragma: no cover - compiled
+    """:func:`grow_color_crisp` for 8-bit RGB (every video frame): the same granules, labels and
+    seeds, filled run by run (a scanline flood fill) instead of pixel by pixel.
+
+    From the seed, the run of passing pixels along its row is filled, then the ranges of the
+    rows above and below it (one pixel wider each side when 8-connected) are scanned in memory
+    order, each passing pixel starting a run of its own. The region is the same connected set
+    the pixel growth finds (membership depends on the seed's colour and the pixels still free,
+    not on the order of the visit); measured on TUD-Campus and CDnet highway frames at 240 px,
+    20–30 % faster. The colour test is written out in integers (``|d| < thr ⇔ |d| < ⌈thr⌉``):
+    through a helper function the fill ran slower than the pixel growth. ``stack`` (≥ 4·H·W + 4
+    int64) holds the ranges still to scan: at most two per filled run.
+    """
+    Wp = W + 2
+    _pad(img, H, W, plab, imgp)
     ti = np.int32(np.ceil(thr))
-    sv = np.empty(C, np.float32)
+    ext = 1 if conn8 else 0
     n = 0
     for y in range(H):
         row = (y + 1) * Wp + 1
@@ -120,48 +193,113 @@ def grow_color_crisp(
             ps = row + x
             if plab[ps] >= 0:
                 continue
-            plab[ps] = n
             seeds[n] = y * W + x
             rej = np.int32(-2 - n)
-            for c in range(C):
-                sv[c] = imgp[ps, c]
             s0 = np.int32(imgp[ps, 0])
-            s1 = np.int32(imgp[ps, 1 % C])
-            s2 = np.int32(imgp[ps, 2 % C])
-            head = 0
-            tail = 1
-            qp[0] = ps
-            while head < tail:
-                p = qp[head]
-                head += 1
-                for k in range(nk):
-                    r = p + offp[k]
-                    v = plab[r]
+            s1 = np.int32(imgp[ps, 1])
+            s2 = np.int32(imgp[ps, 2])
+            plab[ps] = n
+            a = ps
+            while True:  # the seed's run, leftwards
+                r = a - 1
+                v = plab[r]
+                if v >= 0 or v == rej:
+                    break
+                if (
+                    abs(np.int32(imgp[r, 0]) - s0) < ti
+                    and abs(np.int32(imgp[r, 1]) - s1) < ti
+                    and abs(np.int32(imgp[r, 2]) - s2) < ti
+                ):
+                    plab[r] = n
+                    a = r
+                else:
+                    plab[r] = rej
+                    break
+            b = ps
+            while True:  # and rightwards
+                r = b + 1
+                v = plab[r]
+                if v >= 0 or v == rej:
+                    break
+                if (
+                    abs(np.int32(imgp[r, 0]) - s0) < ti
+                    and abs(np.int32(imgp[r, 1]) - s1) < ti
+                    and abs(np.int32(imgp[r, 2]) - s2) < ti
+                ):
+                    plab[r] = n
+                    b = r
+                else:
+                    plab[r] = rej
+                    break
+            stack[0] = a - Wp - ext
+            stack[1] = b - Wp + ext
+            stack[2] = a + Wp - ext
+            stack[3] = b + Wp + ext
+            top = 4
+            while top > 0:
+                top -= 2
+                lo = stack[top]
+                hi = stack[top + 1]
+                p = lo
+                while p <= hi:
+                    v = plab[p]
                     if v >= 0 or v == rej:  # taken, the border, or failed this seed already
+                        p += 1
                         continue
-                    ok = True
-                    if ints:
-                        ok = (
+                    if not (
+                        abs(np.int32(imgp[p, 0]) - s0) < ti
+                        and abs(np.int32(imgp[p, 1]) - s1) < ti
+                        and abs(np.int32(imgp[p, 2]) - s2) < ti
+                    ):
+                        plab[p] = rej
+                        p += 1
+                        continue
+                    plab[p] = n
+                    a = p
+                    # only the range's first pixel may start a run reaching further left (inside
+                    # the range, the pixel before failed, is taken, or is this granule's)
+                    if p == lo:
+                        while True:
+                            r = a - 1
+                            v = plab[r]
+                            if v >= 0 or v == rej:
+                                break
+                            if (
+                                abs(np.int32(imgp[r, 0]) - s0) < ti
+                                and abs(np.int32(imgp[r, 1]) - s1) < ti
+                                and abs(np.int32(imgp[r, 2]) - s2) < ti
+                            ):
+                                plab[r] = n
+                                a = r
+                            else:
+                                plab[r] = rej
+                                break
+                    b = p
+                    while True:
+                        r = b + 1
+                        v = plab[r]
+                        if v >= 0 or v == rej:
+                            break
+                        if (
                             abs(np.int32(imgp[r, 0]) - s0) < ti
                             and abs(np.int32(imgp[r, 1]) - s1) < ti
                             and abs(np.int32(imgp[r, 2]) - s2) < ti
-                        )
-                    else:
-                        for c in range(C):
-                            if abs(imgp[r, c] - sv[c]) >= thr:
-                                ok = False
-                                break
-                    if ok:
-                        plab[r] = n
-                        qp[tail] = r
-                        tail += 1
-                    else:
-                        plab[r] = rej
+                        ):
+                            plab[r] = n
+                            b = r
+                        else:
+                            plab[r] = rej
+                            break
+                    # the rows above and below (the one the range came from too: this
+                    # granule's pixels there are skipped as taken)
+                    stack[top] = a - Wp - ext
+                    stack[top + 1] = b - Wp + ext
+                    stack[top + 2] = a + Wp - ext
+                    stack[top + 3] = b + Wp + ext
+                    top += 4
+                    p = b + 2  # b + 1 failed or is taken
             n += 1
-    for y in range(H):
-        row = (y + 1) * Wp + 1
-        for x in range(W):
-            labels[y * W + x] = plab[row + x]
+    _unpad(plab, H, W, labels)
     return n
 
 

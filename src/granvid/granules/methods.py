@@ -183,6 +183,7 @@ class SpatioColor:
             self._stamp = np.empty(H * W, np.int32)
             self._plab = np.empty((H + 2) * (W + 2), np.int32)
             self._imgp: np.ndarray | None = None
+            self._stack: np.ndarray | None = None  # the 8-bit fill's ranges, made on first use
             self._capacity = 4 * H * W
             self._indptr = np.empty(H * W + 1, np.int64)
 
@@ -201,9 +202,15 @@ class SpatioColor:
             C = vals.shape[1]
             if self._imgp is None or self._imgp.dtype != vals.dtype or self._imgp.shape[1] != C:
                 self._imgp = np.zeros(((H + 2) * (W + 2), C), vals.dtype)
-            n = K.grow_color_crisp(vals, H, W, np.float32(self.thr), conn8, labels, self._qy,
-                                   self._seeds, self._plab, self._imgp,
-                                   C == 3 and vals.dtype == np.uint8)  # fmt: skip
+            thr = np.float32(self.thr)
+            if C == 3 and vals.dtype == np.uint8:  # a video frame: the run-by-run fill
+                if self._stack is None:
+                    self._stack = np.empty(4 * H * W + 4, np.int64)
+                n = K.grow_color_crisp_rgb8(vals, H, W, thr, conn8, labels, self._stack,
+                                            self._seeds, self._plab, self._imgp)  # fmt: skip
+            else:
+                n = K.grow_color_crisp(vals, H, W, thr, conn8, labels, self._qy, self._seeds,
+                                       self._plab, self._imgp)  # fmt: skip
             return Granulation(
                 labels.reshape(H, W),
                 int(n),
