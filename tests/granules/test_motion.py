@@ -80,3 +80,33 @@ def test_still_video_and_bad_input():
         MotionGranulator(P_max=2)
     with pytest.raises(ParameterError):
         MotionGranulator(pairs="all")
+
+
+def test_granule_counts_centroids_and_extents_are_their_pixels():
+    # each motion granule's per-slice count, centroid and extent equal those of its pixels
+    # (labels, motion_of), on a video with many fragments: three movers and sensor noise
+    rng = np.random.default_rng(3)
+    mg = MotionGranulator(P_max=5, min_size=1)
+    g = None
+    for t in range(9):
+        f = 40 + rng.normal(0, 6, (60, 90)).astype(np.float32)
+        for y, x, v in ((5, 2, 3), (30, 70, -2), (44, 10, 4)):
+            f[y : y + 10, x + v * t : x + v * t + 9] = rng.integers(120, 256, (10, 9))
+        g = mg.update(np.clip(f, 0, 255))
+    assert g is not None and len(g) > 5
+    for m in range(len(g)):
+        for p in range(g.P):
+            lab = g.labels[p]
+            ys, xs = np.nonzero((lab >= 0) & (g.motion_of[np.maximum(lab, 0)] == m))
+            assert g.count[m, p] == ys.size
+            if ys.size:
+                np.testing.assert_allclose(g.centroid[m, p], [ys.mean(), xs.mean()])
+                assert list(g.slice_extents[m, p]) == [
+                    xs.min(),
+                    ys.min(),
+                    xs.max() + 1,
+                    ys.max() + 1,
+                ]
+            else:
+                assert np.isnan(g.centroid[m, p]).all()
+        assert g.size[m] == g.count[m].sum()

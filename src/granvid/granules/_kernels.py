@@ -978,6 +978,35 @@ def merge_motion_layers(labels, P, HW, n, parent):  # pragma: no cover - compile
 
 
 @njit(cache=True)
+def motion_layer_stats(motion_of, layer, stats, m, P, H, W):  # pragma: no cover - compiled
+    """Per motion granule and layer, from the first-layer granules' ``stats`` (rows of
+    :func:`grow_motion_layers`) and their motion granule ``motion_of`` and ``layer``: the pixel
+    count (``m × P`` int64), coordinate sums (``m × P`` float64, y and x) and bounding box
+    (``m × P × 4`` int64, ``(W, H, 0, 0)`` where the layer has none of it)."""
+    count = np.zeros((m, P), np.int64)
+    sy = np.zeros((m, P))
+    sx = np.zeros((m, P))
+    bb = np.empty((m, P, 4), np.int64)
+    for g in range(m):
+        for p in range(P):
+            bb[g, p, 0] = W
+            bb[g, p, 1] = H
+            bb[g, p, 2] = 0
+            bb[g, p, 3] = 0
+    for k in range(motion_of.size):
+        g = motion_of[k]
+        p = layer[k]
+        count[g, p] += stats[k, 0]
+        sy[g, p] += stats[k, 1]
+        sx[g, p] += stats[k, 2]
+        bb[g, p, 0] = min(bb[g, p, 0], stats[k, 3])
+        bb[g, p, 1] = min(bb[g, p, 1], stats[k, 4])
+        bb[g, p, 2] = max(bb[g, p, 2], stats[k, 5])
+        bb[g, p, 3] = max(bb[g, p, 3], stats[k, 6])
+    return count, sy, sx, bb
+
+
+@njit(cache=True)
 def masked_label_stats(lab, mask, n):  # pragma: no cover - compiled
     """Sets ``lab`` (``H × W`` labels ``0..n−1``) to 0 outside ``mask`` in place and returns,
     per label, the tight box and the number of its pixels inside ``mask``: ``n × 5`` int64

@@ -255,21 +255,7 @@ class MotionGranulator:
             labels.fill(-1)
         motion_of = np.empty(n, np.int32)
         m = K.merge_motion_layers(labels, P, H * W, n, motion_of) if n else 0
-        st, lay = st[:n], layer[:n]
-        count = np.zeros((m, P), np.int64)
-        sy, sx = np.zeros((m, P)), np.zeros((m, P))
-        bb = np.empty((m, P, 4), np.int64)
-        bb[..., :2] = (W, H)
-        bb[..., 2:] = 0
-        if n:
-            idx = (motion_of, lay)
-            np.add.at(count, idx, st[:, 0])
-            np.add.at(sy, idx, st[:, 1])
-            np.add.at(sx, idx, st[:, 2])
-            np.minimum.at(bb[..., 0], idx, st[:, 3])
-            np.minimum.at(bb[..., 1], idx, st[:, 4])
-            np.maximum.at(bb[..., 2], idx, st[:, 5])
-            np.maximum.at(bb[..., 3], idx, st[:, 6])
+        count, sy, sx, bb = K.motion_layer_stats(motion_of, layer[:n], st[:n], m, P, H, W)
         size = count.sum(axis=1)
         keep = np.flatnonzero(size >= self.min_size)
         remap = np.full(max(m, 1), -1, np.int32)
