@@ -110,3 +110,14 @@ def test_granule_counts_centroids_and_extents_are_their_pixels():
             else:
                 assert np.isnan(g.centroid[m, p]).all()
         assert g.size[m] == g.count[m].sum()
+
+
+def test_a_change_over_the_whole_frame_is_one_granule_per_slice():
+    # every pixel of every slice joins the granule of its slice's first pixel: the growth's
+    # queue fills to its last entry (H·W, one past the pixels) without running over
+    mg = MotionGranulator(P_max=3, min_size=1)
+    tv = np.full((3, 12, 17), 50, np.float32)
+    g = mg.granulate(tv, 5.0)
+    assert len(g) == 1  # the three slices share every position: one motion granule
+    assert list(g.count[0]) == [12 * 17] * 3
+    assert list(g.extents[0]) == [0, 0, 17, 12]

@@ -859,7 +859,10 @@ def grow_motion_layers(tv, P, H, W, thr, low, labels, layer, qy_, qx_, stats):  
     ``tv > low`` and ``|tv(x_j) − tv(x_i)| ≤ thr`` (``x_i`` the seed). ``labels`` (P·H·W int32)
     must be −1 filled; ``layer[g]`` receives granule ``g``'s layer and ``stats[g]`` its pixel
     count, coordinate sums and bounding box ``(n, Σy, Σx, x0, y0, x1, y1)``. Returns the
-    granule count, or −1 when ``stats`` has too few rows (call again with more).
+    granule count, or −1 when ``stats`` has too few rows (call again with more). The queue
+    ``qy_``, ``qx_`` needs H·W + 1 entries: a neighbour is written at the queue's end whether or
+    not it joins, and the queue's end moves only when it does (a test without a branch: on
+    TUD-Campus's crowd the branch mispredicted on most neighbours, 30 % of the growth's time).
     """
     HW = H * W
     n = 0
@@ -902,25 +905,20 @@ def grow_motion_layers(tv, P, H, W, thr, low, labels, layer, qy_, qx_, stats):  
                         y0 = qy
                     if qy > y1:
                         y1 = qy
+                    inside = 0 < qy < H - 1 and 0 < qx < W - 1
                     for k in range(8):
                         y = qy + _DY[k]
                         x = qx + _DX[k]
-                        if y < 0 or y >= H or x < 0 or x >= W:
+                        if not inside and (y < 0 or y >= H or x < 0 or x >= W):
                             continue
                         r = base + y * W + x
-                        if labels[r] >= 0:
-                            continue
+                        was = labels[r]
                         v = tv[r]
-                        if v <= low:
-                            continue
-                        d = v - ref
-                        if d < 0:
-                            d = -d
-                        if d <= thr:
-                            labels[r] = n
-                            qy_[tail] = y
-                            qx_[tail] = x
-                            tail += 1
+                        joins = (was < 0) & (v > low) & (abs(v - ref) <= thr)
+                        labels[r] = n if joins else was
+                        qy_[tail] = y
+                        qx_[tail] = x
+                        tail += np.int64(joins)
                 stats[n, 0] = cnt
                 stats[n, 1] = sumy
                 stats[n, 2] = sumx

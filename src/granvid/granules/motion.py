@@ -171,8 +171,8 @@ class MotionGranulator:
         self._hist = np.zeros((P, 256), np.int64)  # histogram of each pair's TV (see update)
         self._labels = np.empty(P * H * W, np.int32)
         self._layer = np.empty(P * H * W, np.int32)
-        self._qy = np.empty(H * W, np.int32)
-        self._qx = np.empty(H * W, np.int32)
+        self._qy = np.empty(H * W + 1, np.int32)  # the growth's queue (grow_motion_layers)
+        self._qx = np.empty(H * W + 1, np.int32)
 
     def update(self, frame: np.ndarray) -> MotionGranules | None:
         """Add a frame (RGB or gray); the motion granules once 4 frames are held, else None.
@@ -230,11 +230,11 @@ class MotionGranulator:
         P, H, W = tv.shape
         flat = np.ascontiguousarray(tv, np.float32).ravel()
         buf = self._labels
-        if buf is not None and buf.size >= P * H * W and self._qy.size == H * W:
+        if buf is not None and buf.size >= P * H * W and self._qy.size == H * W + 1:
             labels, layer, qy, qx = buf[: P * H * W], self._layer, self._qy, self._qx
         else:  # a stack given directly, not through update()
             labels, layer = np.empty(P * H * W, np.int32), np.empty(P * H * W, np.int32)
-            qy, qx = np.empty(H * W, np.int32), np.empty(H * W, np.int32)
+            qy, qx = np.empty(H * W + 1, np.int32), np.empty(H * W + 1, np.int32)
         labels.fill(-1)
         empty = np.zeros((0, P), np.int64)
         if not np.isfinite(thr_t):
