@@ -945,22 +945,28 @@ def merge_motion_layers(labels, P, HW, n, parent):  # pragma: no cover - compile
     overwritten with each granule's motion-granule index, numbered 0..m−1; returns m."""
     for g in range(n):
         parent[g] = g
+    # every set's root is its smallest granule (the larger root is linked under the smaller), so
+    # the result does not depend on the order of the unions; a position's first granule is
+    # looked up only when a second one shares the position (most positions have one or none)
     for i in range(HW):
         first = -1
+        root = -1
         for p in range(P):
             g = labels[p * HW + i]
             if g < 0:
                 continue
             if first < 0:
-                first = _find(parent, g)
-            else:
-                r = _find(parent, g)
-                if r != first:
-                    if r < first:
-                        parent[first] = r
-                        first = r
-                    else:
-                        parent[r] = first
+                first = g
+                continue
+            if root < 0:
+                root = _find(parent, first)
+            r = _find(parent, g)
+            if r != root:
+                if r < root:
+                    parent[root] = r
+                    root = r
+                else:
+                    parent[r] = root
     m = 0
     root_id = np.full(n, -1, np.int32)
     roots = np.empty(n, np.int32)
