@@ -648,27 +648,35 @@ def band_share(labels, want, x, a, b, c, E, sigma_min):  # pragma: no cover - co
     return share
 
 
-@njit(cache=True)
-def color_granule_counts(img, mask, step, table):  # pragma: no cover - compiled
-    """The colour granules (Eq. 3.5 bins: ``⌊v/step⌋`` per channel) of the pixels of
-    ``img`` (``N × 3`` uint8) where ``mask`` (``N`` bool) is set: their codes (sorted) and
-    pixel counts. ``table`` (``nb³`` int64 zeros, ``nb = 255 // step + 1``) is scratch and is
-    left zeroed."""
+def colour_code_table(step: int) -> np.ndarray:
+    """``3 × 256`` int64: ``table[c, v]`` is channel ``c``'s part of the colour-granule code of
+    value ``v`` (Eq. 3.5 bins ``⌊v/step⌋``, ``nb = 255 // step + 1`` per channel), so a pixel's
+    code is ``table[0, r] + table[1, g] + table[2, b]`` — three lookups instead of three integer
+    divisions by a run-time step (most of the kernels' time)."""
     nb = 255 // step + 1
+    b = np.arange(256, dtype=np.int64) // step
+    return np.stack([b * nb * nb, b * nb, b])
+
+
+@njit(cache=True)
+def color_granule_counts(img, mask, codes, table):  # pragma: no cover - compiled
+    """The colour granules (Eq. 3.5 bins, :func:`colour_code_table` ``codes``) of the pixels of
+    ``img`` (``N × 3`` uint8) where ``mask`` (``N`` bool) is set: their codes (sorted) and
+    pixel counts. ``table`` (``nb³`` int64 zeros) is scratch and is left zeroed."""
     m = 0
     for i in range(mask.size):
         if mask[i]:
             m += 1
-    codes = np.empty(m, np.int64)
+    keys = np.empty(m, np.int64)
     u = 0
     for i in range(mask.size):
         if mask[i]:
-            code = ((img[i, 0] // step) * nb + img[i, 1] // step) * nb + img[i, 2] // step
+            code = codes[0, img[i, 0]] + codes[1, img[i, 1]] + codes[2, img[i, 2]]
             if table[code] == 0:
-                codes[u] = code
+                keys[u] = code
                 u += 1
             table[code] += 1
-    keys = np.sort(codes[:u])
+    keys = np.sort(keys[:u])
     counts = np.empty(u, np.int64)
     for j in range(u):
         counts[j] = table[keys[j]]
@@ -677,16 +685,14 @@ def color_granule_counts(img, mask, step, table):  # pragma: no cover - compiled
 
 
 @njit(cache=True)
-def color_granules_cover(img, r0, r1, c0, c1, step, keys, counts, seen, stamp):  # pragma: no cover
+def color_granules_cover(img, r0, r1, c0, c1, codes, keys, counts, seen, stamp):  # pragma: no cover
     """Pixel weight of the colour granules ``keys`` (with ``counts``) that also occur in the
     window ``[r0, r1) × [c0, c1)`` of ``img`` (``H × W × 3`` uint8): the intersection of
-    Eq. 4.13. ``seen`` (``nb³`` int64, ``nb = 255 // step + 1``) is scratch marked with
-    ``stamp``, which must differ from every earlier call's (no clearing pass)."""
-    nb = 255 // step + 1
+    Eq. 4.13. ``codes`` as :func:`color_granule_counts`'s; ``seen`` (``nb³`` int64) is scratch
+    marked with ``stamp``, which must differ from every earlier call's (no clearing pass)."""
     for y in range(r0, r1):
         for x in range(c0, c1):
-            code = ((img[y, x, 0] // step) * nb + img[y, x, 1] // step) * nb + img[y, x, 2] // step
-            seen[code] = stamp
+            seen[codes[0, img[y, x, 0]] + codes[1, img[y, x, 1]] + codes[2, img[y, x, 2]]] = stamp
     w = 0
     for j in range(keys.size):
         if seen[keys[j]] == stamp:

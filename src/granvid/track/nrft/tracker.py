@@ -206,8 +206,9 @@ class NRFTTracker:
         self.filter = NRSFilter(c, every_share=c.object_map == "granular")
         self._bg_pending: tuple[np.ndarray, np.ndarray] | None = None
         self._frames: deque[np.ndarray] = deque(maxlen=c.P_max + 1)
-        self._step = max(1, int(c.thr_c))  # colour-granule bins (Eq. 3.5) and their scratch
-        self._table = np.zeros((255 // self._step + 1) ** 3, np.int64)
+        step = max(1, int(c.thr_c))  # colour-granule bins (Eq. 3.5) and their scratch
+        self._codes = K.colour_code_table(step)
+        self._table = np.zeros((255 // step + 1) ** 3, np.int64)
         self._seen = np.zeros_like(self._table)  # cover test marks, by call number
         self._calls = 0
         self._tracks: list[_Track] = []
@@ -344,7 +345,7 @@ class NRFTTracker:
         H, W = mask.shape
         rs, cs = box.pixel_slices(W, H)
         win = np.ascontiguousarray(img[rs, cs]).reshape(-1, 3)
-        return K.color_granule_counts(win, mask[rs, cs].ravel(), self._step, self._table)
+        return K.color_granule_counts(win, mask[rs, cs].ravel(), self._codes, self._table)
 
     def _roughness(self, img: np.ndarray, t: _Track, pred: Box) -> float:
         """Eq. 4.13, ``RÕ = 1 − |colorgran(L̃) ∩ colorgran(O_m)| / |colorgran(O_m)|``, with
@@ -369,7 +370,7 @@ class NRFTTracker:
             rs.stop,
             cs.start,
             cs.stop,
-            self._step,
+            self._codes,
             keys,
             counts,
             self._seen,
