@@ -110,10 +110,10 @@ def choose_P(tau: np.ndarray, *, p_min: int = 2, grow_tol: float = 0.005) -> int
     if pmax <= p_min:
         return pmax
     union = np.logical_or.reduce(tau[:p_min], axis=0)
-    n = int(union.sum())
+    n = np.count_nonzero(union)  # (a bool .sum() converts to integers first: 5× slower)
     for P in range(p_min, pmax):
         union |= tau[P]
-        m = int(union.sum())
+        m = np.count_nonzero(union)
         if m - n <= grow_tol * max(n, 1):
             return P
         n = m
