@@ -151,6 +151,12 @@ def test_train_command_on_the_real_dev_data(tmp_path, capsys):
     assert main(["train", "-o", str(tmp_path / "b"), "--weights", str(tmp_path / "x.pt")]) == 1
     assert "no such weights file" in capsys.readouterr().err
     assert s["aspect"] is False
+    assert s["people"] is True and load_weights(out / "weights.pt").people.fitted
+    args = ["train", "-o", str(tmp_path / "d"), "--weights", str(out / "weights.pt"), "--no-people",
+            "--epochs", "0"]  # fmt: skip
+    assert main(args) == 0  # the same network, alone
+    assert json.loads((tmp_path / "d" / "summary.json").read_text())["people"] is False
+    assert load_weights(tmp_path / "d" / "weights.pt").people is None
     args = ["train", "-o", str(tmp_path / "c"), "--weights", str(out / "weights.pt"), "--aspect"]
     assert main(args) == 2  # a bad parameter: the file's network takes no box shape
     assert "image-only network" in capsys.readouterr().err
@@ -181,3 +187,40 @@ def test_interrupted_training_keeps_the_last_whole_epoch(crops, tmp_path, monkey
     assert s["interrupted"] is True and s["epochs_done"] == 2 and "accuracy" not in s
     assert load_weights(s["files"]["weights"]).granules == "spatio-color"
     assert not list(out.glob("*.part"))  # written atomically
+
+
+def test_the_people_evidence_is_fitted_by_training_saved_and_required(crops, tmp_path):
+    a, b = crops
+    assert np.isfinite(a.people).all()  # every crop is scored
+    small = a.select(np.arange(len(a)) % 3 == 0)
+    m = GrNet("windows", people=True)
+    train(m, small, epochs=1, seed=0)
+    assert m.people.fitted
+    k = {c: i for i, c in enumerate(CLASSES)}
+    for c in CLASSES:  # each class's law is its crops' scores'
+        v = small.people[small.y == k[c]]
+        assert m.people.mean[k[c]] == pytest.approx(v.mean(), rel=1e-5)
+    # the synthetic figures' outlines score above the cars' and the squares'
+    assert m.people.mean[k["person"]] > max(m.people.mean[k["vehicle"]],
+                                            m.people.mean[k["clutter"]])  # fmt: skip
+    back = load_weights(save_weights(m, tmp_path / "p.pt"))
+    np.testing.assert_array_equal(back.people.mean, m.people.mean)
+    np.testing.assert_array_equal(
+        back.probabilities(b.x[:30], None, b.people[:30]),
+        m.probabilities(b.x[:30], None, b.people[:30]),
+    )
+    alone = m.people
+    m.people = None  # the network alone differs where the score speaks
+    p_net = m.probabilities(b.x[:30])
+    m.people = alone
+    np.testing.assert_allclose(m.probabilities(b.x[:30], None, b.people[:30]),
+                               alone.fuse(p_net, b.people[:30]), rtol=1e-5)  # fmt: skip
+    with pytest.raises(ParameterError, match="HOG people score"):
+        m.probabilities(b.x[:3])
+    with pytest.raises(ParameterError, match="not fitted"):
+        GrNet("windows", people=True).probabilities(b.x[:3], None, b.people[:3])
+    doc = torch.load(tmp_path / "p.pt", weights_only=True)
+    doc["people"] = {"mean": [0.0], "sd": [1.0]}
+    torch.save(doc, tmp_path / "bad.pt")
+    with pytest.raises(FormatError, match="one law per class"):
+        load_weights(tmp_path / "bad.pt")

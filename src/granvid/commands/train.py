@@ -44,6 +44,10 @@ def configure(p: argparse.ArgumentParser) -> None:
     p.add_argument("--aspect", action="store_true",
                    help="the network also takes each crop's box shape log(h/w) beside its pixels "
                    "(default: the image only, as the shipped weights)")  # fmt: skip
+    p.add_argument("--no-people", dest="people", action="store_false",
+                   help="the network alone, as the book's (default: its probabilities also weigh "
+                   "OpenCV's HOG people detector's score of each box, as the shipped "
+                   "weights)")  # fmt: skip
     p.add_argument("--epochs", type=int, default=12, help="training epochs")
     p.add_argument("--lr", type=float, default=3e-3, help="Adam's learning rate")
     p.add_argument("--seed", type=int, default=0, help="random seed (same seed, same weights)")
@@ -86,8 +90,15 @@ def run(args: argparse.Namespace) -> int:
         if args.aspect and not model.aspect:
             raise ParameterError(f"--aspect: {args.weights} holds an image-only network; "
                                  "train one with --aspect from scratch")  # fmt: skip
+        if not args.people:
+            model.people = None
+        elif model.people is None:  # an image-only file: its evidence is fitted on these crops
+            from granvid.recognize.people import PeopleEvidence
+
+            model.people = PeopleEvidence()
     else:
-        model = GrNet(args.granules, seed=args.seed, arch=args.arch, aspect=args.aspect)
+        model = GrNet(args.granules, seed=args.seed, arch=args.arch, aspect=args.aspect,
+                      people=args.people)  # fmt: skip
     out = c.output_folder(args)
     parts = [synthetic_crops(augment=args.augment)]
     if args.data:
@@ -109,7 +120,7 @@ def run(args: argparse.Namespace) -> int:
 
     base = {"command": "train", "source": args.data or "synthetic", "output": str(out),
             "granules": args.granules, "arch": model.arch, "aspect": model.aspect,
-            "epochs": args.epochs,
+            "people": model.people is not None, "epochs": args.epochs,
             "seed": args.seed,
             "augment": args.augment, "train_crops": len(tr), "test_crops": len(te)}  # fmt: skip
     try:

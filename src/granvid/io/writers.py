@@ -467,6 +467,7 @@ SUMMARY_KEYS: dict[str, str] = {
     "granules": "the recognizer's first-layer granulation (granvid train)",
     "arch": "the recognizer's network: small or alexnet (granvid train)",
     "aspect": "the recognizer also takes each crop's box shape log(h/w) (granvid train)",
+    "people": "the recognizer also weighs OpenCV's HOG people score of each box (granvid train)",
     "epochs": "training epochs (granvid train)",
     "epochs_done": "whole epochs whose weights were saved before an interrupt (granvid train)",
     "augment": "extra crops per object from moved, rescaled boxes (granvid train --augment)",

@@ -68,9 +68,11 @@ class TrackLabels:
     def update(self, img: np.ndarray, objects: Iterable[tuple[int, Box]], index: int) -> None:
         """Recognize the ``(id, box)`` objects that are due at frame ``index``."""
         from granvid.recognize.data import aspect, crop
+        from granvid.recognize.people import people_score
 
         H, W = img.shape[:2]
-        due, crops, shapes = [], [], []
+        weighs = getattr(self.model, "people", None) is not None  # the HOG people evidence
+        due, crops, shapes, people = [], [], [], []
         for tid, box in objects:
             if tid in self._last and index - self._last[tid] < self.every:
                 continue
@@ -80,9 +82,12 @@ class TrackLabels:
             due.append(tid)
             crops.append(crop(img, b.as_array()))
             shapes.append(aspect(b.as_array()))
+            if weighs:
+                people.append(people_score(img, b.as_array()))
         if not due:
             return
-        p = self.model.probabilities(np.stack(crops), np.asarray(shapes, np.float32))
+        extra = (np.asarray(people, np.float32),) if weighs else ()
+        p = self.model.probabilities(np.stack(crops), np.asarray(shapes, np.float32), *extra)
         for tid, pk in zip(due, p):
             self._sum[tid] = self._sum.get(tid, 0.0) + pk
             self._n[tid] = self._n.get(tid, 0) + 1

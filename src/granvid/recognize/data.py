@@ -16,6 +16,8 @@ Each crop is the box padded by ``pad`` of its size on every side, clipped to the
 resized to ``size × size`` (``cv2.INTER_AREA``), which loses the box's shape; each crop also
 keeps its box's :func:`aspect` (``log(h / w)``), which the network can take beside the pixels
 (``GrNet(aspect=True)``, ``granvid train --aspect``).
+Each crop also keeps its box's HOG people score (:func:`~granvid.recognize.people.people_score`,
+``people``), the evidence the shipped network weighs beside the pixels.
 Frames are read at 240 px height, as the trackers process them.
 """
 
@@ -44,29 +46,36 @@ class Crops:
     """``x``: ``N × size × size × 3`` uint8 RGB; ``y``: class index (:data:`CLASSES`);
     ``source``: the sequence (or synthetic scene and seed) each crop comes from;
     ``augmented``: the crop is one of the ``augment`` extras (never tested on); ``aspect``:
-    each crop's box :func:`aspect` (0, a square, when not given)."""
+    each crop's box :func:`aspect` (0, a square, when not given); ``people``: its box's HOG
+    people score (:func:`~granvid.recognize.people.people_score`; NaN when not scored)."""
 
     x: np.ndarray
     y: np.ndarray
     source: np.ndarray
     augmented: np.ndarray | None = None
     aspect: np.ndarray | None = None
+    people: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         if self.augmented is None:
             self.augmented = np.zeros(len(self.y), bool)
         if self.aspect is None:
             self.aspect = np.zeros(len(self.y), np.float32)
+        if self.people is None:
+            self.people = np.full(len(self.y), np.nan, np.float32)
         self.aspect = np.asarray(self.aspect, np.float32)
-        if len(self.aspect) != len(self.y):
-            raise ParameterError(f"{len(self.aspect)} aspects for {len(self.y)} crops")
+        self.people = np.asarray(self.people, np.float32)
+        for name in ("aspect", "people"):
+            if len(getattr(self, name)) != len(self.y):
+                raise ParameterError(f"{len(getattr(self, name))} {name} values for "
+                                     f"{len(self.y)} crops")  # fmt: skip
 
     def __len__(self) -> int:
         return len(self.y)
 
     def select(self, mask: np.ndarray) -> Crops:
         return Crops(self.x[mask], self.y[mask], self.source[mask], self.augmented[mask],
-                     self.aspect[mask])  # fmt: skip
+                     self.aspect[mask], self.people[mask])  # fmt: skip
 
     def counts(self) -> dict[str, int]:
         return {c: int((self.y == k).sum()) for k, c in enumerate(CLASSES)}
@@ -76,7 +85,7 @@ class Crops:
         ps = [p for p in parts if len(p)]
         if not ps:
             raise ParameterError("no crops to train or test on")
-        fields = ("x", "y", "source", "augmented", "aspect")
+        fields = ("x", "y", "source", "augmented", "aspect", "people")
         return Crops(*(np.concatenate([getattr(p, f) for p in ps]) for f in fields))
 
 
@@ -132,35 +141,38 @@ def _from_frames(frames, size, seed, source, min_side, augment=0) -> Crops:
     """Crops of ``(image, [(box, class)], all_boxes)`` frames plus one background each; with
     ``augment`` k, each object also gives k crops of jittered boxes (:func:`_jittered`, half
     of them mirrored) and each frame k more backgrounds."""
+    from granvid.recognize.people import people_score
+
     rng = np.random.default_rng(seed)
-    xs, ys, aug, asp = [], [], [], []
+    xs, ys, aug, asp, ppl = [], [], [], [], []
     for img, objects, every in frames:
         H, W = img.shape[:2]
+
+        def add(c: np.ndarray, cls: int, box, extra: bool, img=img) -> None:  # noqa: ANN001
+            xs.append(c)
+            ys.append(cls)
+            aug.append(extra)
+            asp.append(aspect(box))
+            ppl.append(people_score(img, box))
+
         for box, cls in objects:
             if min(box[2], box[3]) >= min_side:
-                xs.append(crop(img, box, size))
-                ys.append(cls)
-                aug.append(False)
-                asp.append(aspect(box))
+                add(crop(img, box, size), cls, box, False)
                 for k in range(augment):
                     b = _jittered(rng, np.asarray(box, float), W, H)
                     if min(b[2], b[3]) < 2:
                         continue
                     c = crop(img, b, size)
-                    xs.append(c[:, ::-1] if k % 2 == 0 else c)
-                    ys.append(cls)
-                    aug.append(True)
-                    asp.append(aspect(b))
+                    # (a mirrored crop keeps its box's score: people are seen from either side)
+                    add(c[:, ::-1] if k % 2 == 0 else c, cls, b, True)
         bgs = _backgrounds(rng, np.asarray(every, float).reshape(-1, 4), W, H, 1 + augment)
         for k, b in enumerate(bgs):
-            xs.append(crop(img, b, size, pad=0.0))
-            ys.append(0)
-            aug.append(k > 0)
-            asp.append(aspect(b))
+            add(crop(img, b, size, pad=0.0), 0, b, k > 0)
     n = len(ys)
     x = np.stack(xs) if xs else np.zeros((0, size, size, 3), np.uint8)
     return Crops(x, np.asarray(ys, np.int64), np.full(n, source, dtype=object),
-                 np.asarray(aug, bool), np.asarray(asp, np.float32))  # fmt: skip
+                 np.asarray(aug, bool), np.asarray(asp, np.float32),
+                 np.asarray(ppl, np.float32))  # fmt: skip
 
 
 def synthetic_crops(

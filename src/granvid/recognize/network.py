@@ -23,6 +23,14 @@ against 0.925, but background recall 0.906 against 0.943 and, with seed 0 (the s
 weights' seed), the walker in 0.17 of his crops against 0.27 — so the shipped network stays
 image-only and ``granvid train --aspect`` trains the other.
 
+``people`` (**[decision]**, beyond SPEC §6.2; on in the shipped network, ``granvid train
+--no-people`` for the image-only one): OpenCV's pretrained HOG people detector's score of each
+crop's box (:mod:`granvid.recognize.people`) is taken as independent evidence — the
+network's probabilities times the score's likelihood under each class (a normal law per class
+fitted on the training crops by :func:`train`), normalized. The network itself is the same;
+held back, OTB Crossing's walker was recognized in 0.27 of his crops by the network alone
+(``docs/results/ch6.md``).
+
 Granulated, the first layer's max-pooling is taken on its granules
 (:class:`~granvid.recognize.granulated.GranulatedConv2d`, ``pool``; the same numbers).
 ``granules`` picks the first layer's
@@ -46,6 +54,7 @@ from granvid.granules import Granulation, Quadtree, SpatioColor, windows
 from granvid.recognize import require_torch
 from granvid.recognize.data import CLASSES, Crops
 from granvid.recognize.granulated import GranulatedConv2d
+from granvid.recognize.people import PeopleEvidence
 
 torch = require_torch()
 nn = torch.nn
@@ -74,7 +83,9 @@ class GrNet(nn.Module):
     """The recognizer (module docstring). ``model(x, granulations, aspect)``: logits of ``x``
     (``N × 3 × 32 × 32`` float, :meth:`tensor`) whose boxes have ``aspect`` (``N`` floats,
     :func:`~granvid.recognize.data.aspect`; read only with ``aspect=True``); :meth:`predict`
-    takes uint8 crops."""
+    takes uint8 crops. ``people``: the HOG people evidence (module docstring), a
+    :class:`~granvid.recognize.people.PeopleEvidence` fitted by :func:`train` (``None``: the
+    network alone)."""
 
     def __init__(
         self,
@@ -83,11 +94,13 @@ class GrNet(nn.Module):
         seed: int = 0,
         arch: str = "small",
         aspect: bool = False,
+        people: bool = False,
     ) -> None:
         super().__init__()
         check_choice("granules", granules, GRANULES)
         check_choice("arch", arch, ARCHS)
         self.granules, self.thr, self.arch, self.aspect = granules, float(thr), arch, bool(aspect)
+        self.people = PeopleEvidence() if people else None
         with torch.random.fork_rng():  # the initial weights are the seed's, global state kept
             torch.manual_seed(seed)
             self._build()
@@ -143,13 +156,28 @@ class GrNet(nn.Module):
         return self.head(h)
 
     def probabilities(
-        self, crops: np.ndarray, aspects: np.ndarray | None = None, *, batch: int = 256
+        self,
+        crops: np.ndarray,
+        aspects: np.ndarray | None = None,
+        people: np.ndarray | None = None,
+        *,
+        batch: int = 256,
     ) -> np.ndarray:
-        """Softmax class probabilities (``N × len(CLASSES)``) of uint8 crops whose boxes have
+        """Class probabilities (``N × len(CLASSES)``) of uint8 crops whose boxes have
         ``aspects`` (``N`` floats, :func:`~granvid.recognize.data.aspect`; needed when the
-        network takes them)."""
+        network takes them) and HOG ``people`` scores
+        (:func:`~granvid.recognize.people.people_score`; needed when the network weighs them):
+        the softmax, times the people evidence's likelihoods when there is one."""
         if self.aspect and (aspects is None or len(aspects) != len(crops)):
             raise ParameterError("this network also takes each crop's box aspect: give aspects")
+        if self.people is not None:
+            if not self.people.fitted:
+                raise ParameterError("this network's people evidence is not fitted: train it")
+            if people is None or len(people) != len(crops):
+                raise ParameterError(
+                    "this network also weighs each crop's HOG people score: give people "
+                    "(granvid.recognize.people.people_scores)"
+                )
         self.eval()
         out = [np.zeros((0, len(CLASSES)), np.float32)]
         with torch.no_grad():
@@ -157,14 +185,20 @@ class GrNet(nn.Module):
                 c = crops[i : i + batch]
                 a = None if aspects is None else aspects[i : i + batch]
                 out.append(torch.softmax(self(self.tensor(c), self.granulate(c), a), dim=1).numpy())
-        return np.concatenate(out)
+        p = np.concatenate(out)
+        return p if self.people is None else self.people.fuse(p, people)
 
     def predict(
-        self, crops: np.ndarray, aspects: np.ndarray | None = None, *, batch: int = 256
+        self,
+        crops: np.ndarray,
+        aspects: np.ndarray | None = None,
+        people: np.ndarray | None = None,
+        *,
+        batch: int = 256,
     ) -> tuple[np.ndarray, np.ndarray]:
-        """Class index and softmax score of each uint8 crop (``aspects`` as
+        """Class index and probability of each uint8 crop (``aspects``, ``people`` as
         :meth:`probabilities`)."""
-        p = self.probabilities(crops, aspects, batch=batch)
+        p = self.probabilities(crops, aspects, people, batch=batch)
         return p.argmax(axis=1), p.max(axis=1, initial=0.0)
 
 
@@ -186,6 +220,8 @@ def train(
         raise ParameterError("need epochs >= 0, batch >= 1 and lr > 0")
     if not len(crops):
         raise ParameterError("no crops to train on")
+    if model.people is not None:  # the score's law per class, from the training crops
+        model.people.fit(crops.people, crops.y, len(CLASSES))
     torch.manual_seed(seed)
     rng = np.random.default_rng(seed)
     x, y = model.tensor(crops.x), torch.from_numpy(crops.y)
@@ -222,7 +258,7 @@ def evaluate(model: GrNet, crops: Crops) -> dict:
     """Accuracy, each class's recall (``None`` when the class is absent) and the confusion
     matrix (rows: truth, columns: predicted) on ``crops``; ``ms_per_crop`` of inference."""
     t0 = time.perf_counter()
-    pred, _ = model.predict(crops.x, crops.aspect)
+    pred, _ = model.predict(crops.x, crops.aspect, crops.people)
     ms = 1000 * (time.perf_counter() - t0) / max(len(crops), 1)
     k = len(CLASSES)
     conf = np.bincount(crops.y * k + pred, minlength=k * k).reshape(k, k)
@@ -240,10 +276,18 @@ def save_weights(model: GrNet, path: str | Path) -> Path:
     p = Path(path)
     p.parent.mkdir(parents=True, exist_ok=True)
     tmp = p.with_name(p.name + ".part")
-    torch.save({"format": _FORMAT, "granules": model.granules, "thr": model.thr,
-                "arch": model.arch, "aspect": model.aspect, "classes": list(CLASSES),
-                "state": model.state_dict()},
-               tmp)  # fmt: skip
+    doc = {
+        "format": _FORMAT,
+        "granules": model.granules,
+        "thr": model.thr,
+        "arch": model.arch,
+        "aspect": model.aspect,
+        "classes": list(CLASSES),
+        "state": model.state_dict(),
+    }
+    if model.people is not None and model.people.fitted:
+        doc["people"] = model.people.as_dict()
+    torch.save(doc, tmp)
     os.replace(tmp, p)
     return p
 
@@ -267,6 +311,13 @@ def load_weights(path: str | Path, granules: str | None = None) -> GrNet:
         raise FormatError(f"{p}: unknown network {arch!r} (known: {', '.join(ARCHS)})")
     aspect = bool(doc.get("aspect", False))  # files written before the switch: image only
     model = GrNet(granules or doc["granules"], doc.get("thr", 30.0), arch=arch, aspect=aspect)
+    if "people" in doc:  # files written before the people evidence: the network alone
+        try:
+            model.people = PeopleEvidence(doc["people"]["mean"], doc["people"]["sd"])
+        except (KeyError, TypeError, ValueError, ParameterError) as e:
+            raise FormatError(f"{p}: its people evidence is unreadable ({e})") from None
+        if model.people.mean.shape != (len(CLASSES),):
+            raise FormatError(f"{p}: its people evidence is not one law per class")
     state = dict(doc["state"])
     last = f"body.{len(model.body)}."  # there, before the switch, the classifier's layer
     state = {("head." + k[len(last) :] if k.startswith(last) else k): v for k, v in state.items()}
