@@ -44,10 +44,10 @@ def configure(p: argparse.ArgumentParser) -> None:
     p.add_argument("--aspect", action="store_true",
                    help="the network also takes each crop's box shape log(h/w) beside its pixels "
                    "(default: the image only, as the shipped weights)")  # fmt: skip
-    p.add_argument("--no-people", dest="people", action="store_false",
-                   help="the network alone, as the book's (default: its probabilities also weigh "
-                   "OpenCV's HOG people detector's score of each box, as the shipped "
-                   "weights)")  # fmt: skip
+    p.add_argument("--people", action=argparse.BooleanOptionalAction, default=True,
+                   help="the network's probabilities also weigh OpenCV's HOG people detector's "
+                   "score of each box, as the shipped weights'; --no-people: the network alone, "
+                   "as the book's")  # fmt: skip
     p.add_argument("--epochs", type=int, default=12, help="training epochs")
     p.add_argument("--lr", type=float, default=3e-3, help="Adam's learning rate")
     p.add_argument("--seed", type=int, default=0, help="random seed (same seed, same weights)")

@@ -198,44 +198,9 @@ def grow_color_crisp_rgb8(
             s0 = np.int32(imgp[ps, 0])
             s1 = np.int32(imgp[ps, 1])
             s2 = np.int32(imgp[ps, 2])
-            plab[ps] = n
-            a = ps
-            while True:  # the seed's run, leftwards
-                r = a - 1
-                v = plab[r]
-                if v >= 0 or v == rej:
-                    break
-                if (
-                    abs(np.int32(imgp[r, 0]) - s0) < ti
-                    and abs(np.int32(imgp[r, 1]) - s1) < ti
-                    and abs(np.int32(imgp[r, 2]) - s2) < ti
-                ):
-                    plab[r] = n
-                    a = r
-                else:
-                    plab[r] = rej
-                    break
-            b = ps
-            while True:  # and rightwards
-                r = b + 1
-                v = plab[r]
-                if v >= 0 or v == rej:
-                    break
-                if (
-                    abs(np.int32(imgp[r, 0]) - s0) < ti
-                    and abs(np.int32(imgp[r, 1]) - s1) < ti
-                    and abs(np.int32(imgp[r, 2]) - s2) < ti
-                ):
-                    plab[r] = n
-                    b = r
-                else:
-                    plab[r] = rej
-                    break
-            stack[0] = a - Wp - ext
-            stack[1] = b - Wp + ext
-            stack[2] = a + Wp - ext
-            stack[3] = b + Wp + ext
-            top = 4
+            stack[0] = ps  # the first range: the seed (it passes its own test, ⌈thr⌉ ≥ 1)
+            stack[1] = ps
+            top = 2
             while top > 0:
                 top -= 2
                 lo = stack[top]
@@ -256,11 +221,15 @@ def grow_color_crisp_rgb8(
                         continue
                     plab[p] = n
                     a = p
-                    # only the range's first pixel may start a run reaching further left (inside
-                    # the range, the pixel before failed, is taken, or is this granule's)
-                    if p == lo:
+                    b = p
+                    # the run through p: leftwards only from the range's first pixel (inside
+                    # the range, the pixel before failed, is taken, or is this granule's),
+                    # then rightwards
+                    for d in range(0 if p == lo else 1, 2):
+                        step = 2 * d - 1
+                        e = p
                         while True:
-                            r = a - 1
+                            r = e + step
                             v = plab[r]
                             if v >= 0 or v == rej:
                                 break
@@ -270,26 +239,14 @@ def grow_color_crisp_rgb8(
                                 and abs(np.int32(imgp[r, 2]) - s2) < ti
                             ):
                                 plab[r] = n
-                                a = r
+                                e = r
                             else:
                                 plab[r] = rej
                                 break
-                    b = p
-                    while True:
-                        r = b + 1
-                        v = plab[r]
-                        if v >= 0 or v == rej:
-                            break
-                        if (
-                            abs(np.int32(imgp[r, 0]) - s0) < ti
-                            and abs(np.int32(imgp[r, 1]) - s1) < ti
-                            and abs(np.int32(imgp[r, 2]) - s2) < ti
-                        ):
-                            plab[r] = n
-                            b = r
+                        if d == 0:
+                            a = e
                         else:
-                            plab[r] = rej
-                            break
+                            b = e
                     # the rows above and below (the one the range came from too: this
                     # granule's pixels there are skipped as taken)
                     stack[top] = a - Wp - ext
