@@ -178,7 +178,7 @@ def grow_color_crisp_rgb8(
     order, each passing pixel starting a run of its own. The region is the same connected set
     the pixel growth finds (membership depends on the seed's colour and the pixels still free,
     not on the order of the visit); measured on TUD-Campus and CDnet highway frames at 240 px,
-    20–30 % faster. The colour test is written out in integers (``|d| < thr ⇔ |d| < ⌈thr⌉``):
+    about 20 % faster. The colour test is written out in integers (``|d| < thr ⇔ |d| < ⌈thr⌉``):
     through a helper function the fill ran slower than the pixel growth. ``stack`` (≥ 4·H·W + 4
     int64) holds the ranges still to scan: at most two per filled run.
     """
