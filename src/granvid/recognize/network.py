@@ -28,7 +28,8 @@ image-only and ``granvid train --aspect`` trains the other.
 crop's box (:mod:`granvid.recognize.people`) is taken as independent evidence — the
 network's probabilities times the score's likelihood under each class (a normal law per class
 fitted on the training crops by :func:`train`), normalized. The network itself is the same;
-held back, OTB Crossing's walker was recognized in 0.27 of his crops by the network alone
+held back, OTB Crossing's walker is recognized in 0.23 of his crops by the network alone and
+in 0.53 with the evidence, and the held-back accuracy is 0.925 against 0.952
 (``docs/results/ch6.md``).
 
 Granulated, the first layer's max-pooling is taken on its granules
