@@ -49,7 +49,9 @@ def test_score_of_boxes_at_and_past_the_frame_edge():
     img = np.random.default_rng(1).integers(0, 256, (120, 160, 3), dtype=np.uint8)
     inside = people_score(img, (60, 20, 20, 60))
     edge = people_scores(img, [(-5, -10, 20, 60), (150, 100, 30, 40)])  # the window padded
+    tiny = people_scores(img, [(3, 3, 0.5, 0.5), (158.6, 118.6, 1, 1)])  # a window of 2 × 2 px
     assert np.isfinite(inside) and np.isfinite(edge).all() and edge.shape == (2,)
+    assert np.isfinite(tiny).all()
     with pytest.raises(ParameterError, match="no area"):
         people_score(img, (10, 10, 0, 30))
     with pytest.raises(ParameterError, match="no pixels"):

@@ -56,14 +56,12 @@ def people_score(img: np.ndarray, box: Sequence[float]) -> float:
     cx, cy = x + w / 2, y + h / 2
     wh = max(h, 2.0 * w) * 128.0 / 96.0  # the window's height; its width is half of it
     x0, y0 = int(round(cx - wh / 4)), int(round(cy - wh / 2))
-    x1, y1 = int(round(cx + wh / 4)), int(round(cy + wh / 2))
+    x1, y1 = max(int(round(cx + wh / 4)), x0 + 2), max(int(round(cy + wh / 2)), y0 + 2)
     pad = max(0, -x0, -y0, x1 - W, y1 - H)
     src = np.ascontiguousarray(img)
     if pad:
         src = cv2.copyMakeBorder(src, pad, pad, pad, pad, cv2.BORDER_REPLICATE)
-    win = src[y0 + pad : y1 + pad, x0 + pad : x1 + pad]
-    if win.shape[0] < 2 or win.shape[1] < 2:
-        raise ParameterError(f"box {tuple(box)} has no pixels in a {W}×{H} frame")
+    win = src[y0 + pad : y1 + pad, x0 + pad : x1 + pad]  # at least 2 × 2 pixels
     win = cv2.resize(win, (64, 128), interpolation=cv2.INTER_LINEAR if win.shape[0] < 128
                      else cv2.INTER_AREA)  # fmt: skip
     f = hog.compute(cv2.cvtColor(win, cv2.COLOR_RGB2BGR)).ravel()  # the detector's BGR order
