@@ -152,6 +152,9 @@ def test_train_command_on_the_real_dev_data(tmp_path, capsys):
     assert "no such weights file" in capsys.readouterr().err
     assert s["aspect"] is False
     assert s["people"] is True and load_weights(out / "weights.pt").people.fitted
+    # fitted on every training crop, not on the fine-tuning's real ones alone (which hold no
+    # clutter: its law would be the pooled one, about -3.5): the synthetic squares' -5
+    assert load_weights(out / "weights.pt").people.mean[CLASSES.index("clutter")] < -4.5
     args = ["train", "-o", str(tmp_path / "d"), "--weights", str(out / "weights.pt"), "--no-people",
             "--epochs", "0"]  # fmt: skip
     assert main(args) == 0  # the same network, alone

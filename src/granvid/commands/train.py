@@ -74,7 +74,7 @@ def run(args: argparse.Namespace) -> int:
     from granvid.recognize import require_torch
 
     require_torch()
-    from granvid.recognize.data import Crops, real_crops, synthetic_crops
+    from granvid.recognize.data import CLASSES, Crops, real_crops, synthetic_crops
     from granvid.recognize.network import GrNet, evaluate, load_weights, save_weights, train
 
     if args.epochs < 0 or args.fine_tune_epochs < 0 or not args.lr > 0 or args.augment < 0:
@@ -123,6 +123,8 @@ def run(args: argparse.Namespace) -> int:
             "people": model.people is not None, "epochs": args.epochs,
             "seed": args.seed,
             "augment": args.augment, "train_crops": len(tr), "test_crops": len(te)}  # fmt: skip
+    if model.people is not None:  # the score's law per class, from every training crop
+        model.people.fit(tr.people, tr.y, len(CLASSES))
     try:
         if args.fine_tune_on:
             first = tr.select(synthetic if args.fine_tune_on == "real" else ~synthetic)

@@ -216,12 +216,14 @@ def train(
 ) -> list[float]:
     """Train ``model`` on ``crops`` (module docstring); returns each epoch's mean loss.
     ``on_epoch(k)`` is called after the k-th epoch (``granvid train`` saves the weights there,
-    so an interrupted run keeps its last whole epoch)."""
+    so an interrupted run keeps its last whole epoch). A people evidence not yet fitted is
+    fitted on ``crops`` (``granvid train`` fits it on all its training crops first, so that a
+    fine-tuning's second set does not replace the first's)."""
     if epochs < 0 or batch < 1 or not lr > 0:
         raise ParameterError("need epochs >= 0, batch >= 1 and lr > 0")
     if not len(crops):
         raise ParameterError("no crops to train on")
-    if model.people is not None:  # the score's law per class, from the training crops
+    if model.people is not None and not model.people.fitted:  # from the training crops
         model.people.fit(crops.people, crops.y, len(CLASSES))
     torch.manual_seed(seed)
     rng = np.random.default_rng(seed)
